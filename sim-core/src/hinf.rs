@@ -35,59 +35,248 @@ fn max_sv(g: &DMatrix<Complex64>) -> f64 {
     crate::modal::max_singular_value(g)
 }
 
-/// σ_max(G(jω)) through the modal form when the system has a well-conditioned one (O(n) per
-/// frequency), else by a dense solve.
+/// Working coordinates for the norm: a Hessenberg form of the balanced A, so that one
+/// frequency costs an O(n²) solve, and the same realisation feeds the Hamiltonian.
+struct HessForm {
+    n: usize,
+    m: usize,
+    p: usize,
+    /// Upper Hessenberg H = Qᵀ D⁻¹ A D Q, column-major n×n.
+    h: Vec<f64>,
+    /// β Qᵀ D⁻¹ B, column-major n×m.
+    b: Vec<f64>,
+    /// β⁻¹ C D Q, column-major p×n.
+    c: Vec<f64>,
+    lu: Vec<Complex64>,
+    x: Vec<Complex64>,
+}
+
+impl HessForm {
+    fn new(sys: &StateSpace<Continuous>) -> Self {
+        let (n, m, p) = (sys.nstates(), sys.inputs(), sys.outputs());
+        let mut a = sys.a().clone();
+        let dscale = linalg::balance_safe(&mut a);
+        let mut h = a.as_slice().to_vec();
+        let q = crate::hqr::hessenberg_with_q(&mut h, n);
+        // B̂ = Qᵀ D⁻¹ B and Ĉ = C D Q.
+        let mut b = vec![0.0; n * m];
+        for k in 0..m {
+            for j in 0..n {
+                b[j + k * n] = (0..n)
+                    .map(|i| q[i + j * n] * sys.b()[(i, k)] / dscale[i])
+                    .sum();
+            }
+        }
+        let mut c = vec![0.0; p * n];
+        for j in 0..n {
+            for r in 0..p {
+                c[r + j * p] = (0..n)
+                    .map(|i| sys.c()[(r, i)] * dscale[i] * q[i + j * n])
+                    .sum();
+            }
+        }
+        // Split the gain evenly between B̂ and Ĉ: G is unchanged, the Hamiltonian's two
+        // off-diagonal blocks come out of the same size.
+        let nb = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let nc = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if nb > 0.0 && nc > 0.0 && (nc / nb).is_finite() {
+            let beta = (nc / nb).sqrt();
+            b.iter_mut().for_each(|v| *v *= beta);
+            c.iter_mut().for_each(|v| *v /= beta);
+        }
+        Self {
+            n,
+            m,
+            p,
+            h,
+            b,
+            c,
+            lu: vec![Complex64::new(0.0, 0.0); n * n],
+            x: vec![Complex64::new(0.0, 0.0); n * m],
+        }
+    }
+
+    /// G(jω) − D into `out` (p×m): (jωI − H) X = B̂ by Gaussian elimination with adjacent-row
+    /// pivoting (H is Hessenberg), then Ĉ X.
+    fn eval_into(&mut self, w: f64, out: &mut DMatrix<Complex64>) {
+        let (n, m, p) = (self.n, self.m, self.p);
+        let (lu, x) = (&mut self.lu, &mut self.x);
+        for (l, h) in lu.iter_mut().zip(&self.h) {
+            *l = Complex64::new(-h, 0.0);
+        }
+        for i in 0..n {
+            lu[i + i * n].im += w;
+        }
+        for (xv, bv) in x.iter_mut().zip(&self.b) {
+            *xv = Complex64::new(*bv, 0.0);
+        }
+        let tiny = f64::MIN_POSITIVE.sqrt();
+        for k in 0..n.saturating_sub(1) {
+            if lu[k + 1 + k * n].norm_sqr() > lu[k + k * n].norm_sqr() {
+                for j in k..n {
+                    lu.swap(k + j * n, k + 1 + j * n);
+                }
+                for r in 0..m {
+                    x.swap(k + r * n, k + 1 + r * n);
+                }
+            }
+            if lu[k + k * n].norm_sqr() == 0.0 {
+                lu[k + k * n] = Complex64::new(tiny, 0.0);
+            }
+            let l = lu[k + 1 + k * n] / lu[k + k * n];
+            for j in k + 1..n {
+                let u = lu[k + j * n];
+                lu[k + 1 + j * n] -= l * u;
+            }
+            for r in 0..m {
+                let u = x[k + r * n];
+                x[k + 1 + r * n] -= l * u;
+            }
+        }
+        if n > 0 && lu[n * n - 1].norm_sqr() == 0.0 {
+            lu[n * n - 1] = Complex64::new(tiny, 0.0);
+        }
+        for r in 0..m {
+            let xr = &mut x[r * n..(r + 1) * n];
+            for k in (0..n).rev() {
+                let v = xr[k] / lu[k + k * n];
+                xr[k] = v;
+                let col = &lu[k * n..k * n + k];
+                for (xi, li) in xr[..k].iter_mut().zip(col) {
+                    *xi -= li * v;
+                }
+            }
+        }
+        for r in 0..m {
+            for i in 0..p {
+                let mut acc = Complex64::new(0.0, 0.0);
+                for j in 0..n {
+                    acc += self.c[i + j * p] * x[j + r * n];
+                }
+                out[(i, r)] = acc;
+            }
+        }
+    }
+}
+
+/// σ_max(G(jω)) through the modal form when the caller has one (O(n) per frequency), else
+/// through the Hessenberg form (O(n²)).
 struct Sigma<'a> {
-    sys: &'a StateSpace<Continuous>,
-    modal: Option<ModalForm>,
+    d: &'a DMatrix<f64>,
+    modal: Option<&'a ModalForm>,
+    hess: Option<HessForm>,
     scratch: DMatrix<Complex64>,
 }
 
 impl Sigma<'_> {
-    fn at(&mut self, w: f64) -> Result<f64> {
+    fn at(&mut self, w: f64) -> f64 {
         if !w.is_finite() {
-            return Ok(max_sv(&self.sys.d().map(|v| Complex64::new(v, 0.0))));
+            return max_sv(&self.d.map(|v| Complex64::new(v, 0.0)));
         }
-        match &self.modal {
-            Some(m) => Ok(m.sigma_max(w, &mut self.scratch)),
-            None => sigma_max(self.sys, w),
+        if let Some(m) = self.modal {
+            return m.sigma_max(w, &mut self.scratch);
         }
+        if let Some(h) = self.hess.as_mut() {
+            h.eval_into(w, &mut self.scratch);
+            for (g, d) in self.scratch.iter_mut().zip(self.d.iter()) {
+                g.re += d;
+            }
+        }
+        max_sv(&self.scratch)
     }
 }
 
-/// Golden-section maximisation of σ_max(G(jω)) over log ω within a factor 1.05 of `w0`.
-fn local_max(sigma: &mut Sigma, w0: f64, half_width: f64, iters: usize) -> Result<(f64, f64)> {
-    let mut f = |u: f64| sigma.at(u.exp());
-    let (mut a, mut b) = (w0.ln() - half_width, w0.ln() + half_width);
-    let r = 0.618_033_988_749_895;
-    let mut c = b - r * (b - a);
-    let mut d = a + r * (b - a);
-    let (mut fc, mut fd) = (f(c)?, f(d)?);
-    for _ in 0..iters {
-        if fc > fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - r * (b - a);
-            fc = f(c)?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + r * (b - a);
-            fd = f(d)?;
-        }
-        if (b - a).abs() < 1e-13 {
+/// Brent's relative tolerance on u = ln ω: a peak of quality factor Q found to δu leaves γ low by
+/// about (Qδu)², well inside the 2·rel_tol margin of the certificate for Q up to ~10⁴; sharper
+/// peaks fail the certificate and are polished again inside the crossings it reports.
+const BRENT_TOL: f64 = 1e-8;
+
+/// Maximises σ_max(G(e^u j)) over u = ln ω in [lo, hi], starting from `u0`, by Brent's
+/// method (golden section with parabolic steps; Brent, *Algorithms for Minimization without
+/// Derivatives*, 1973, ch. 5), to |Δu| ≈ `rel_u`·(1 + |u|). Returns (σ, ω).
+///
+/// Written here rather than with argmin's `BrentOpt`: this runs a dozen times inside every
+/// H∞ evaluation of the tuner, where the executor's per-call setup would cost more than the
+/// search.
+fn brent_max(
+    sigma: &mut Sigma,
+    (lo, hi, u0): (f64, f64, f64),
+    rel_u: f64,
+    max_iter: usize,
+) -> (f64, f64) {
+    const CGOLD: f64 = 0.381_966_011_250_105;
+    let mut f = |u: f64| -sigma.at(u.exp());
+    let (mut a, mut b) = (lo.min(hi), lo.max(hi));
+    let mut x = u0.clamp(a, b);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..max_iter {
+        let xm = 0.5 * (a + b);
+        let tol1 = rel_u * (1.0 + x.abs());
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
             break;
         }
+        let mut golden = true;
+        if e.abs() > tol1 {
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            } else {
+                q = -q;
+            }
+            let e_old = e;
+            if p.abs() < (0.5 * q * e_old).abs() && p > q * (a - x) && p < q * (b - x) {
+                e = d;
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
+        } else {
+            x + tol1.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
     }
-    let u = 0.5 * (a + b);
-    Ok((f(u)?.max(fc).max(fd), u.exp()))
+    (-fx, x.exp())
 }
 
 /// H∞ norm with relative tolerance `rel_tol` (1e-8 is a good default).
 pub fn hinf_norm(sys: &StateSpace<Continuous>, rel_tol: f64) -> Result<HinfNorm> {
-    hinf_norm_with(sys, ModalForm::new(sys).ok(), rel_tol)
+    hinf_norm_with(sys, None, rel_tol)
 }
 
 /// [`hinf_norm`] for a caller that already holds the modal form of `sys` (with the same
@@ -97,28 +286,109 @@ pub fn hinf_norm_modal(
     modal: &ModalForm,
     rel_tol: f64,
 ) -> Result<HinfNorm> {
-    hinf_norm_with(sys, Some(modal.clone()), rel_tol)
+    hinf_norm_with(sys, Some(modal), rel_tol)
+}
+
+/// The Hamiltonian H(γ) of (A, B, C, D), column-major 2n×2n (Bruinsma & Steinbuch eq. 3):
+/// with R = DᵀD − γ²I and S = DDᵀ − γ²I,
+/// H = [[A − BR⁻¹DᵀC, −γBR⁻¹Bᵀ], [γCᵀS⁻¹C, −Aᵀ + CᵀDR⁻¹Bᵀ]].
+#[allow(clippy::too_many_arguments)]
+fn hamiltonian(
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    d: &DMatrix<f64>,
+    (n, m, p): (usize, usize, usize),
+    gamma: f64,
+    out: &mut [f64],
+) -> Result<()> {
+    let nn = 2 * n;
+    if d.iter().all(|v| *v == 0.0) {
+        // D = 0 (strictly proper, the usual case): H = [[A, BBᵀ/γ], [−CᵀC/γ, −Aᵀ]], written
+        // straight from the factors without temporaries.
+        for j in 0..n {
+            for i in 0..n {
+                out[i + j * nn] = a[i + j * n];
+                out[n + i + (n + j) * nn] = -a[j + i * n];
+                let bb: f64 = (0..m).map(|k| b[i + k * n] * b[j + k * n]).sum();
+                out[i + (n + j) * nn] = bb / gamma;
+                let cc: f64 = (0..p).map(|r| c[r + i * p] * c[r + j * p]).sum();
+                out[n + i + j * nn] = -cc / gamma;
+            }
+        }
+        return Ok(());
+    }
+    let r = d.transpose() * d - DMatrix::<f64>::identity(m, m) * (gamma * gamma);
+    let s = d * d.transpose() - DMatrix::<f64>::identity(p, p) * (gamma * gamma);
+    let r_inv = r
+        .try_inverse()
+        .ok_or_else(|| SimError::Numerical("H∞: singular R".into()))?;
+    let s_inv = s
+        .try_inverse()
+        .ok_or_else(|| SimError::Numerical("H∞: singular S".into()))?;
+    let bm = DMatrix::from_column_slice(n, m, b);
+    let cm = DMatrix::from_column_slice(p, n, c);
+    // Low-rank pieces: BR⁻¹Bᵀ (n×n from n×m), CᵀS⁻¹C, and the D-coupling terms.
+    let g = &bm * &r_inv * bm.transpose() * (-gamma);
+    let k = cm.transpose() * &s_inv * &cm * gamma;
+    for j in 0..n {
+        for i in 0..n {
+            out[i + j * nn] = a[i + j * n];
+            out[n + i + (n + j) * nn] = -a[j + i * n];
+            out[i + (n + j) * nn] = g[(i, j)];
+            out[n + i + j * nn] = k[(i, j)];
+        }
+    }
+    let f = &bm * &r_inv * d.transpose() * &cm;
+    for j in 0..n {
+        for i in 0..n {
+            out[i + j * nn] -= f[(i, j)];
+            out[n + i + (n + j) * nn] += f[(j, i)];
+        }
+    }
+    Ok(())
+}
+
+/// Frequencies ω > 0 with jω (numerically) an eigenvalue of the Hamiltonian `h`, sorted, by
+/// the square-reduced method (the full 2n×2n QR when that does not converge).
+///
+/// The test is loose on purpose: a false candidate only costs one evaluation of σ, a missed
+/// one would stop the iteration early. So μ = λ² counts as real negative when
+/// |Im μ| ≤ 2·10⁻⁶|μ| (|Re λ| ≤ 10⁻⁶|λ|) or when |Im μ| is within the method's error,
+/// a thousand times ε‖H²‖.
+fn imaginary_eigen_frequencies(h: &[f64], n: usize) -> Result<Vec<f64>> {
+    let nn = 2 * n;
+    let mut omegas: Vec<f64> = match crate::hqr::hamiltonian_squared_eigenvalues(h, n) {
+        Some((mu, w_norm)) => {
+            let err = 1e3 * f64::EPSILON * w_norm;
+            mu.iter()
+                .filter(|z| z.re < 0.0 && z.im.abs() <= (2e-6 * z.norm()).max(err))
+                .map(|z| (-z.re).sqrt())
+                .collect()
+        }
+        None => {
+            let scale = h.iter().fold(0.0f64, |acc, v| acc.max(v.abs())).max(1e-300);
+            let ev = linalg::eigenvalues(&DMatrix::from_column_slice(nn, nn, h))?;
+            ev.iter()
+                .filter(|z| z.im > 0.0 && z.re.abs() <= (1e-6 * z.norm()).max(1e-9 * scale))
+                .map(|z| z.im)
+                .collect()
+        }
+    };
+    omegas.sort_by(f64::total_cmp);
+    omegas.dedup_by(|x, y| (*x - *y).abs() <= 1e-12 * y.abs());
+    Ok(omegas)
 }
 
 fn hinf_norm_with(
     sys: &StateSpace<Continuous>,
-    modal: Option<ModalForm>,
+    modal: Option<&ModalForm>,
     rel_tol: f64,
 ) -> Result<HinfNorm> {
     if !(rel_tol.is_finite() && rel_tol > 0.0) {
         return Err(SimError::InvalidArgument(
             "tolerance must be positive".into(),
         ));
-    }
-    let poles = match &modal {
-        Some(mf) => mf.poles().to_vec(),
-        None => sys.poles()?,
-    };
-    if poles.iter().any(|p| p.re >= 0.0) {
-        return Ok(HinfNorm {
-            norm: f64::INFINITY,
-            peak_omega_rad_s: None,
-        });
     }
     let (n, m, p) = (sys.nstates(), sys.inputs(), sys.outputs());
     let d = sys.d();
@@ -129,34 +399,74 @@ fn hinf_norm_with(
             peak_omega_rad_s: Some(0.0),
         });
     }
+    // Realisation for the Hamiltonian: the caller's (A, B, C) with a modal form, else the
+    // balanced Hessenberg one that also evaluates σ.
+    let hess = if modal.is_none() {
+        Some(HessForm::new(sys))
+    } else {
+        None
+    };
+    let poles = match (modal, &hess) {
+        (Some(mf), _) => mf.poles().to_vec(),
+        (None, Some(hf)) => {
+            let mut work = hf.h.clone();
+            match crate::hqr::eigenvalues_hqr(&mut work, n) {
+                Some(ev) if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => ev,
+                _ => sys.poles()?,
+            }
+        }
+        (None, None) => sys.poles()?,
+    };
+    if poles.iter().any(|p| p.re >= 0.0) {
+        return Ok(HinfNorm {
+            norm: f64::INFINITY,
+            peak_omega_rad_s: None,
+        });
+    }
+    let (ham_a, ham_b, ham_c): (Vec<f64>, Vec<f64>, Vec<f64>) = match &hess {
+        Some(hf) => (hf.h.clone(), hf.b.clone(), hf.c.clone()),
+        None => (
+            sys.a().as_slice().to_vec(),
+            sys.b().as_slice().to_vec(),
+            sys.c().as_slice().to_vec(),
+        ),
+    };
     let mut sigma = Sigma {
-        sys,
+        d,
         modal,
+        hess,
         scratch: DMatrix::zeros(p, m),
     };
-    // Initial lower bound: DC, infinity, every pole frequency, then a short golden-section
-    // polish around the best of them. The Hamiltonian test below certifies (or improves) it.
-    let mut best = (sigma.at(0.0)?, 0.0);
+    // Initial lower bound: DC, infinity and every resonance (Im λ of each pole pair), then a
+    // Brent polish around the best of them. The Hamiltonian test below certifies (or
+    // improves) it; with a good start it certifies at the first try.
+    let mut best = (sigma.at(0.0), 0.0);
     if sd > best.0 {
         best = (sd, f64::INFINITY);
     }
-    let mut candidates: Vec<f64> = poles
-        .iter()
-        .filter(|z| z.im >= 0.0)
-        .flat_map(|z| [z.norm(), z.im])
-        .collect();
-    candidates.retain(|w| w.is_finite() && *w > 0.0);
-    for w in candidates {
-        let s = sigma.at(w)?;
+    // A resonance at Im λ peaks within a few damping ratios ζ = |Re λ|/|λ| of it (in ln ω).
+    let mut half_width = 0.05;
+    for z in poles.iter().filter(|z| z.im > 0.0) {
+        let s = sigma.at(z.im);
+        if s > best.0 {
+            best = (s, z.im);
+            half_width = (4.0 * z.re.abs() / z.norm()).clamp(1e-4, 0.05);
+        }
+    }
+    if best.1.is_finite() && best.1 > 0.0 {
+        let u = best.1.ln();
+        let (s, w) = brent_max(
+            &mut sigma,
+            (u - half_width, u + half_width, u),
+            BRENT_TOL,
+            60,
+        );
         if s > best.0 {
             best = (s, w);
         }
     }
-    if best.1.is_finite() && best.1 > 0.0 {
-        let (s, w) = local_max(&mut sigma, best.1, 0.05, 40)?;
-        if s > best.0 {
-            best = (s, w);
-        }
+    if !best.0.is_finite() {
+        return Err(SimError::Numerical("H∞: gain is not finite".into()));
     }
     if best.0 == 0.0 {
         return Ok(HinfNorm {
@@ -164,81 +474,52 @@ fn hinf_norm_with(
             peak_omega_rad_s: Some(0.0),
         });
     }
-    let (a, b, c) = (sys.a(), sys.b(), sys.c());
-    let eye_m = DMatrix::<f64>::identity(m, m);
-    let eye_p = DMatrix::<f64>::identity(p, p);
+    let mut h = vec![0.0; 4 * n * n];
     for _ in 0..60 {
         let gamma = (1.0 + 2.0 * rel_tol) * best.0;
-        // R = DᵀD − γ²I (m×m), S = DDᵀ − γ²I (p×p), both negative definite for γ > σ(D).
-        let r = d.transpose() * d - &eye_m * (gamma * gamma);
-        let s = d * d.transpose() - &eye_p * (gamma * gamma);
-        let r_inv = r
-            .try_inverse()
-            .ok_or_else(|| SimError::Numerical("H∞: singular R".into()))?;
-        let s_inv = s
-            .try_inverse()
-            .ok_or_else(|| SimError::Numerical("H∞: singular S".into()))?;
-        let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
-        h.view_mut((0, 0), (n, n))
-            .copy_from(&(a - b * &r_inv * d.transpose() * c));
-        h.view_mut((0, n), (n, n))
-            .copy_from(&(-(b * &r_inv * b.transpose()) * gamma));
-        h.view_mut((n, 0), (n, n))
-            .copy_from(&(c.transpose() * &s_inv * c * gamma));
-        h.view_mut((n, n), (n, n))
-            .copy_from(&(-a.transpose() + c.transpose() * d * &r_inv * b.transpose()));
-        let ev = linalg::eigenvalues(&h)?;
-        // Loose test for imaginary eigenvalues: a false candidate only costs one evaluation
-        // of σ, a missed one would stop the iteration early.
-        let scale = h.abs().max().max(1.0);
-        let mut omegas: Vec<f64> = ev
-            .iter()
-            .filter(|z| z.im > 0.0 && z.re.abs() <= (1e-6 * z.norm()).max(1e-9 * scale))
-            .map(|z| z.im)
-            .collect();
-        omegas.sort_by(f64::total_cmp);
-        omegas.dedup_by(|x, y| (*x - *y).abs() <= 1e-12 * y.abs());
+        hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
+        let omegas = imaginary_eigen_frequencies(&h, n)?;
         if omegas.is_empty() {
             return Ok(HinfNorm {
                 norm: best.0,
                 peak_omega_rad_s: Some(best.1),
             });
         }
-        let mut improved = false;
-        let mut probe = |w: f64, best: &mut (f64, f64)| -> Result<()> {
-            let s = sigma.at(w)?;
-            if s > best.0 {
-                *best = (s, w);
-                improved = true;
-            }
-            Ok(())
-        };
-        for &w in &omegas {
-            probe(w, &mut best)?;
-        }
+        // σ exceeds γ between some consecutive crossings: probe each interval's midpoint
+        // (Bruinsma–Steinbuch), then polish the best interval by Brent.
+        let before = best.0;
+        let mut best_interval = None;
         for pair in omegas.windows(2) {
-            probe(0.5 * (pair[0] + pair[1]), &mut best)?;
+            let mid = 0.5 * (pair[0] + pair[1]);
+            let s = sigma.at(mid);
+            if s > best.0 {
+                best = (s, mid);
+                best_interval = Some((pair[0], pair[1]));
+            }
         }
-        if !improved {
-            // H(γ) reports crossings but no midpoint beats γ: crossings of a sharp peak were
-            // missed or merged. Maximise σ locally around the best point and the crossings.
-            let before = best.0;
-            let mut seeds = omegas.clone();
-            if best.1.is_finite() && best.1 > 0.0 {
-                seeds.push(best.1);
+        let intervals: Vec<(f64, f64)> = match best_interval {
+            Some(iv) => vec![iv],
+            // Crossings reported but no midpoint beats γ: the crossings of a sharp peak were
+            // merged, or are spurious near-double eigenvalues at the peak. Polish every
+            // interval (and a window around each lone crossing) before deciding.
+            None => {
+                let mut v: Vec<(f64, f64)> = omegas.windows(2).map(|w| (w[0], w[1])).collect();
+                v.extend(omegas.iter().map(|&w| (w / 1.05, w * 1.05)));
+                v
             }
-            for w in seeds {
-                let (sv, wv) = local_max(&mut sigma, w, 0.05, 80)?;
-                if sv > best.0 {
-                    best = (sv, wv);
-                }
+        };
+        for (lo, hi) in intervals {
+            let mid = 0.5 * (lo + hi);
+            let (s, w) = brent_max(&mut sigma, (lo.ln(), hi.ln(), mid.ln()), BRENT_TOL, 80);
+            if s > best.0 {
+                best = (s, w);
             }
-            if best.0 <= before * (1.0 + rel_tol) {
-                return Ok(HinfNorm {
-                    norm: best.0,
-                    peak_omega_rad_s: Some(best.1),
-                });
-            }
+        }
+        if best.0 <= before * (1.0 + rel_tol) {
+            return Ok(HinfNorm {
+                norm: best.0,
+                peak_omega_rad_s: Some(best.1),
+            });
         }
     }
     Err(SimError::Numerical("H∞ iteration did not converge".into()))

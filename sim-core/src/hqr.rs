@@ -30,10 +30,11 @@ fn hessenberg(a: &mut [f64], n: usize, v: &mut [f64], w: &mut [f64], mut q: Opti
     for k in 0..n.saturating_sub(2) {
         let len = n - k - 1;
         let col = &a[k * n + k + 1..k * n + n];
-        let alpha = col.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if alpha == 0.0 {
+        // Already zero below the subdiagonal (a Hessenberg input): nothing to annihilate.
+        if col[1..].iter().all(|x| *x == 0.0) {
             continue;
         }
+        let alpha = col.iter().map(|x| x * x).sum::<f64>().sqrt();
         let x0 = col[0];
         let r = if x0 >= 0.0 { -alpha } else { alpha };
         v[..len].copy_from_slice(col);
@@ -88,6 +89,191 @@ fn hessenberg(a: &mut [f64], n: usize, v: &mut [f64], w: &mut [f64], mut q: Opti
             }
         }
     }
+}
+
+/// Householder vector for `x`: returns β with (I − β v vᵀ) x = (r, 0, …, 0), `v` written over
+/// `v[..x.len()]`; β = 0 when `x` is already of that form.
+fn house(x: &[f64], v: &mut [f64]) -> f64 {
+    let len = x.len();
+    v[..len].copy_from_slice(x);
+    if len < 2 || x[1..].iter().all(|t| *t == 0.0) {
+        return 0.0;
+    }
+    let alpha = x.iter().map(|t| t * t).sum::<f64>().sqrt();
+    let r = if x[0] >= 0.0 { -alpha } else { alpha };
+    v[0] = x[0] - r;
+    let vv: f64 = v[..len].iter().map(|t| t * t).sum();
+    if vv == 0.0 {
+        0.0
+    } else {
+        2.0 / vv
+    }
+}
+
+/// Applies the orthogonal symplectic similarity diag(P, P), P = I − β v vᵀ acting on indices
+/// `k..k+len` of each half, to the column-major `2n×2n` matrix `w` at step `j = k − 1` of the
+/// reduction; `t` is scratch of 2n.
+///
+/// Only the entries that still matter are updated: columns `< j` of the left half are already
+/// zero in the rows touched, and rows and columns `n..n+k` of the right/bottom half never feed
+/// back into W₁₁ or into a later transformation (those mix indices `≥ k` of each half only).
+fn apply_pair_reflector(w: &mut [f64], n: usize, k: usize, v: &[f64], beta: f64, t: &mut [f64]) {
+    let nn = 2 * n;
+    let len = v.len();
+    let j = k - 1;
+    // Left: rows k.. and n+k.. of the live columns.
+    for c in (j..n).chain(n + k..nn) {
+        let col = &mut w[c * nn..(c + 1) * nn];
+        for off in [k, n + k] {
+            let seg = &mut col[off..off + len];
+            let s = beta * seg.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
+            for (x, y) in seg.iter_mut().zip(v) {
+                *x -= s * y;
+            }
+        }
+    }
+    // Right: columns k.. and n+k.. of the live rows (0..n and n+k..2n).
+    for off in [k, n + k] {
+        t[..nn].fill(0.0);
+        for (jj, vj) in v.iter().enumerate() {
+            let cj = &w[(off + jj) * nn..(off + jj + 1) * nn];
+            for (ti, x) in t[..n].iter_mut().zip(&cj[..n]) {
+                *ti += x * vj;
+            }
+            for (ti, x) in t[n + k..nn].iter_mut().zip(&cj[n + k..nn]) {
+                *ti += x * vj;
+            }
+        }
+        for (jj, vj) in v.iter().enumerate() {
+            let s = beta * vj;
+            let cj = &mut w[(off + jj) * nn..(off + jj + 1) * nn];
+            for (x, ti) in cj[..n].iter_mut().zip(&t[..n]) {
+                *x -= s * ti;
+            }
+            for (x, ti) in cj[n + k..nn].iter_mut().zip(&t[n + k..nn]) {
+                *x -= s * ti;
+            }
+        }
+    }
+}
+
+/// The eigenvalues of H², for a real Hamiltonian matrix H (`2n×2n`, column-major): the n
+/// values μᵢ = λᵢ² where the eigenvalues of H are ±λᵢ. Van Loan's square-reduced method (Van
+/// Loan, *Linear Algebra Appl.* 61, 1984; Benner & Kressner's PVL form): W = H² is
+/// skew-Hamiltonian, an orthogonal symplectic similarity (paired Householder reflectors and
+/// symplectic Givens rotations) brings it to [[W₁₁, W₁₂], [0, W₁₁ᵀ]] with W₁₁ upper Hessenberg,
+/// and the eigenvalues of W are those of the n×n W₁₁, each twice. That is about a third of
+/// the work of the 2n×2n QR iteration, at the price of accuracy ε‖H‖²/|λ| instead of ε‖H‖ for
+/// small |λ| — callers that need to trust small eigenvalues check `|μ|` against ε‖H‖².
+///
+/// Returns the μᵢ with the Frobenius norm of H², the scale of their absolute error.
+///
+/// Written here: no Rust crate offers a structure-preserving Hamiltonian eigensolver. `None`
+/// when the QR iteration does not converge.
+pub fn hamiltonian_squared_eigenvalues(h: &[f64], n: usize) -> Option<(Vec<Complex64>, f64)> {
+    let nn = 2 * n;
+    debug_assert_eq!(h.len(), nn * nn);
+    if n == 0 {
+        return Some((Vec::new(), 0.0));
+    }
+    // W = H² from the blocks of H = [[A, G], [K, −Aᵀ]] (G, K symmetric):
+    // W₁₁ = A² + GK, W₁₂ = AG − (AG)ᵀ, W₂₁ = KA − (KA)ᵀ, W₂₂ = W₁₁ᵀ — four n×n products
+    // instead of one 2n×2n one.
+    let blk = |r0: usize, c0: usize| -> Vec<f64> {
+        let mut out = vec![0.0; n * n];
+        for j in 0..n {
+            out[j * n..(j + 1) * n].copy_from_slice(&h[r0 + (c0 + j) * nn..r0 + (c0 + j) * nn + n]);
+        }
+        out
+    };
+    let (a, g, k) = (blk(0, 0), blk(0, n), blk(n, 0));
+    // C = X·Y for column-major n×n (axpy form, contiguous inner loops).
+    let mul = |x: &[f64], y: &[f64], out: &mut [f64]| {
+        out.fill(0.0);
+        for j in 0..n {
+            let oj = &mut out[j * n..(j + 1) * n];
+            for l in 0..n {
+                let ylj = y[l + j * n];
+                if ylj != 0.0 {
+                    for (o, xv) in oj.iter_mut().zip(&x[l * n..(l + 1) * n]) {
+                        *o += xv * ylj;
+                    }
+                }
+            }
+        }
+    };
+    let mut p1 = vec![0.0; n * n];
+    let mut p2 = vec![0.0; n * n];
+    let mut w = vec![0.0; nn * nn];
+    mul(&a, &a, &mut p1);
+    mul(&g, &k, &mut p2);
+    for j in 0..n {
+        for i in 0..n {
+            let v = p1[i + j * n] + p2[i + j * n];
+            w[i + j * nn] = v;
+            w[n + j + (n + i) * nn] = v;
+        }
+    }
+    mul(&a, &g, &mut p1);
+    mul(&k, &a, &mut p2);
+    for j in 0..n {
+        for i in 0..n {
+            w[i + (n + j) * nn] = p1[i + j * n] - p1[j + i * n];
+            w[n + i + j * nn] = p2[i + j * n] - p2[j + i * n];
+        }
+    }
+    let w_norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !w_norm.is_finite() {
+        return None;
+    }
+    let idx = |i: usize, j: usize| i + j * nn;
+    let mut v = vec![0.0; n];
+    let mut t = vec![0.0; nn];
+    let mut x = vec![0.0; n];
+    for j in 0..n.saturating_sub(1) {
+        let len = n - j - 1;
+        // 1. Reflector on rows n+j+1.. (W₂₁ part of column j), applied to both halves.
+        x[..len].copy_from_slice(&w[idx(n + j + 1, j)..idx(n + j + 1, j) + len]);
+        let beta = house(&x[..len], &mut v);
+        if beta != 0.0 {
+            apply_pair_reflector(&mut w, n, j + 1, &v[..len], beta, &mut t);
+            for i in n + j + 2..nn {
+                w[idx(i, j)] = 0.0;
+            }
+        }
+        // 2. Symplectic Givens rotation in the plane (j+1, n+j+1) zeroing W[n+j+1, j].
+        let (a, b) = (w[idx(j + 1, j)], w[idx(n + j + 1, j)]);
+        if b != 0.0 {
+            let r = a.hypot(b);
+            let (c, s) = (a / r, b / r);
+            let (r1, r2) = (j + 1, n + j + 1);
+            for col in (j..n).chain(r2..nn) {
+                let (p, q) = (w[idx(r1, col)], w[idx(r2, col)]);
+                w[idx(r1, col)] = c * p + s * q;
+                w[idx(r2, col)] = -s * p + c * q;
+            }
+            for row in (0..n).chain(r2..nn) {
+                let (p, q) = (w[idx(row, r1)], w[idx(row, r2)]);
+                w[idx(row, r1)] = c * p + s * q;
+                w[idx(row, r2)] = -s * p + c * q;
+            }
+            w[idx(r2, j)] = 0.0;
+        }
+        // 3. Reflector on rows j+1.. (W₁₁ part of column j): W₁₁ becomes Hessenberg there.
+        x[..len].copy_from_slice(&w[idx(j + 1, j)..idx(j + 1, j) + len]);
+        let beta = house(&x[..len], &mut v);
+        if beta != 0.0 {
+            apply_pair_reflector(&mut w, n, j + 1, &v[..len], beta, &mut t);
+            for i in j + 2..n {
+                w[idx(i, j)] = 0.0;
+            }
+        }
+    }
+    let mut w11 = vec![0.0; n * n];
+    for j in 0..n {
+        w11[j * n..(j + 1) * n].copy_from_slice(&w[j * nn..j * nn + n]);
+    }
+    eigenvalues_hqr(&mut w11, n).map(|mu| (mu, w_norm))
 }
 
 /// Eigenvalues of a real 2×2 block [[a, b], [c, d]].
@@ -348,6 +534,80 @@ mod tests {
                 let a = DMatrix::from_fn(n, n, |i, j| entry(seed, i, j));
                 matched(&ours(&a), &reference(&a), 1e-9);
             }
+        }
+    }
+
+    fn hamiltonian(seed: u64, n: usize, shift: f64) -> DMatrix<f64> {
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            entry(seed, i, j) - if i == j { shift } else { 0.0 }
+        });
+        let g = DMatrix::from_fn(n, n, |i, j| entry(seed + 1, i.min(j), i.max(j)));
+        let q = DMatrix::from_fn(n, n, |i, j| entry(seed + 2, i.min(j), i.max(j)));
+        let mut h = DMatrix::zeros(2 * n, 2 * n);
+        h.view_mut((0, 0), (n, n)).copy_from(&a);
+        h.view_mut((0, n), (n, n)).copy_from(&g);
+        h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
+        h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+        h
+    }
+
+    #[test]
+    fn square_reduced_method_gives_the_squared_spectrum() {
+        for n in [1, 2, 3, 5, 8, 16] {
+            for seed in 0..5u64 {
+                let h = hamiltonian(seed * 10, n, 0.5 * seed as f64);
+                let (mu, _) = hamiltonian_squared_eigenvalues(h.as_slice(), n).expect("converges");
+                assert_eq!(mu.len(), n);
+                // Each ±λ pair of the full spectrum appears once as λ².
+                let full = reference(&h);
+                let mut want: Vec<Complex64> = full
+                    .iter()
+                    .filter(|z| z.re > 0.0 || (z.re == 0.0 && z.im >= 0.0))
+                    .map(|z| z * z)
+                    .collect();
+                if want.len() != n {
+                    // Eigenvalues on the imaginary axis split unevenly by rounding: pair them
+                    // up by sorting λ² instead.
+                    let mut all: Vec<Complex64> = full.iter().map(|z| z * z).collect();
+                    all = sorted(all);
+                    want = all.iter().step_by(2).copied().collect();
+                }
+                let scale = h.norm() * h.norm();
+                for w in &want {
+                    let d = mu
+                        .iter()
+                        .map(|m| (m - w).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(d <= 1e-10 * scale, "n={n} seed={seed}: {w} missing ({d:e})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn square_reduced_method_finds_imaginary_eigenvalues() {
+        // H for G(s) = 1/(s² + 0.2s + 1) at γ = 2 (below the peak 5.02): H has eigenvalues on
+        // the imaginary axis at the two frequencies where |G(jω)| = 2, i.e. μ real negative.
+        let (a, b, c) = (
+            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, -0.2]),
+            DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+            DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+        );
+        let gamma = 2.0;
+        let mut h = DMatrix::zeros(4, 4);
+        h.view_mut((0, 0), (2, 2)).copy_from(&a);
+        h.view_mut((0, 2), (2, 2))
+            .copy_from(&(&b * b.transpose() / gamma));
+        h.view_mut((2, 0), (2, 2))
+            .copy_from(&(-(c.transpose() * &c) / gamma));
+        h.view_mut((2, 2), (2, 2)).copy_from(&(-a.transpose()));
+        let (mu, _) = hamiltonian_squared_eigenvalues(h.as_slice(), 2).unwrap();
+        for m in &mu {
+            assert!(m.re < 0.0 && m.im.abs() < 1e-12, "{m}");
+            let w = (-m.re).sqrt();
+            // |G(jω)| = γ there.
+            let g = 1.0 / Complex64::new(1.0 - w * w, 0.2 * w).norm();
+            assert!((g - gamma).abs() < 1e-10, "|G(j{w})| = {g}");
         }
     }
 

@@ -119,6 +119,61 @@ proptest! {
     }
 
     #[test]
+    fn hinf_of_mimo_systems_bounds_a_dense_scan(
+        g in stable_tf(), h in stable_tf(), k in stable_tf(), mix in -2.0f64..2.0
+    ) {
+        // A 2×2 system with shared, coupled modes: G driven by u₁ + mix·u₂, H by u₂, K by
+        // u₁ − u₂; y₁ = G-part + H-part, y₂ = K-part + mix·G-part.
+        let (gs, hs, ks) = (g.to_ss().unwrap(), h.to_ss().unwrap(), k.to_ss().unwrap());
+        let (ng, nh, nk) = (gs.nstates(), hs.nstates(), ks.nstates());
+        let n = ng + nh + nk;
+        let a = sim_core::ss::block_diag(&sim_core::ss::block_diag(gs.a(), hs.a()), ks.a());
+        let mut b = nalgebra::DMatrix::zeros(n, 2);
+        let mut c = nalgebra::DMatrix::zeros(2, n);
+        for i in 0..ng {
+            b[(i, 0)] = gs.b()[(i, 0)];
+            b[(i, 1)] = mix * gs.b()[(i, 0)];
+            c[(0, i)] = gs.c()[(0, i)];
+            c[(1, i)] = mix * gs.c()[(0, i)];
+        }
+        for i in 0..nh {
+            b[(ng + i, 1)] = hs.b()[(i, 0)];
+            c[(0, ng + i)] = hs.c()[(0, i)];
+        }
+        for i in 0..nk {
+            b[(ng + nh + i, 0)] = ks.b()[(i, 0)];
+            b[(ng + nh + i, 1)] = -ks.b()[(i, 0)];
+            c[(1, ng + nh + i)] = ks.c()[(0, i)];
+        }
+        let (dg, dh, dk) = (gs.d()[(0, 0)], hs.d()[(0, 0)], ks.d()[(0, 0)]);
+        let d = nalgebra::DMatrix::from_row_slice(
+            2,
+            2,
+            &[dg, mix * dg + dh, dk + mix * dg, -dk + mix * mix * dg],
+        );
+        let sys: StateSpace = StateSpace::new(a, b, c, d).unwrap();
+        let hn = sim_core::hinf_norm(&sys, 1e-9).unwrap();
+        let mut scan_max = 0.0f64;
+        for w in sim_core::freq::logspace(-3.0, 3.0, 2000) {
+            let s = sim_core::hinf::sigma_max(&sys, w).unwrap();
+            prop_assert!(s <= hn.norm * (1.0 + 1e-8), "σ({w}) = {s} > {:?}", hn);
+            scan_max = scan_max.max(s);
+        }
+        // The norm is attained (σ at the reported peak equals it) and no sample exceeds it;
+        // the scan itself may miss a sharp peak, so it bounds from below only.
+        prop_assert!(scan_max <= hn.norm * (1.0 + 1e-8));
+        let at_peak = sim_core::hinf::sigma_max(&sys, hn.peak_omega_rad_s.unwrap()).unwrap();
+        prop_assert!(
+            hn.peak_omega_rad_s == Some(f64::INFINITY) || (at_peak - hn.norm).abs() <= 1e-9 * hn.norm,
+            "{:?}: σ at the peak {at_peak}", hn
+        );
+        if let Ok(m) = sim_core::modal::ModalForm::new(&sys) {
+            let hm = sim_core::hinf::hinf_norm_modal(&sys, &m, 1e-9).unwrap();
+            prop_assert!((hm.norm - hn.norm).abs() <= 1e-7 * hn.norm, "{:?} vs {:?}", hm, hn);
+        }
+    }
+
+    #[test]
     fn minimal_realization_preserves_response(g in stable_tf(), h in stable_tf(), w in 0.01f64..100.0) {
         // A parallel connection of G with itself has duplicated modes; the minimal
         // realisation drops them and keeps the response.
