@@ -350,15 +350,22 @@ fn hamiltonian(
 }
 
 /// Frequencies ω > 0 with jω (numerically) an eigenvalue of the Hamiltonian `h`, sorted, by
-/// the square-reduced method (the full 2n×2n QR when that does not converge).
+/// the square-reduced method, or by the full 2n×2n QR when that does not converge or when H is
+/// ill-conditioned (`well_conditioned` false: γ close to σ(D) makes R = DᵀD − γ²I nearly
+/// singular, and squaring H would merge close imaginary pairs into a complex quadruple).
 ///
 /// The test is loose on purpose: a false candidate only costs one evaluation of σ, a missed
 /// one would stop the iteration early. So μ = λ² counts as real negative when
 /// |Im μ| ≤ 2·10⁻⁶|μ| (|Re λ| ≤ 10⁻⁶|λ|) or when |Im μ| is within the method's error,
 /// a thousand times ε‖H²‖.
-fn imaginary_eigen_frequencies(h: &[f64], n: usize) -> Result<Vec<f64>> {
+fn imaginary_eigen_frequencies(h: &[f64], n: usize, well_conditioned: bool) -> Result<Vec<f64>> {
     let nn = 2 * n;
-    let mut omegas: Vec<f64> = match crate::hqr::hamiltonian_squared_eigenvalues(h, n) {
+    let fast = if well_conditioned {
+        crate::hqr::hamiltonian_squared_eigenvalues(h, n)
+    } else {
+        None
+    };
+    let mut omegas: Vec<f64> = match fast {
         Some((mu, w_norm)) => {
             let err = 1e3 * f64::EPSILON * w_norm;
             mu.iter()
@@ -465,6 +472,33 @@ fn hinf_norm_with(
             best = (s, w);
         }
     }
+    if best.0 <= sd * (1.0 + 1e-3) && sd > 0.0 {
+        // The feed-through dominates every candidate. σ may still rise just above σ(D) at a
+        // finite frequency (a high-pass channel), and H(γ) for γ ≈ σ(D) is nearly singular
+        // (R = DᵀD − γ²I), too ill-conditioned to reveal that crossing. So scan σ from well
+        // below the slowest pole to well above the fastest (8 points a decade) and polish the
+        // best point; the certificate below then runs at a γ clear of σ(D).
+        let mags = poles.iter().map(|z| z.norm()).filter(|w| *w > 0.0);
+        let lo = mags.clone().fold(f64::INFINITY, f64::min).min(1.0) / 10.0;
+        let hi = mags.fold(0.0f64, f64::max).max(1.0) * 1e3;
+        let step = 10f64.ln() / 8.0;
+        let count = ((hi / lo).ln() / step).ceil() as usize;
+        let mut scan_best: Option<(f64, f64)> = None;
+        for i in 0..=count {
+            let w = lo * (step * i as f64).exp();
+            let s = sigma.at(w);
+            if scan_best.is_none_or(|(b, _)| s > b) {
+                scan_best = Some((s, w));
+            }
+        }
+        if let Some((_, w)) = scan_best {
+            let u = w.ln();
+            let (s, w) = brent_max(&mut sigma, (u - step, u + step, u), BRENT_TOL, 60);
+            if s > best.0 {
+                best = (s, w);
+            }
+        }
+    }
     if !best.0.is_finite() {
         return Err(SimError::Numerical("H∞: gain is not finite".into()));
     }
@@ -478,7 +512,8 @@ fn hinf_norm_with(
     for _ in 0..60 {
         let gamma = (1.0 + 2.0 * rel_tol) * best.0;
         hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
-        let omegas = imaginary_eigen_frequencies(&h, n)?;
+        let well_conditioned = gamma > sd * (1.0 + 1e-3);
+        let omegas = imaginary_eigen_frequencies(&h, n, well_conditioned)?;
         if omegas.is_empty() {
             return Ok(HinfNorm {
                 norm: best.0,

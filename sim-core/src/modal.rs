@@ -22,7 +22,7 @@
 use crate::error::{Result, SimError};
 use crate::lti::{Continuous, Discrete, Lti};
 use crate::ss::StateSpace;
-use nalgebra::DMatrix;
+use nalgebra::{ComplexField, DMatrix};
 use num_complex::Complex64;
 
 /// Largest accepted condition number of the modal basis T.
@@ -71,50 +71,55 @@ fn block_matrix(blocks: &[Block], n: usize) -> DMatrix<f64> {
 }
 
 /// Inverse iteration for an eigenvector of the upper Hessenberg H (column-major n×n, from
-/// H = QᵀAQ) at `lambda`: each shifted solve is an O(n²) Hessenberg LU, so finding all n
+/// H = QᵀAQ) near `shift`: each shifted solve is an O(n²) Hessenberg LU, so finding all n
 /// eigenvectors costs O(n³) once instead of an O(n³) factorisation per eigenvalue. Vectors of
 /// the same cluster (repeated eigenvalues) are orthogonalised against each other; the result
-/// is in H's coordinates (Q maps it back; it is orthogonal, so inner products agree).
-fn inverse_iteration(
+/// is in H's coordinates (Q maps it back; it is orthogonal, so inner products agree). Generic
+/// over the scalar: real eigenvalues iterate in real arithmetic (a quarter of the complex
+/// work), complex ones in complex arithmetic.
+fn inverse_iteration<T>(
     h: &[f64],
     n: usize,
-    lambda: Complex64,
-    cluster: &[Vec<Complex64>],
+    shift: T,
+    cluster: &[Vec<T>],
     seed: usize,
-) -> Result<Vec<Complex64>> {
-    let scale = lambda.norm().max(1.0);
-    let shift = lambda + Complex64::new(1e-10 * scale, 0.7e-10 * scale);
+    make: fn(f64, f64) -> T,
+) -> Result<Vec<T>>
+where
+    T: ComplexField<RealField = f64> + Copy,
+{
     let h_norm = h.iter().map(|x| x.abs()).fold(0.0f64, f64::max).max(1e-300);
+    let re = |x: f64| T::from_real(x);
     // M = H − shift·I, upper Hessenberg; LU with partial pivoting between adjacent rows.
-    let mut m: Vec<Complex64> = h.iter().map(|&x| Complex64::new(x, 0.0)).collect();
+    let mut m: Vec<T> = h.iter().map(|&x| re(x)).collect();
     for i in 0..n {
         m[i * n + i] -= shift;
     }
     let mut swap = vec![false; n];
-    let mut mult = vec![Complex64::new(0.0, 0.0); n];
+    let mut mult = vec![re(0.0); n];
     let tiny = f64::EPSILON * h_norm;
     for k in 0..n.saturating_sub(1) {
-        if m[k * n + k + 1].norm() > m[k * n + k].norm() {
+        if m[k * n + k + 1].modulus_squared() > m[k * n + k].modulus_squared() {
             swap[k] = true;
             for j in k..n {
                 m.swap(j * n + k, j * n + k + 1);
             }
         }
-        if m[k * n + k].norm() == 0.0 {
-            m[k * n + k] = Complex64::new(tiny, 0.0);
+        if m[k * n + k].modulus_squared() == 0.0 {
+            m[k * n + k] = re(tiny);
         }
         let l = m[k * n + k + 1] / m[k * n + k];
         mult[k] = l;
-        m[k * n + k + 1] = Complex64::new(0.0, 0.0);
+        m[k * n + k + 1] = re(0.0);
         for j in k + 1..n {
             let u = m[j * n + k];
             m[j * n + k + 1] -= l * u;
         }
     }
-    if n > 0 && m[(n - 1) * n + n - 1].norm() == 0.0 {
-        m[(n - 1) * n + n - 1] = Complex64::new(tiny, 0.0);
+    if n > 0 && m[(n - 1) * n + n - 1].modulus_squared() == 0.0 {
+        m[(n - 1) * n + n - 1] = re(tiny);
     }
-    let solve = |v: &mut [Complex64]| {
+    let solve = |v: &mut [T]| {
         for k in 0..n.saturating_sub(1) {
             if swap[k] {
                 v.swap(k, k + 1);
@@ -130,17 +135,21 @@ fn inverse_iteration(
             v[k] = acc / m[k * n + k];
         }
     };
-    let mut v: Vec<Complex64> = (0..n)
+    // A fixed, generic start vector (complex for complex arithmetic: `make(re, im)`).
+    let mut v: Vec<T> = (0..n)
         .map(|i| {
             let x = ((i + 1) * (seed + 3)) as f64;
-            Complex64::new((x * 0.618_034).sin() + 1.1, (x * 0.414_214).cos())
+            make((x * 0.618_034).sin() + 1.1, (x * 0.414_214).cos())
         })
         .collect();
-    let orthogonalise = |v: &mut [Complex64]| {
+    let orthogonalise = |v: &mut [T]| {
         for u in cluster {
-            let r: Complex64 = u.iter().zip(v.iter()).map(|(a, b)| a.conj() * b).sum();
+            let r = u
+                .iter()
+                .zip(v.iter())
+                .fold(re(0.0), |acc, (a, b)| acc + a.conjugate() * *b);
             for (x, y) in v.iter_mut().zip(u) {
-                *x -= y * r;
+                *x -= *y * r;
             }
         }
     };
@@ -148,12 +157,12 @@ fn inverse_iteration(
         orthogonalise(&mut v);
         solve(&mut v);
         orthogonalise(&mut v);
-        let nv = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        let nv = v.iter().map(|z| z.modulus_squared()).sum::<f64>().sqrt();
         if !(nv.is_finite() && nv > 0.0) {
             return Err(SimError::Numerical("inverse iteration failed".into()));
         }
         for z in v.iter_mut() {
-            *z /= nv;
+            *z = *z * re(1.0 / nv);
         }
     }
     Ok(v)
@@ -164,13 +173,20 @@ impl ModalForm {
     pub fn new(sys: &StateSpace<Continuous>) -> Result<Self> {
         let n = sys.nstates();
         let (p, m) = (sys.outputs(), sys.inputs());
-        let eig = sys.poles()?;
         // Balance (B = D⁻¹AD, so an eigenvector of A is D times one of B), then reduce to
-        // Hessenberg form H = QᵀBQ once for all the inverse iterations.
+        // Hessenberg form H = QᵀBQ once for the eigenvalues and all the inverse iterations.
+        crate::error::ensure_finite("A", sys.a().iter())?;
         let mut balanced = sys.a().clone();
         let dscale = crate::linalg::balance_safe(&mut balanced);
         let mut hess = balanced.as_slice().to_vec();
         let qh = crate::hqr::hessenberg_with_q(&mut hess, n);
+        let eig = match crate::hqr::eigenvalues_hqr(&mut hess.clone(), n) {
+            Some(mut ev) if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
+                crate::linalg::sort_complex(&mut ev);
+                ev
+            }
+            _ => sys.poles()?,
+        };
         let mut t = DMatrix::<f64>::zeros(n, n);
         let mut blocks = Vec::new();
         let mut col = 0;
@@ -196,7 +212,22 @@ impl ModalForm {
                     clusters.len() - 1
                 }
             };
-            let vh = inverse_iteration(&hess, n, lam, &clusters[ci].1, k)?;
+            let scale = lam.norm().max(1.0);
+            let vh: Vec<Complex64> = if lam.im == 0.0 {
+                let cluster: Vec<Vec<f64>> = clusters[ci]
+                    .1
+                    .iter()
+                    .map(|v| v.iter().map(|z| z.re).collect())
+                    .collect();
+                let shift = lam.re + 1e-10 * scale;
+                inverse_iteration(&hess, n, shift, &cluster, k, |a, _| a)?
+                    .into_iter()
+                    .map(|x| Complex64::new(x, 0.0))
+                    .collect()
+            } else {
+                let shift = lam + Complex64::new(1e-10 * scale, 0.7e-10 * scale);
+                inverse_iteration(&hess, n, shift, &clusters[ci].1, k, Complex64::new)?
+            };
             // Back to the original coordinates: v = D·Q·v_h, normalised.
             let mut v = vec![Complex64::new(0.0, 0.0); n];
             for (j, &x) in vh.iter().enumerate() {

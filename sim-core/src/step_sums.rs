@@ -184,6 +184,117 @@ impl StepSeries {
         (b0, b1)
     }
 
+    /// (Σ_{k=0}^{N} |y_k|, Σ_{k=0}^{N} k·|y_k|) summed over all outputs: the sampled IAE and
+    /// ITAE sums (eqs 4.10, 4.12) of a step response, without the state-space stepper.
+    ///
+    /// While an output's sign can still change it is evaluated sample by sample from the
+    /// geometric sequences (one complex multiply per live mode and sample). Every `CHUNK`
+    /// samples: an output whose transient bound has fallen below |c_i| has a settled sign and
+    /// its remaining sums are added in closed form ([`Self::linear_sums`]); a mode whose whole
+    /// remaining contribution to every output's sums is below `1e-14` of the running total
+    /// stops being evaluated (so the fast coil modes cost nothing after a few time constants);
+    /// an output whose whole transient tail is that small is finished as |c_i| per sample.
+    /// Each shortcut changes the sums by at most its bound, so the result equals the
+    /// sample-by-sample sums to about 1e-13 relative.
+    pub fn absolute_sums(&self, last: usize) -> (f64, f64) {
+        const CHUNK: usize = 64;
+        const DROP: f64 = 1e-14;
+        let p = self.outputs();
+        let nm = self.exponents.len();
+        // Live modes in structure-of-arrays form: z = e^a, w = z^k, g per output.
+        let mut live: Vec<usize> = (0..nm).collect();
+        let mut zr: Vec<f64> = self.exponents.iter().map(|a| a.exp().re).collect();
+        let mut zi: Vec<f64> = self.exponents.iter().map(|a| a.exp().im).collect();
+        let mut wr = vec![1.0; nm];
+        let mut wi = vec![0.0; nm];
+        let mut gr: Vec<Vec<f64>> = (0..p)
+            .map(|i| self.g(i).iter().map(|g| g.re).collect())
+            .collect();
+        let mut gi: Vec<Vec<f64>> = (0..p)
+            .map(|i| self.g(i).iter().map(|g| g.im).collect())
+            .collect();
+        let mut open: Vec<usize> = (0..p).collect();
+        let (mut s0, mut s1) = (0.0f64, 0.0f64);
+        let mut k = 0usize;
+        while k <= last && !open.is_empty() {
+            // Settled or negligible outputs leave the loop with their closed-form remainder.
+            let mut idx = 0;
+            while idx < open.len() {
+                let i = open[idx];
+                let c = self.final_value[i];
+                if self.transient_bound(i, k) < c.abs() {
+                    let (l0, l1) = self.linear_sums(i, k, last);
+                    s0 += c.signum() * l0;
+                    s1 += c.signum() * l1;
+                    open.swap_remove(idx);
+                    continue;
+                }
+                let (b0, b1) = self.tail_bounds(i, k);
+                if b0 <= DROP * s0 && b1 <= DROP * s1 {
+                    let cnt = (last - k + 1) as f64;
+                    s0 += c.abs() * cnt;
+                    s1 += c.abs() * cnt * (k + last) as f64 / 2.0;
+                    open.swap_remove(idx);
+                    continue;
+                }
+                idx += 1;
+            }
+            if open.is_empty() {
+                break;
+            }
+            // Modes whose remaining contribution is negligible for every open output.
+            let mut j = 0;
+            while j < live.len() {
+                let a = self.exponents[live[j]];
+                let r = a.re.exp();
+                let one = -a.re.exp_m1();
+                let kf = k as f64;
+                let lead = (a.re * kf).exp();
+                let gsum: f64 = open.iter().map(|&i| self.g(i)[live[j]].norm()).sum();
+                let (t0, t1) = (
+                    gsum * lead / one,
+                    gsum * lead * (kf / one + r / (one * one)),
+                );
+                if r < 1.0 && t0 <= DROP * s0 && t1 <= DROP * s1 {
+                    live.swap_remove(j);
+                    zr.swap_remove(j);
+                    zi.swap_remove(j);
+                    wr.swap_remove(j);
+                    wi.swap_remove(j);
+                    for i in 0..p {
+                        gr[i].swap_remove(j);
+                        gi[i].swap_remove(j);
+                    }
+                    continue;
+                }
+                j += 1;
+            }
+            let end = (k + CHUNK).min(last + 1);
+            for kk in k..end {
+                let kf = kk as f64;
+                for &i in &open {
+                    let y = self.final_value[i]
+                        + gr[i]
+                            .iter()
+                            .zip(&gi[i])
+                            .zip(wr.iter().zip(&wi))
+                            .map(|((a, b), (x, y))| a * x - b * y)
+                            .sum::<f64>();
+                    let e = y.abs();
+                    s0 += e;
+                    s1 += kf * e;
+                }
+                for m in 0..wr.len() {
+                    let (x, y) = (wr[m], wi[m]);
+                    wr[m] = x * zr[m] - y * zi[m];
+                    wi[m] = x * zi[m] + y * zr[m];
+                }
+            }
+            k = end;
+        }
+        (s0, s1)
+    }
+
     /// A measure of cancellation among the modal terms: (|c| + Σ|g|)² for output i. Closed-form
     /// quadratic sums lose about ε times this (times the sample count) to round-off.
     pub fn scale(&self, i: usize) -> f64 {
@@ -243,9 +354,18 @@ mod tests {
         let series = sim.step_series(&u).unwrap();
         let last = 10_000;
         let mut want = [(0.0, 0.0, 0.0, 0.0); 2];
+        let mut abs_sums = (0.0, 0.0);
+        let mut sign_changes = 0;
+        let mut prev = [0.0f64; 2];
         for k in 0..=last {
             let y = sim.step(&u).to_vec();
             for i in 0..2 {
+                abs_sums.0 += y[i].abs();
+                abs_sums.1 += k as f64 * y[i].abs();
+                if y[i] * prev[i] < 0.0 {
+                    sign_changes += 1;
+                }
+                prev[i] = y[i];
                 if k % 997 == 0 {
                     assert!((series.value(i, k) - y[i]).abs() < 1e-12 * series.scale(i).sqrt());
                 }
@@ -258,6 +378,10 @@ mod tests {
                 }
             }
         }
+        assert!(sign_changes >= 1, "{sign_changes}");
+        let got = series.absolute_sums(last);
+        assert!((got.0 - abs_sums.0).abs() <= 1e-11 * abs_sums.0);
+        assert!((got.1 - abs_sums.1).abs() <= 1e-11 * abs_sums.1);
         let q = series.quadratic_sums(last);
         for i in 0..2 {
             let (l0, l1) = series.linear_sums(i, 5000, last);
@@ -272,6 +396,60 @@ mod tests {
             // The bounds bound.
             let e = (series.value(i, 3000) - series.final_value[i]).abs();
             assert!(e <= series.transient_bound(i, 3000));
+        }
+    }
+
+    #[test]
+    fn absolute_sums_match_brute_force_through_sign_changes() {
+        // Oscillations far larger than the final values (many sign changes), a fast real mode
+        // that gets dropped early, one output settling to zero.
+        let h = 1e-3;
+        let lam = [
+            Complex64::new(-0.3, 12.0),
+            Complex64::new(-2.0, 40.0),
+            Complex64::new(-1000.0, 0.0),
+            Complex64::new(-0.05, 3.0),
+        ];
+        let series = StepSeries {
+            exponents: lam.iter().map(|l| l * h).collect(),
+            final_value: vec![0.1, 0.0],
+            coefficients: vec![
+                Complex64::new(1.0, 0.5),
+                Complex64::new(-0.3, 0.2),
+                Complex64::new(-0.8, 0.0),
+                Complex64::new(0.0, 0.0),
+                Complex64::new(0.2, -0.1),
+                Complex64::new(0.0, 0.7),
+                Complex64::new(0.5, 0.0),
+                Complex64::new(0.05, 0.02),
+            ],
+        };
+        for last in [10_000, 2_000, 37, 0] {
+            let got = series.absolute_sums(last);
+            let (mut brute, mut changes) = ((0.0, 0.0), 0);
+            for i in 0..2 {
+                let mut prev = 0.0;
+                for k in 0..=last {
+                    let v = series.value(i, k);
+                    brute.0 += v.abs();
+                    brute.1 += k as f64 * v.abs();
+                    if v * prev < 0.0 {
+                        changes += 1;
+                    }
+                    prev = v;
+                }
+            }
+            if last == 10_000 {
+                assert!(changes > 50, "{changes}");
+            }
+            assert!(
+                (got.0 - brute.0).abs() <= 1e-11 * brute.0,
+                "{got:?} vs {brute:?}"
+            );
+            assert!(
+                (got.1 - brute.1).abs() <= 1e-11 * brute.1.max(1e-300),
+                "{got:?} vs {brute:?}"
+            );
         }
     }
 

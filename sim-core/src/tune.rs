@@ -428,9 +428,9 @@ impl Tuner {
 
     /// The integral costs without simulating every sample, for a loop with a modal stepper
     /// and no penalties: ISE and ITSE in closed form ([`crate::step_sums`]); IAE and ITAE by
-    /// stepping only until each error's sign is settled (its transient bound below its final
-    /// value) or its remaining transient is negligible (a bound under 10⁻¹³ of the sum), and
-    /// summing the rest in closed form. The same sums the full simulation accumulates, to
+    /// [`crate::step_sums::StepSeries::absolute_sums`], which evaluates the error sample by
+    /// sample only while its sign can change, only over the modes that still matter, and sums
+    /// the rest in closed form. The same sums the full simulation accumulates, to
     /// round-off; `None` (simulate instead) when round-off in the closed form could matter.
     fn fast_cost(&self, sim: &mut crate::modal::ModalSim) -> Option<f64> {
         let spec = &self.spec;
@@ -460,58 +460,7 @@ impl Tuner {
                 }
             }
             CostKind::Iae | CostKind::Itae => {
-                #[derive(Clone, Copy)]
-                enum Tail {
-                    Open,
-                    Signed(usize),
-                    Negligible,
-                }
-                const CHUNK: usize = 128;
-                let mut tail = [Tail::Open; 2];
-                let mut acc = [(0.0f64, 0.0f64); 2];
-                let mut k = 0usize;
-                while k <= last {
-                    let total = (acc[0].0 + acc[1].0, acc[0].1 + acc[1].1);
-                    for (i, t) in tail.iter_mut().enumerate() {
-                        if matches!(t, Tail::Open) {
-                            if series.transient_bound(i, k) < series.final_value[i].abs() {
-                                *t = Tail::Signed(k);
-                            } else {
-                                let (b0, b1) = series.tail_bounds(i, k);
-                                if b0 <= 1e-13 * total.0 && b1 <= 1e-13 * total.1 {
-                                    *t = Tail::Negligible;
-                                }
-                            }
-                        }
-                    }
-                    if tail.iter().all(|t| !matches!(t, Tail::Open)) {
-                        break;
-                    }
-                    let end = (k + CHUNK).min(last + 1);
-                    for kk in k..end {
-                        let y = sim.step(&u);
-                        let kf = kk as f64;
-                        for (i, t) in tail.iter().enumerate() {
-                            if matches!(t, Tail::Open) {
-                                let e = y[i].abs();
-                                acc[i].0 += e;
-                                acc[i].1 += kf * e;
-                            }
-                        }
-                    }
-                    k = end;
-                }
-                let (mut s0, mut s1) = (0.0, 0.0);
-                for (i, t) in tail.iter().enumerate() {
-                    s0 += acc[i].0;
-                    s1 += acc[i].1;
-                    if let Tail::Signed(from) = *t {
-                        let sign = series.final_value[i].signum();
-                        let (l0, l1) = series.linear_sums(i, from, last);
-                        s0 += sign * l0;
-                        s1 += sign * l1;
-                    }
-                }
+                let (s0, s1) = series.absolute_sums(last);
                 let v = if spec.cost == CostKind::Iae {
                     s0 * dt
                 } else {
