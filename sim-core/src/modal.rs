@@ -162,7 +162,7 @@ where
             return Err(SimError::Numerical("inverse iteration failed".into()));
         }
         for z in v.iter_mut() {
-            *z = *z * re(1.0 / nv);
+            *z *= re(1.0 / nv);
         }
     }
     Ok(v)
