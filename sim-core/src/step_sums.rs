@@ -201,40 +201,72 @@ impl StepSeries {
         const DROP: f64 = 1e-14;
         let p = self.outputs();
         let nm = self.exponents.len();
-        // Live modes in structure-of-arrays form: z = e^a, w = z^k, g per output.
+        if self.exponents.iter().any(|a| !(a.re < 0.0)) {
+            // Not decaying: no bounds apply; plain sample-by-sample sums.
+            let mut out = (0.0, 0.0);
+            for k in 0..=last {
+                for i in 0..p {
+                    let v = self.value(i, k).abs();
+                    out.0 += v;
+                    out.1 += k as f64 * v;
+                }
+            }
+            return out;
+        }
+        // Per mode: z = e^a, |z| = r, r^CHUNK, and the constants of the geometric tails;
+        // rk = r^k at the current chunk start, kept by multiplication (no exp per chunk).
+        let z: Vec<Complex64> = self.exponents.iter().map(|a| a.exp()).collect();
+        let r: Vec<f64> = self.exponents.iter().map(|a| a.re.exp()).collect();
+        let r_chunk: Vec<f64> = self
+            .exponents
+            .iter()
+            .map(|a| (a.re * CHUNK as f64).exp())
+            .collect();
+        let inv_one: Vec<f64> = self
+            .exponents
+            .iter()
+            .map(|a| 1.0 / -a.re.exp_m1())
+            .collect();
+        let lag: Vec<f64> = (0..nm).map(|m| r[m] * inv_one[m] * inv_one[m]).collect();
+        let gnorm: Vec<f64> = self.coefficients.iter().map(|g| g.norm()).collect();
+        let mut rk = vec![1.0; nm];
         let mut live: Vec<usize> = (0..nm).collect();
-        let mut zr: Vec<f64> = self.exponents.iter().map(|a| a.exp().re).collect();
-        let mut zi: Vec<f64> = self.exponents.iter().map(|a| a.exp().im).collect();
-        let mut wr = vec![1.0; nm];
-        let mut wi = vec![0.0; nm];
-        let mut gr: Vec<Vec<f64>> = (0..p)
-            .map(|i| self.g(i).iter().map(|g| g.re).collect())
-            .collect();
-        let mut gi: Vec<Vec<f64>> = (0..p)
-            .map(|i| self.g(i).iter().map(|g| g.im).collect())
-            .collect();
         let mut open: Vec<usize> = (0..p).collect();
         let (mut s0, mut s1) = (0.0f64, 0.0f64);
+        // The sample loop runs over terms u_k = Re(g_{im} z_m^k) of the open outputs and live
+        // modes, each by the real two-step recurrence u_{k+2} = 2Re(z)·u_{k+1} − |z|²·u_k
+        // (one multiply-add pair per term and sample, no complex arithmetic).
+        let (mut ua, mut ub, mut tp, mut tq) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut lc: Vec<f64> = Vec::new();
+        let mut dirty = true;
         let mut k = 0usize;
         while k <= last && !open.is_empty() {
-            // Settled or negligible outputs leave the loop with their closed-form remainder.
+            let kf = k as f64;
+            // Settled or negligible outputs leave with their closed-form remainder.
             let mut idx = 0;
             while idx < open.len() {
                 let i = open[idx];
                 let c = self.final_value[i];
-                if self.transient_bound(i, k) < c.abs() {
+                let g = &gnorm[i * nm..(i + 1) * nm];
+                let bound: f64 = (0..nm).map(|m| g[m] * rk[m]).sum();
+                if bound < c.abs() {
                     let (l0, l1) = self.linear_sums(i, k, last);
                     s0 += c.signum() * l0;
                     s1 += c.signum() * l1;
                     open.swap_remove(idx);
+                    dirty = true;
                     continue;
                 }
-                let (b0, b1) = self.tail_bounds(i, k);
+                let b0: f64 = (0..nm).map(|m| g[m] * rk[m] * inv_one[m]).sum();
+                let b1: f64 = (0..nm)
+                    .map(|m| g[m] * rk[m] * (kf * inv_one[m] + lag[m]))
+                    .sum();
                 if b0 <= DROP * s0 && b1 <= DROP * s1 {
                     let cnt = (last - k + 1) as f64;
                     s0 += c.abs() * cnt;
                     s1 += c.abs() * cnt * (k + last) as f64 / 2.0;
                     open.swap_remove(idx);
+                    dirty = true;
                     continue;
                 }
                 idx += 1;
@@ -243,52 +275,58 @@ impl StepSeries {
                 break;
             }
             // Modes whose remaining contribution is negligible for every open output.
-            let mut j = 0;
-            while j < live.len() {
-                let a = self.exponents[live[j]];
-                let r = a.re.exp();
-                let one = -a.re.exp_m1();
-                let kf = k as f64;
-                let lead = (a.re * kf).exp();
-                let gsum: f64 = open.iter().map(|&i| self.g(i)[live[j]].norm()).sum();
-                let (t0, t1) = (
-                    gsum * lead / one,
-                    gsum * lead * (kf / one + r / (one * one)),
-                );
-                if r < 1.0 && t0 <= DROP * s0 && t1 <= DROP * s1 {
-                    live.swap_remove(j);
-                    zr.swap_remove(j);
-                    zi.swap_remove(j);
-                    wr.swap_remove(j);
-                    wi.swap_remove(j);
-                    for i in 0..p {
-                        gr[i].swap_remove(j);
-                        gi[i].swap_remove(j);
+            let before = live.len();
+            live.retain(|&m| {
+                let gsum: f64 = open.iter().map(|&i| gnorm[i * nm + m]).sum();
+                let t0 = gsum * rk[m] * inv_one[m];
+                let t1 = gsum * rk[m] * (kf * inv_one[m] + lag[m]);
+                !(t0 <= DROP * s0 && t1 <= DROP * s1)
+            });
+            if dirty || live.len() != before {
+                ua.clear();
+                ub.clear();
+                tp.clear();
+                tq.clear();
+                for &i in &open {
+                    for &m in &live {
+                        let wk = (self.exponents[m] * kf).exp();
+                        let g = self.coefficients[i * nm + m];
+                        ua.push((g * wk).re);
+                        ub.push((g * wk * z[m]).re);
+                        tp.push(2.0 * z[m].re);
+                        tq.push(z[m].norm_sqr());
                     }
-                    continue;
                 }
-                j += 1;
+                lc = open.iter().map(|&i| self.final_value[i]).collect();
+                dirty = false;
             }
+            let nl = live.len();
             let end = (k + CHUNK).min(last + 1);
             for kk in k..end {
                 let kf = kk as f64;
-                for &i in &open {
-                    let y = self.final_value[i]
-                        + gr[i]
-                            .iter()
-                            .zip(&gi[i])
-                            .zip(wr.iter().zip(&wi))
-                            .map(|((a, b), (x, y))| a * x - b * y)
-                            .sum::<f64>();
+                for (o, c) in lc.iter().enumerate() {
+                    // Two interleaved partial sums halve the dependency chain.
+                    let terms = &ua[o * nl..(o + 1) * nl];
+                    let (mut h0, mut h1) = (0.0, 0.0);
+                    let mut pairs = terms.chunks_exact(2);
+                    for t in pairs.by_ref() {
+                        h0 += t[0];
+                        h1 += t[1];
+                    }
+                    let rest: f64 = pairs.remainder().iter().sum();
+                    let y = c + (h0 + h1) + rest;
                     let e = y.abs();
                     s0 += e;
                     s1 += kf * e;
                 }
-                for m in 0..wr.len() {
-                    let (x, y) = (wr[m], wi[m]);
-                    wr[m] = x * zr[m] - y * zi[m];
-                    wi[m] = x * zi[m] + y * zr[m];
+                for (((a, b), p), q) in ua.iter_mut().zip(ub.iter_mut()).zip(&tp).zip(&tq) {
+                    let next = p * *b - q * *a;
+                    *a = *b;
+                    *b = next;
                 }
+            }
+            for (x, rc) in rk.iter_mut().zip(&r_chunk) {
+                *x *= rc;
             }
             k = end;
         }
