@@ -201,7 +201,7 @@ impl StepSeries {
         const DROP: f64 = 1e-14;
         let p = self.outputs();
         let nm = self.exponents.len();
-        if self.exponents.iter().any(|a| !(a.re < 0.0)) {
+        if self.exponents.iter().any(|a| a.re.is_nan() || a.re >= 0.0) {
             // Not decaying: no bounds apply; plain sample-by-sample sums.
             let mut out = (0.0, 0.0);
             for k in 0..=last {
