@@ -39,6 +39,58 @@ pub fn after_first_paint() -> ReadSignal<bool> {
     ready
 }
 
+/// A signal that is true while the element is on screen (any part of it in the viewport),
+/// from an `IntersectionObserver`; always true where the browser has none. Panels gate their
+/// recomputation on it, so a slider move re-simulates the plots a person can see and the rest
+/// catch up when scrolled to.
+pub fn on_screen(node: NodeRef<leptos::html::Section>) -> ReadSignal<bool> {
+    use wasm_bindgen::JsCast;
+    let (shown, set_shown) = signal(true);
+    Effect::new(move |_| {
+        let Some(el) = node.get() else { return };
+        let cb = wasm_bindgen::closure::Closure::<dyn FnMut(js_sys::Array)>::new(
+            move |entries: js_sys::Array| {
+                for e in entries.iter() {
+                    if let Ok(entry) = e.dyn_into::<web_sys::IntersectionObserverEntry>() {
+                        set_shown.set(entry.is_intersecting());
+                    }
+                }
+            },
+        );
+        if let Ok(obs) = web_sys::IntersectionObserver::new(cb.as_ref().unchecked_ref()) {
+            obs.observe(&el);
+            // The observer lives as long as the page (panels are never unmounted).
+            cb.forget();
+            std::mem::forget(obs);
+        }
+    });
+    shown
+}
+
+/// A panel's inputs, taken over only once the page has painted and while the panel is on
+/// screen: a memo over the returned signal recomputes for the plots a person can see, and an
+/// off-screen panel catches up when scrolled to.
+pub fn visible_inputs<K>(
+    section: NodeRef<leptos::html::Section>,
+    inputs: impl Fn() -> K + Send + Sync + 'static,
+) -> RwSignal<Option<K>>
+where
+    K: Clone + PartialEq + Send + Sync + 'static,
+{
+    let ready = after_first_paint();
+    let shown = on_screen(section);
+    let key = RwSignal::new(None::<K>);
+    Effect::new(move |_| {
+        if ready.get() && shown.get() {
+            let k = inputs();
+            if key.with_untracked(|old| old.as_ref() != Some(&k)) {
+                key.set(Some(k));
+            }
+        }
+    });
+    key
+}
+
 /// localStorage key of the saved work (the same text as a share link's fragment).
 pub const STORAGE_KEY: &str = "foa-lab-state";
 
@@ -97,6 +149,58 @@ impl Shared {
     }
 }
 
+/// The control panel's loop evaluated once for every panel that shows it: the control panel's
+/// read-outs and step plot, the analysis panel's poles and phase portrait.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopEval {
+    /// Cost function, decoupler and coefficients this was computed for.
+    pub key: (String, String, [f64; 4]),
+    /// The tuner of that setup (its template loop and spec).
+    pub tuner: sim_core::tune::Tuner,
+    /// Metrics, poles and cost of the coefficients.
+    pub evaluation: sim_core::tune::Evaluation,
+    /// (t, x, y) of the step-disturbance response; `None` for an unstable loop.
+    pub trajectory: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+}
+
+impl LoopEval {
+    /// Evaluates the loop of a cost, decoupler and coefficients.
+    pub fn compute(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Result<Self, String> {
+        let tuner = panels::control::tuner(cost, decoupler)?;
+        let (evaluation, trajectory) = tuner
+            .evaluate_with_trajectory(coeffs)
+            .map_err(|e| e.to_string())?;
+        Ok(Self {
+            key: (cost.to_string(), decoupler.to_string(), *coeffs),
+            tuner,
+            evaluation,
+            trajectory,
+        })
+    }
+}
+
+/// The shared [`LoopEval`] memo, provided through the context.
+#[derive(Clone, Copy)]
+pub struct SharedLoop(pub Memo<Result<LoopEval, String>>);
+
+impl SharedLoop {
+    fn new(shared: Shared) -> Self {
+        Self(Memo::new(move |_| {
+            let (cost, decoupler, coeffs) = (
+                shared.cost.get(),
+                shared.decoupler.get(),
+                shared.coeffs.get(),
+            );
+            timing::timed("loop", || LoopEval::compute(&cost, &decoupler, &coeffs))
+        }))
+    }
+
+    /// The memo from the context, or a fresh one over [`Shared::from_context`].
+    pub fn from_context() -> Self {
+        use_context::<SharedLoop>().unwrap_or_else(|| Self::new(Shared::from_context()))
+    }
+}
+
 fn storage() -> Option<web_sys::Storage> {
     web_sys::window().and_then(|w| w.local_storage().ok().flatten())
 }
@@ -150,13 +254,30 @@ fn initial_state() -> (SharedState, Option<String>) {
 #[component]
 fn ShareBar(shared: Shared, message: Option<String>) -> impl IntoView {
     let fragment = Memo::new(move |_| share::encode(&shared.snapshot()));
-    // Keep the work: every change is saved as the same text a link carries.
+    // Keep the work: every change is saved as the same text a link carries, a quarter second
+    // after the last change (a slider drag writes once, not on every move).
+    let pending = StoredValue::new_local(None::<gloo::timers::callback::Timeout>);
     Effect::new(move |_| {
         let f = fragment.get();
-        if let Some(s) = storage() {
-            let _ = s.set_item(STORAGE_KEY, &f);
-        }
+        let save = gloo::timers::callback::Timeout::new(250, move || {
+            if let Some(s) = storage() {
+                let _ = s.set_item(STORAGE_KEY, &f);
+            }
+        });
+        // Replacing the pending timeout cancels it.
+        pending.set_value(Some(save));
     });
+    // Leaving the page writes at once whatever is still pending.
+    if let Some(w) = web_sys::window() {
+        let flush = wasm_bindgen::closure::Closure::<dyn FnMut()>::new(move || {
+            if let Some(s) = storage() {
+                let _ = s.set_item(STORAGE_KEY, &fragment.get_untracked());
+            }
+        });
+        use wasm_bindgen::JsCast;
+        let _ = w.add_event_listener_with_callback("pagehide", flush.as_ref().unchecked_ref());
+        flush.forget();
+    }
     let url = RwSignal::new(String::new());
     let copied = RwSignal::new(None::<String>);
     let copy = move |_| {
@@ -200,6 +321,7 @@ pub fn App() -> impl IntoView {
     let (initial, message) = initial_state();
     let shared = Shared::new(&initial);
     provide_context(shared);
+    provide_context(SharedLoop::new(shared));
     view! {
         <header class="top">
             <h1>"FOA Lab"</h1>

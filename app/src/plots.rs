@@ -22,24 +22,41 @@ fn finite_points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// At most about `max` points, keeping every k-th and the last: a canvas a few hundred pixels
-/// wide shows no more, and drawing 10 000-point lines would cost a frame.
+/// At most about `max` points by min–max decimation: the samples are split into `max / 2`
+/// consecutive buckets and each keeps its lowest and highest point (in their order), plus the
+/// first and last sample. A canvas a few hundred pixels wide shows no more, the envelope of an
+/// oscillation survives (every-k-th sampling would alias it), and a 10 000-point line would
+/// cost a frame.
 fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    if points.len() <= max || max < 2 {
+    if points.len() <= max || max < 4 {
         return points;
     }
-    let k = points.len().div_ceil(max);
-    let last = points.len() - 1;
-    points
-        .into_iter()
-        .enumerate()
-        .filter(|(i, _)| i % k == 0 || *i == last)
-        .map(|(_, p)| p)
-        .collect()
+    let buckets = max / 2 - 1;
+    let size = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(max);
+    out.push(points[0]);
+    for chunk in points[1..points.len() - 1].chunks(size) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = (lo.min(hi), lo.max(hi));
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    out.push(points[points.len() - 1]);
+    out
 }
 
 /// Most points a line plot draws.
-const MAX_LINE_POINTS: usize = 1500;
+const MAX_LINE_POINTS: usize = 1200;
 
 /// A padded range covering the values; a degenerate range is widened so the axis is valid.
 fn padded_range(values: impl Iterator<Item = f64>, pad_frac: f64) -> (f64, f64) {
@@ -79,7 +96,7 @@ pub fn draw_time_response<DB: DrawingBackend>(
     marks: &StepMarks,
 ) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let pts = thin(finite_points(t_s, y), 2500);
+    let pts = thin(finite_points(t_s, y), MAX_LINE_POINTS);
     let (t0, t1) = padded_range(pts.iter().map(|p| p.0), 0.0);
     let extra = marks.y_final.into_iter();
     let (y0, y1) = padded_range(pts.iter().map(|p| p.1).chain(extra), 0.05);
@@ -787,6 +804,25 @@ pub fn draw_jig_top<DB: DrawingBackend>(
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn thinning_keeps_the_envelope_and_the_ends() {
+        // 10 000 samples of a fast oscillation: every-k-th sampling would alias it; min–max
+        // decimation keeps its peaks.
+        let pts: Vec<(f64, f64)> = (0..10_000)
+            .map(|k| (k as f64, (k as f64 * 0.9).sin()))
+            .collect();
+        let out = thin(pts.clone(), 1200);
+        assert!(out.len() <= 1200, "{}", out.len());
+        assert_eq!(out.first(), pts.first());
+        assert_eq!(out.last(), pts.last());
+        let hi = out.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let lo = out.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert!(hi > 0.999 && lo < -0.999, "{lo}..{hi}");
+        assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "order kept");
+        assert_eq!(thin(pts[..50].to_vec(), 1200).len(), 50);
+    }
+
     use super::*;
     use plotters_backend::DrawingErrorKind;
     use plotters_backend::{BackendColor, BackendCoord, BackendStyle, BackendTextStyle};

@@ -11,6 +11,35 @@ pub fn now_ms() -> f64 {
         .unwrap_or(0.0)
 }
 
+thread_local! {
+    static PARTS: std::cell::RefCell<Vec<(&'static str, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Runs `f`, adding its duration under `name` to the breakdown of the current update.
+pub fn timed<R>(name: &'static str, f: impl FnOnce() -> R) -> R {
+    let t0 = now_ms();
+    let r = f();
+    let dt = now_ms() - t0;
+    PARTS.with(|p| p.borrow_mut().push((name, dt)));
+    r
+}
+
+/// Takes the breakdown collected since the last call, as "name ms, …" (summed by name).
+pub fn take_breakdown() -> String {
+    let parts = PARTS.with(|p| std::mem::take(&mut *p.borrow_mut()));
+    let mut sums: Vec<(&'static str, f64)> = Vec::new();
+    for (n, v) in parts {
+        match sums.iter_mut().find(|(m, _)| *m == n) {
+            Some(s) => s.1 += v,
+            None => sums.push((n, v)),
+        }
+    }
+    sums.iter()
+        .map(|(n, v)| format!("{n} {v:.1}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// A rolling window of redraw durations in milliseconds.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RedrawStats {

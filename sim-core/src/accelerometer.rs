@@ -141,18 +141,17 @@ pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
         ));
     }
     let h0 = h.dc_gain()?[(0, 0)];
-    // The modal form makes each frequency O(n) (the dense solve is the fallback).
-    let modal = crate::modal::ModalForm::new(&h).ok();
+    // A Hessenberg form makes each frequency an O(n²) solve, for any loop.
+    let mut form = crate::hess::HessForm::new(h.a(), h.b(), h.c());
     let mut scratch = nalgebra::DMatrix::zeros(1, 1);
+    let d = h.d()[(0, 0)];
     let mut gain = |w: f64| -> Result<f64> {
-        let s = Complex64::new(0.0, w);
-        match &modal {
-            Some(m) => {
-                m.eval_into(s, &mut scratch);
-                Ok(scratch[(0, 0)].norm())
-            }
-            None => Ok(h.eval(s)?[(0, 0)].norm()),
+        if !form.eval_into(Complex64::new(0.0, w), &mut scratch) {
+            return Err(SimError::Numerical(
+                "the instrument has a pole on the axis".into(),
+            ));
         }
+        Ok((scratch[(0, 0)] + d).norm())
     };
     let omega = crate::freq::logspace(-3.0, (2.0 * std::f64::consts::PI * 1000.0).log10(), 300);
     let (lo, hi) = (h0.abs() / 2f64.sqrt(), h0.abs() * 2f64.sqrt());

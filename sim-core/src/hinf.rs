@@ -7,6 +7,7 @@
 //! Written here rather than taken from a crate: no maintained Rust crate provides it.
 
 use crate::error::{Result, SimError};
+use crate::hess::HessForm;
 use crate::linalg;
 use crate::lti::{Continuous, Lti};
 use crate::modal::ModalForm;
@@ -35,130 +36,6 @@ fn max_sv(g: &DMatrix<Complex64>) -> f64 {
     crate::modal::max_singular_value(g)
 }
 
-/// Working coordinates for the norm: a Hessenberg form of the balanced A, so that one
-/// frequency costs an O(n²) solve, and the same realisation feeds the Hamiltonian.
-struct HessForm {
-    n: usize,
-    m: usize,
-    p: usize,
-    /// Upper Hessenberg H = Qᵀ D⁻¹ A D Q, column-major n×n.
-    h: Vec<f64>,
-    /// β Qᵀ D⁻¹ B, column-major n×m.
-    b: Vec<f64>,
-    /// β⁻¹ C D Q, column-major p×n.
-    c: Vec<f64>,
-    lu: Vec<Complex64>,
-    x: Vec<Complex64>,
-}
-
-impl HessForm {
-    fn new(sys: &StateSpace<Continuous>) -> Self {
-        let (n, m, p) = (sys.nstates(), sys.inputs(), sys.outputs());
-        let mut a = sys.a().clone();
-        let dscale = linalg::balance_safe(&mut a);
-        let mut h = a.as_slice().to_vec();
-        let q = crate::hqr::hessenberg_with_q(&mut h, n);
-        // B̂ = Qᵀ D⁻¹ B and Ĉ = C D Q.
-        let mut b = vec![0.0; n * m];
-        for k in 0..m {
-            for j in 0..n {
-                b[j + k * n] = (0..n)
-                    .map(|i| q[i + j * n] * sys.b()[(i, k)] / dscale[i])
-                    .sum();
-            }
-        }
-        let mut c = vec![0.0; p * n];
-        for j in 0..n {
-            for r in 0..p {
-                c[r + j * p] = (0..n)
-                    .map(|i| sys.c()[(r, i)] * dscale[i] * q[i + j * n])
-                    .sum();
-            }
-        }
-        // Split the gain evenly between B̂ and Ĉ: G is unchanged, the Hamiltonian's two
-        // off-diagonal blocks come out of the same size.
-        let nb = b.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let nc = c.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if nb > 0.0 && nc > 0.0 && (nc / nb).is_finite() {
-            let beta = (nc / nb).sqrt();
-            b.iter_mut().for_each(|v| *v *= beta);
-            c.iter_mut().for_each(|v| *v /= beta);
-        }
-        Self {
-            n,
-            m,
-            p,
-            h,
-            b,
-            c,
-            lu: vec![Complex64::new(0.0, 0.0); n * n],
-            x: vec![Complex64::new(0.0, 0.0); n * m],
-        }
-    }
-
-    /// G(jω) − D into `out` (p×m): (jωI − H) X = B̂ by Gaussian elimination with adjacent-row
-    /// pivoting (H is Hessenberg), then Ĉ X.
-    fn eval_into(&mut self, w: f64, out: &mut DMatrix<Complex64>) {
-        let (n, m, p) = (self.n, self.m, self.p);
-        let (lu, x) = (&mut self.lu, &mut self.x);
-        for (l, h) in lu.iter_mut().zip(&self.h) {
-            *l = Complex64::new(-h, 0.0);
-        }
-        for i in 0..n {
-            lu[i + i * n].im += w;
-        }
-        for (xv, bv) in x.iter_mut().zip(&self.b) {
-            *xv = Complex64::new(*bv, 0.0);
-        }
-        let tiny = f64::MIN_POSITIVE.sqrt();
-        for k in 0..n.saturating_sub(1) {
-            if lu[k + 1 + k * n].norm_sqr() > lu[k + k * n].norm_sqr() {
-                for j in k..n {
-                    lu.swap(k + j * n, k + 1 + j * n);
-                }
-                for r in 0..m {
-                    x.swap(k + r * n, k + 1 + r * n);
-                }
-            }
-            if lu[k + k * n].norm_sqr() == 0.0 {
-                lu[k + k * n] = Complex64::new(tiny, 0.0);
-            }
-            let l = lu[k + 1 + k * n] / lu[k + k * n];
-            for j in k + 1..n {
-                let u = lu[k + j * n];
-                lu[k + 1 + j * n] -= l * u;
-            }
-            for r in 0..m {
-                let u = x[k + r * n];
-                x[k + 1 + r * n] -= l * u;
-            }
-        }
-        if n > 0 && lu[n * n - 1].norm_sqr() == 0.0 {
-            lu[n * n - 1] = Complex64::new(tiny, 0.0);
-        }
-        for r in 0..m {
-            let xr = &mut x[r * n..(r + 1) * n];
-            for k in (0..n).rev() {
-                let v = xr[k] / lu[k + k * n];
-                xr[k] = v;
-                let col = &lu[k * n..k * n + k];
-                for (xi, li) in xr[..k].iter_mut().zip(col) {
-                    *xi -= li * v;
-                }
-            }
-        }
-        for r in 0..m {
-            for i in 0..p {
-                let mut acc = Complex64::new(0.0, 0.0);
-                for j in 0..n {
-                    acc += self.c[i + j * p] * x[j + r * n];
-                }
-                out[(i, r)] = acc;
-            }
-        }
-    }
-}
-
 /// σ_max(G(jω)) through the modal form when the caller has one (O(n) per frequency), else
 /// through the Hessenberg form (O(n²)).
 struct Sigma<'a> {
@@ -177,7 +54,8 @@ impl Sigma<'_> {
             return m.sigma_max(w, &mut self.scratch);
         }
         if let Some(h) = self.hess.as_mut() {
-            h.eval_into(w, &mut self.scratch);
+            // A singular pivot (ω exactly at a pole) cannot happen for a stable system.
+            h.eval_into(Complex64::new(0.0, w), &mut self.scratch);
             for (g, d) in self.scratch.iter_mut().zip(self.d.iter()) {
                 g.re += d;
             }
@@ -409,14 +287,14 @@ fn hinf_norm_with(
     // Realisation for the Hamiltonian: the caller's (A, B, C) with a modal form, else the
     // balanced Hessenberg one that also evaluates σ.
     let hess = if modal.is_none() {
-        Some(HessForm::new(sys))
+        Some(HessForm::new(sys.a(), sys.b(), sys.c()))
     } else {
         None
     };
     let poles = match (modal, &hess) {
         (Some(mf), _) => mf.poles().to_vec(),
         (None, Some(hf)) => {
-            let mut work = hf.h.clone();
+            let mut work = hf.h().to_vec();
             match crate::hqr::eigenvalues_hqr(&mut work, n) {
                 Some(ev) if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => ev,
                 _ => sys.poles()?,
@@ -431,7 +309,7 @@ fn hinf_norm_with(
         });
     }
     let (ham_a, ham_b, ham_c): (Vec<f64>, Vec<f64>, Vec<f64>) = match &hess {
-        Some(hf) => (hf.h.clone(), hf.b.clone(), hf.c.clone()),
+        Some(hf) => (hf.h().to_vec(), hf.b().to_vec(), hf.c().to_vec()),
         None => (
             sys.a().as_slice().to_vec(),
             sys.b().as_slice().to_vec(),

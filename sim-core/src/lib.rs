@@ -20,6 +20,7 @@ pub mod discrete;
 pub mod error;
 pub mod fixtures;
 pub mod freq;
+pub mod hess;
 pub mod hinf;
 pub mod hqr;
 pub mod identify;

@@ -650,6 +650,28 @@ impl<T: TimeDomain> Lti for StateSpace<T> {
         let x = linalg::solve_complex(m, &b)?;
         Ok(self.c.map(|v| Complex64::new(v, 0.0)) * x + d)
     }
+    /// Through a Hessenberg form of A ([`crate::hess`]): O(n²) a point after one O(n³)
+    /// reduction, instead of a dense solve per point.
+    fn freq_response(&self, omega_rad_s: &[f64]) -> Result<crate::freq::FreqResponse> {
+        ensure_finite("frequency grid", omega_rad_s.iter())?;
+        let mut form = crate::hess::HessForm::new(&self.a, &self.b, &self.c);
+        let d = self.d.map(|v| Complex64::new(v, 0.0));
+        let mut g = DMatrix::zeros(self.outputs(), self.inputs());
+        let mut mats = Vec::with_capacity(omega_rad_s.len());
+        for &w in omega_rad_s {
+            let point = match self.domain.sample_time_s() {
+                None => Complex64::new(0.0, w),
+                Some(dt) => Complex64::from_polar(1.0, w * dt),
+            };
+            if !form.eval_into(point, &mut g) {
+                return Err(SimError::Numerical(format!(
+                    "the frequency response is infinite at ω = {w} rad/s (a pole)"
+                )));
+            }
+            mats.push(&g + &d);
+        }
+        crate::freq::FreqResponse::from_matrices(omega_rad_s.to_vec(), &mats)
+    }
     fn dc_gain(&self) -> Result<DMatrix<f64>> {
         let point = match self.domain.sample_time_s() {
             None => Complex64::new(0.0, 0.0),

@@ -285,6 +285,16 @@ impl Tuner {
 
     /// The full evaluation of one candidate.
     pub fn evaluate(&self, theta: &[f64]) -> Result<Evaluation> {
+        self.evaluate_with_trajectory(theta).map(|(ev, _)| ev)
+    }
+
+    /// [`Self::evaluate`] and the (t, x, y) of [`Self::trajectory`] from one simulation
+    /// (`None` for an unstable loop), for a display that shows both.
+    #[allow(clippy::type_complexity)]
+    pub fn evaluate_with_trajectory(
+        &self,
+        theta: &[f64],
+    ) -> Result<(Evaluation, Option<(Vec<f64>, Vec<f64>, Vec<f64>)>)> {
         let cl = self.closed_loop(theta)?;
         let poles = cl.poles()?;
         let stable = poles.iter().all(|p| p.re < 0.0);
@@ -304,7 +314,7 @@ impl Tuner {
             implied_accel_m_s2: f64::NAN,
         };
         if !stable {
-            return Ok(ev);
+            return Ok((ev, None));
         }
         let run = self.simulate(&cl, true)?;
         ev.cost = run.cost;
@@ -322,7 +332,8 @@ impl Tuner {
             crate::physics::beam::BeamProperties::thesis_table_5_1().tip_mass_kg,
             ic,
         )?;
-        if let Some(x) = run.x {
+        let mut trajectory = None;
+        if let Some((x, y)) = run.xy {
             let peak = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let x_ss = ev.steady_state_error_m;
             if x_ss.abs() >= 0.1 * peak {
@@ -342,8 +353,10 @@ impl Tuner {
                     .filter(|&k| k + 1 < x.len())
                     .map(|k| (k + 1) as f64 * self.spec.dt_s);
             }
+            let t: Vec<f64> = (0..x.len()).map(|k| k as f64 * self.spec.dt_s).collect();
+            trajectory = Some((t, x, y));
         }
-        Ok(ev)
+        Ok((ev, trajectory))
     }
 
     /// The closed loop's X and Y deflections (m) over the horizon for θ, at the simulation
@@ -495,7 +508,7 @@ impl Tuner {
                     peak_deflection: f64::NAN,
                     peak_current: f64::NAN,
                     peak_voltage: f64::NAN,
-                    x: None,
+                    xy: None,
                 });
             }
             let mut r = self.integrate(stepper, keep_x)?;
@@ -516,14 +529,15 @@ impl Tuner {
         let (mut ise, mut iae, mut itse, mut itae) = (0.0, 0.0, 0.0, 0.0);
         let (mut peak_x, mut peak_i, mut peak_v) = (0.0f64, 0.0f64, 0.0f64);
         let mut prev_i = (0.0, 0.0);
-        let mut xs = keep_x.then(|| Vec::with_capacity(steps + 1));
+        let mut xs = keep_x.then(|| (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1)));
         let with_currents = self.spec.current_penalty > 0.0 || keep_x;
         for k in 0..=steps {
             let y = stepper.step(&u);
             let t = k as f64 * dt;
             let (ex, ey) = (y[0], y[1]);
-            if let Some(v) = xs.as_mut() {
-                v.push(ex);
+            if let Some((vx, vy)) = xs.as_mut() {
+                vx.push(ex);
+                vy.push(ey);
             }
             // Rectangle rule on the sampled error (the step is the simulation's).
             let e2 = ex * ex + ey * ey;
@@ -571,7 +585,7 @@ impl Tuner {
             peak_deflection: peak_x,
             peak_current: peak_i,
             peak_voltage: peak_v,
-            x: xs,
+            xy: xs,
         })
     }
 }
@@ -583,7 +597,8 @@ struct RunSummary {
     peak_deflection: f64,
     peak_current: f64,
     peak_voltage: f64,
-    x: Option<Vec<f64>>,
+    /// The X and Y deflections at every step, when asked for.
+    xy: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// One step of the optimisation, for a live display.
@@ -929,6 +944,19 @@ mod tests {
             }
         }
         assert!(fast_taken >= 8, "the shortcut was taken {fast_taken} times");
+    }
+
+    #[test]
+    fn one_simulation_gives_the_evaluation_and_the_trajectory() {
+        let t = tuner(CostKind::Iae);
+        let (ev, tr) = t.evaluate_with_trajectory(&START).unwrap();
+        assert_eq!(ev, t.evaluate(&START).unwrap());
+        assert_eq!(tr.unwrap(), t.trajectory(&START).unwrap());
+        let c = thesis_table_5_6()[0].controller;
+        let (ev, tr) = t
+            .evaluate_with_trajectory(&[c.a1, c.a2, c.a3, c.a4])
+            .unwrap();
+        assert!(!ev.stable && tr.is_none());
     }
 
     #[test]

@@ -286,6 +286,19 @@ pub async fn set_value(c: &Client, testid: &str, value: &str) {
     .expect("set a value");
 }
 
+/// Scrolls the panel whose heading has id `title_id` into view, as a person does before
+/// reading it (panels recompute only while on screen).
+pub async fn look_at(c: &Client, title_id: &str) {
+    c.execute(
+        &format!(
+            "document.querySelector(\"section[aria-labelledby='{title_id}']\").scrollIntoView();"
+        ),
+        vec![],
+    )
+    .await
+    .expect("scroll to the panel");
+}
+
 /// The numeric `data-value` of the element with `data-testid`.
 pub async fn testid_value(c: &Client, testid: &str) -> Option<f64> {
     testid_attr(c, testid, "data-value").await?.parse().ok()

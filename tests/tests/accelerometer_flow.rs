@@ -5,7 +5,8 @@ use app::panels::accelerometer::{simulate, MotionInput};
 use app::panels::control::START;
 use fantoccini::Locator;
 use foa_tests::{
-    artifacts_dir, dist_dir, set_value, testid_attr, testid_value, wait_for, Driver, StaticServer,
+    artifacts_dir, dist_dir, look_at, set_value, testid_attr, testid_value, wait_for, Driver,
+    StaticServer,
 };
 use std::time::Duration;
 
@@ -24,6 +25,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     let mut m = MotionInput::default();
     for step in 0..2 {
         let (ins, run) = simulate("first-principles", "printed", &START, &m).expect("native run");
+        look_at(&c, "acc-title").await;
         wait_for("the instrument's numbers", T, || async {
             let s = testid_value(&c, "acc-scale").await?;
             let e = testid_value(&c, "acc-rms-error").await?;

@@ -5,7 +5,8 @@ use app::panels::analysis::analyse;
 use app::panels::control::START;
 use fantoccini::Locator;
 use foa_tests::{
-    artifacts_dir, dist_dir, set_value, testid_attr, testid_value, wait_for, Driver, StaticServer,
+    artifacts_dir, dist_dir, look_at, set_value, testid_attr, testid_value, wait_for, Driver,
+    StaticServer,
 };
 use std::time::Duration;
 
@@ -24,6 +25,7 @@ async fn margins_follow_the_controller() {
     let mut theta = START;
     for step in 0..2 {
         let want = analyse("iae", "printed", &theta).expect("native analysis");
+        look_at(&c, "ana-title").await;
         wait_for(&format!("the margins of {theta:?}"), T, || async {
             let pm = testid_value(&c, "ana-pm").await?;
             let gm = testid_value(&c, "ana-gm").await?;
@@ -38,11 +40,39 @@ async fn margins_follow_the_controller() {
             set_value(&c, "ctl-a1", "60").await;
         }
     }
-    let draws: u32 = testid_attr(&c, "ana-bode", "data-draws")
-        .await
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0);
+    let draws_of = || async {
+        testid_attr(&c, "ana-bode", "data-draws")
+            .await
+            .and_then(|v| v.parse::<u32>().ok())
+            .unwrap_or(0)
+    };
+    let draws = draws_of().await;
     assert!(draws >= 2, "redrawn {draws} times");
+    // Off screen the panel does not recompute; scrolled to, it catches up.
+    look_at(&c, "ctl-title").await;
+    theta[0] = 45.0;
+    set_value(&c, "ctl-a1", "45").await;
+    let off_screen = c
+        .execute(
+            "const r = document.querySelector(\"section[aria-labelledby='ana-title']\").getBoundingClientRect(); return r.top >= window.innerHeight || r.bottom <= 0;",
+            vec![],
+        )
+        .await
+        .expect("layout")
+        .as_bool()
+        .unwrap_or(false);
+    if off_screen {
+        tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+        assert_eq!(draws_of().await, draws, "redrawn while off screen");
+    }
+    let want = analyse("iae", "printed", &theta).expect("native analysis");
+    look_at(&c, "ana-title").await;
+    wait_for("the margins after scrolling back", T, || async {
+        let pm = testid_value(&c, "ana-pm").await?;
+        same(pm, want.margins.phase_margin_deg).then_some(())
+    })
+    .await;
+    assert!(draws_of().await > draws, "not redrawn when shown");
     let panel = c
         .find(Locator::Css("section[aria-labelledby='ana-title']"))
         .await

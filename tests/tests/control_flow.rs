@@ -180,18 +180,39 @@ async fn coefficient_slider_re_evaluates_live() {
         .find(Locator::Css("[data-testid='ctl-slider-a1']"))
         .await
         .expect("α1 slider");
-    for _ in 0..12 {
+    let mut each = Vec::new();
+    for k in 0..24u32 {
         slider
             .send_keys(&fantoccini::key::Key::Right.to_string())
             .await
             .expect("arrow key");
+        // One move at a time, as a person's drag delivers them: wait for its timing.
+        let last = wait_for("the move's timing", T, || async {
+            let n: u32 = testid_attr(&c, "ctl-redraw-timing", "data-count")
+                .await?
+                .parse()
+                .ok()?;
+            if n < k + 1 {
+                return None;
+            }
+            attr_f64(&c, "ctl-redraw-timing", "data-last-ms").await
+        })
+        .await;
+        each.push(last);
     }
+    println!("control slider: each move {each:.1?} ms");
+    println!(
+        "control slider: the last move's parts (ms): {}",
+        testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
+            .await
+            .unwrap_or_default()
+    );
     let count = wait_for("twelve timed moves", T, || async {
         let n: u32 = testid_attr(&c, "ctl-redraw-timing", "data-count")
             .await?
             .parse()
             .ok()?;
-        (n >= 12).then_some(n)
+        (n >= 24).then_some(n)
     })
     .await;
     let p95 = attr_f64(&c, "ctl-redraw-timing", "data-p95-ms")

@@ -4,7 +4,7 @@
 use app::panels::control::START;
 use app::panels::jig::{frame_at, jig_run};
 use fantoccini::{Client, Locator};
-use foa_tests::{artifacts_dir, dist_dir, testid_attr, wait_for, Driver, StaticServer};
+use foa_tests::{artifacts_dir, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer};
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(30);
@@ -20,6 +20,7 @@ async fn play_pause_and_the_tip_is_sim_core_s() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1000).await;
     c.goto(&server.url()).await.expect("open the app");
+    look_at(&c, "jig-title").await;
     wait_for("the first frame", T, || num(&c, "jig-t", "data-value")).await;
     let play = c
         .find(Locator::Css("[data-testid='jig-play']"))
@@ -44,12 +45,7 @@ async fn play_pause_and_the_tip_is_sim_core_s() {
         "tip {x} mm vs native {} mm at {t2} s",
         want.x_mm
     );
-    c.execute(
-        "document.querySelector(\"section[aria-labelledby='jig-title']\").scrollIntoView();",
-        vec![],
-    )
-    .await
-    .expect("scroll");
+    look_at(&c, "jig-title").await;
     let panel = c
         .find(Locator::Css("section[aria-labelledby='jig-title']"))
         .await

@@ -89,17 +89,18 @@ pub fn AccelerometerPanel() -> impl IntoView {
     let (preset, set_preset) = signal("first-principles".to_string());
     let motion = RwSignal::new(MotionInput::default());
     let (input_error, set_input_error) = signal(None::<String>);
-    let ready = crate::after_first_paint();
-    let result = Memo::new(move |_| {
-        if !ready.get() {
-            return Err(crate::PENDING.to_string());
-        }
-        simulate(
-            &preset.get(),
-            &shared.decoupler.get(),
-            &shared.coeffs.get(),
-            &motion.get(),
+    let section = NodeRef::<html::Section>::new();
+    let key = crate::visible_inputs(section, move || {
+        (
+            preset.get(),
+            shared.decoupler.get(),
+            shared.coeffs.get(),
+            motion.get(),
         )
+    });
+    let result = Memo::new(move |_| match key.get() {
+        None => Err(crate::PENDING.to_string()),
+        Some((p, d, c, m)) => simulate(&p, &d, &c, &m),
     });
     let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
@@ -150,7 +151,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
             .or(result.get().err().filter(|e| e != crate::PENDING))
     };
     view! {
-        <section class="panel" aria-labelledby="acc-title">
+        <section class="panel" aria-labelledby="acc-title" node_ref=section>
             <h2 id="acc-title">"Accelerometer"</h2>
             <p class="explain">
                 "What the device is for. When the frame accelerates by a, the tip mass M feels the "

@@ -36,8 +36,14 @@ pub struct AnalysisView {
 
 /// The analysis of the control panel's setup and coefficients.
 pub fn analyse(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Result<AnalysisView, String> {
+    analyse_loop(&crate::LoopEval::compute(cost, decoupler, coeffs)?)
+}
+
+/// The analysis of an evaluated loop (shared with the control panel, so its evaluation and
+/// step response are not computed twice).
+pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     let e = |e: sim_core::SimError| e.to_string();
-    let tuner = crate::panels::control::tuner(cost, decoupler)?;
+    let (tuner, coeffs) = (&le.tuner, &le.key.2);
     let mut lp = tuner.template.clone();
     let c = tuner.spec.structure.controller(coeffs).map_err(e)?;
     lp.controllers = [c, c];
@@ -45,18 +51,15 @@ pub fn analyse(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Result<Analysi
     let one = StateSpace::gain(nalgebra::DMatrix::identity(1, 1), Continuous).map_err(e)?;
     let t = l.feedback(&one, -1.0).map_err(e)?;
     let omega = logspace(-1.0, 3.0, BODE_POINTS);
-    // Modal frequency responses (O(n) a point); the dense solve where the basis is poor.
-    let fr = |sys: &StateSpace| match sim_core::modal::ModalForm::new(sys) {
-        Ok(m) => m.freq_response(&omega),
-        Err(_) => sys.freq_response(&omega),
-    };
+    // Hessenberg-form frequency responses: O(n²) a point, any loop.
+    let fr = |sys: &StateSpace| sys.freq_response(&omega);
     let open = fr(&l).map_err(e)?.bode(0, 0).map_err(e)?;
     let closed = fr(&t).map_err(e)?.bode(0, 0).map_err(e)?;
     let margins = margins_ss(&l).map_err(e)?;
     let zeros = l.to_tf(0, 0).and_then(|g| g.zeros()).unwrap_or_default();
-    let ev = tuner.evaluate(coeffs).map_err(e)?;
-    let portrait = match tuner.trajectory(coeffs) {
-        Ok((ts, x, _)) if ts.len() > 2 => {
+    let ev = &le.evaluation;
+    let portrait = match &le.trajectory {
+        Some((ts, x, _)) if ts.len() > 2 => {
             let dt = ts[1] - ts[0];
             let v: Vec<f64> = (0..x.len())
                 .map(|k| {
@@ -72,7 +75,7 @@ pub fn analyse(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Result<Analysi
         open,
         closed,
         margins,
-        poles: ev.poles,
+        poles: ev.poles.clone(),
         zeros,
         portrait,
     })
@@ -90,16 +93,26 @@ fn db(v: f64) -> String {
 #[component]
 pub fn AnalysisPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
-    let ready = crate::after_first_paint();
-    let analysis = Memo::new(move |_| {
-        if !ready.get() {
-            return Err(crate::PENDING.to_string());
-        }
-        analyse(
-            &shared.cost.get(),
-            &shared.decoupler.get(),
-            &shared.coeffs.get(),
+    let shared_loop = crate::SharedLoop::from_context().0;
+    let section = NodeRef::<html::Section>::new();
+    let key = crate::visible_inputs(section, move || {
+        (
+            shared.cost.get(),
+            shared.decoupler.get(),
+            shared.coeffs.get(),
         )
+    });
+    let analysis = Memo::new(move |_| {
+        let Some((cost, decoupler, coeffs)) = key.get() else {
+            return Err(crate::PENDING.to_string());
+        };
+        // The control panel's evaluation of the same setup when it has it (it always has,
+        // but a mismatch is computed afresh rather than trusted).
+        let l = shared_loop.get_untracked();
+        crate::timing::timed("analysis", || match l {
+            Ok(l) if l.key == (cost.clone(), decoupler.clone(), coeffs) => analyse_loop(&l),
+            _ => analyse(&cost, &decoupler, &coeffs),
+        })
     });
     let bode_canvas = NodeRef::<html::Canvas>::new();
     let pz_canvas = NodeRef::<html::Canvas>::new();
@@ -123,12 +136,19 @@ pub fn AnalysisPanel() -> impl IntoView {
             gain_crossover_rad_s: v.margins.phase_margin_omega_rad_s,
             phase_crossover_rad_s: v.margins.gain_margin_omega_rad_s,
         };
-        let r = area(bc)
-            .and_then(|a| draw_loop_bode(&a, &v.open, &v.closed, unit, &marks))
-            .and_then(|_| area(pc))
-            .and_then(|a| draw_pole_zero(&a, &v.poles, &v.zeros))
-            .and_then(|_| area(qc))
-            .and_then(|a| draw_phase_portrait(&a, &v.portrait.0, &v.portrait.1));
+        let r = crate::timing::timed("bode plot", || {
+            area(bc).and_then(|a| draw_loop_bode(&a, &v.open, &v.closed, unit, &marks))
+        })
+        .and_then(|_| {
+            crate::timing::timed("pole-zero plot", || {
+                area(pc).and_then(|a| draw_pole_zero(&a, &v.poles, &v.zeros))
+            })
+        })
+        .and_then(|_| {
+            crate::timing::timed("portrait plot", || {
+                area(qc).and_then(|a| draw_phase_portrait(&a, &v.portrait.0, &v.portrait.1))
+            })
+        });
         set_plot_error.set(r.err());
         set_draws.update(|n| *n += 1);
     });
@@ -141,7 +161,7 @@ pub fn AnalysisPanel() -> impl IntoView {
             .or(plot_error.get())
     };
     view! {
-        <section class="panel" aria-labelledby="ana-title">
+        <section class="panel" aria-labelledby="ana-title" node_ref=section>
             <h2 id="ana-title">"Analysis"</h2>
             <p class="explain">
                 "For the control panel's controller: the X axis's loop gain L = C·P (P from the "

@@ -218,33 +218,46 @@ pub fn ControlPanel() -> impl IntoView {
     // The evaluation of the coefficients shown (recomputed when they or the setup change,
     // not during a search).
     let stats = RwSignal::new(crate::timing::RedrawStats::default());
+    let breakdown = RwSignal::new(String::new());
     let export_status = RwSignal::new(None::<String>);
-    let evaluation = Memo::new(move |_| -> Result<(Evaluation, Tuner), String> {
-        let t = tuner(&cost.get(), &decoupler.get())?;
-        let ev = t.evaluate(&live.coeffs.get()).map_err(|e| e.to_string())?;
-        Ok((ev, t))
+    let shared_loop = crate::SharedLoop::from_context().0;
+    let evaluation = Memo::new(move |_| -> Result<Evaluation, String> {
+        shared_loop.with(|r| {
+            r.as_ref()
+                .map(|l| l.evaluation.clone())
+                .map_err(Clone::clone)
+        })
     });
     Effect::new(move |_| {
-        let Ok((ev, t)) = evaluation.get() else {
-            return;
-        };
         let Some(c) = canvas.get() else { return };
-        let result = match t.trajectory(&ev.theta) {
-            Ok((ts, x, _)) => {
-                let mm: Vec<f64> = x.iter().map(|v| v * 1e3).collect();
-                let marks = StepMarks {
-                    y_final: Some(ev.steady_state_error_m * 1e3),
-                    band: None,
-                    settling_time_s: ev.settling_time_s,
+        let result = crate::timing::timed("control plot", || {
+            shared_loop.with(|r| {
+                let Ok(l) = r else { return Ok(()) };
+                let ev = &l.evaluation;
+                let Some((ts, x, _)) = &l.trajectory else {
+                    return Ok(());
                 };
-                CanvasBackend::with_canvas_object(c.clone())
-                    .ok_or_else(|| "the browser gave no 2D context".to_string())
-                    .and_then(|b| {
-                        draw_time_response(&b.into_drawing_area(), &ts, &mm, "tip X (mm)", &marks)
-                    })
-            }
-            Err(_) => Ok(()),
-        };
+                {
+                    let mm: Vec<f64> = x.iter().map(|v| v * 1e3).collect();
+                    let marks = StepMarks {
+                        y_final: Some(ev.steady_state_error_m * 1e3),
+                        band: None,
+                        settling_time_s: ev.settling_time_s,
+                    };
+                    CanvasBackend::with_canvas_object(c.clone())
+                        .ok_or_else(|| "the browser gave no 2D context".to_string())
+                        .and_then(|b| {
+                            draw_time_response(
+                                &b.into_drawing_area(),
+                                ts,
+                                &mm,
+                                "tip X (mm)",
+                                &marks,
+                            )
+                        })
+                }
+            })
+        });
         if let Err(e) = result {
             live.error.set(Some(e));
         }
@@ -299,7 +312,7 @@ pub fn ControlPanel() -> impl IntoView {
         }
         _ => live.error.set(Some(format!("α{} must be a number", k + 1))),
     };
-    let ev = move || evaluation.get().ok().map(|(e, _)| e);
+    let ev = move || evaluation.get().ok();
     let eval_error = move || evaluation.get().err();
     view! {
         <section class="panel" aria-labelledby="ctl-title">
@@ -344,9 +357,11 @@ pub fn ControlPanel() -> impl IntoView {
                                         // in effects queued as microtasks; a zero timeout runs
                                         // after all of them, so it times the whole update.
                                         let t0 = now_ms();
+                                        crate::timing::take_breakdown();
                                         live.coeffs.update(|c| c[k] = 10f64.powf(v));
                                         gloo::timers::callback::Timeout::new(0, move || {
                                             stats.update(|s| s.push(now_ms() - t0));
+                                            breakdown.set(crate::timing::take_breakdown());
                                         })
                                         .forget();
                                     }
@@ -418,7 +433,9 @@ pub fn ControlPanel() -> impl IntoView {
             </dl>
             <p class="timing" data-testid="ctl-redraw-timing"
                 data-p95-ms=move || stats.get().p95().map(|v| v.to_string()).unwrap_or_default()
-                data-count=move || stats.get().count().to_string()>
+                data-count=move || stats.get().count().to_string()
+                data-last-ms=move || stats.get().last().map(|v| v.to_string()).unwrap_or_default()
+                data-breakdown=move || breakdown.get()>
                 {move || match stats.get().p95() {
                     Some(p) => format!("Slider: every dependent panel re-simulated and redrawn, p95 {p:.1} ms over {} moves", stats.get().count()),
                     None => "Move an α slider: the loop is re-simulated and redrawn live.".into(),
@@ -493,10 +510,11 @@ pub fn ControlPanel() -> impl IntoView {
                     export_status.set(Some(res.map(|_| "controller exported as foa-controller.json".to_string()).unwrap_or_else(|e| e)));
                 }>"Controller (JSON)"</button>
                 <button data-testid="ctl-export-csv" on:click=move |_| {
-                    let res = evaluation
-                        .get_untracked()
-                        .and_then(|(e, t)| t.trajectory(&e.theta).map_err(|x| x.to_string()))
-                        .map(|(ts, x, y)| crate::export::columns_csv(&["time_s", "x_m", "y_m"], &[&ts, &x, &y]))
+                    let res = shared_loop
+                        .with_untracked(|r| match r {
+                            Ok(l) => l.trajectory.as_ref().map(|(ts, x, y)| crate::export::columns_csv(&["time_s", "x_m", "y_m"], &[ts, x, y])).ok_or_else(|| "the loop is unstable: no response to export".to_string()),
+                            Err(e) => Err(e.clone()),
+                        })
                         .and_then(|csv| crate::export::download_text("foa-response.csv", "text/csv", &csv));
                     export_status.set(Some(res.map(|_| "response exported as foa-response.csv".to_string()).unwrap_or_else(|e| e)));
                 }>"Response (CSV)"</button>

@@ -69,12 +69,13 @@ pub fn frame_at(run: &LoopRun, t_s: f64) -> Option<JigFrame> {
 pub fn JigPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
     let (push, set_push) = signal("x".to_string());
-    let ready = crate::after_first_paint();
-    let run = Memo::new(move |_| {
-        if !ready.get() {
-            return Err(crate::PENDING.to_string());
-        }
-        jig_run(&shared.decoupler.get(), &shared.coeffs.get(), &push.get())
+    let section = NodeRef::<html::Section>::new();
+    let key = crate::visible_inputs(section, move || {
+        (shared.decoupler.get(), shared.coeffs.get(), push.get())
+    });
+    let run = Memo::new(move |_| match key.get() {
+        None => Err(crate::PENDING.to_string()),
+        Some((d, c, p)) => jig_run(&d, &c, &p),
     });
     let playhead = RwSignal::new(0.0f64);
     let playing = RwSignal::new(false);
@@ -145,7 +146,7 @@ pub fn JigPanel() -> impl IntoView {
             .map(|r| (r.lost_samples, r.saturated_samples, r.first_lost_s))
     };
     view! {
-        <section class="panel" aria-labelledby="jig-title">
+        <section class="panel" aria-labelledby="jig-title" node_ref=section>
             <h2 id="jig-title">"Jig"</h2>
             <p class="explain">
                 "The rig seen from above: the tip (with its LED) inside the position sensor's 40 mm "
