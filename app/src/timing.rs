@@ -40,6 +40,20 @@ pub fn take_breakdown() -> String {
         .join(", ")
 }
 
+/// Resolves after every reactive effect that the current update wakes, directly or through
+/// other effects, has run: Leptos runs effects as tasks on wasm-bindgen's microtask queue;
+/// each resolved-promise await puts this task at the back of that queue, behind the effects
+/// woken before it. Four rounds cover the deepest chain here (coefficients → an on-screen
+/// panel taking over its inputs → its memo → its plot).
+pub async fn after_effects() {
+    for _ in 0..4 {
+        let _ = wasm_bindgen_futures::JsFuture::from(js_sys::Promise::resolve(
+            &wasm_bindgen::JsValue::NULL,
+        ))
+        .await;
+    }
+}
+
 /// A rolling window of redraw durations in milliseconds.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RedrawStats {

@@ -3,7 +3,7 @@
 
 use app::panels::control::{tuner, START};
 use fantoccini::{Client, Locator};
-use foa_tests::{artifacts_dir, dist_dir, testid_attr, wait_for, Driver, StaticServer};
+use foa_tests::{artifacts_dir, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer};
 use sim_core::identify::solve::RunState;
 use std::time::Duration;
 
@@ -11,6 +11,37 @@ const T: Duration = Duration::from_secs(60);
 
 async fn attr_f64(c: &Client, id: &str, attr: &str) -> Option<f64> {
     testid_attr(c, id, attr).await?.parse().ok()
+}
+
+/// Sends `moves` right-arrow keys to the slider one at a time (as a drag delivers them, a move
+/// per frame), waiting for each move's timing; returns the per-move update times (ms). `done`
+/// is the read-out's count before the first.
+async fn timed_moves(
+    c: &Client,
+    slider: &fantoccini::elements::Element,
+    done: u32,
+    moves: u32,
+) -> Vec<f64> {
+    let mut each = Vec::new();
+    for k in 0..moves {
+        slider
+            .send_keys(&fantoccini::key::Key::Right.to_string())
+            .await
+            .expect("arrow key");
+        let last = wait_for("the move's timing", T, || async {
+            let n: u32 = testid_attr(c, "ctl-redraw-timing", "data-count")
+                .await?
+                .parse()
+                .ok()?;
+            if n < done + k + 1 {
+                return None;
+            }
+            attr_f64(c, "ctl-redraw-timing", "data-last-ms").await
+        })
+        .await;
+        each.push(last);
+    }
+    each
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -180,39 +211,51 @@ async fn coefficient_slider_re_evaluates_live() {
         .find(Locator::Css("[data-testid='ctl-slider-a1']"))
         .await
         .expect("α1 slider");
-    let mut each = Vec::new();
-    for k in 0..24u32 {
-        slider
-            .send_keys(&fantoccini::key::Key::Right.to_string())
-            .await
-            .expect("arrow key");
-        // One move at a time, as a person's drag delivers them: wait for its timing.
-        let last = wait_for("the move's timing", T, || async {
-            let n: u32 = testid_attr(&c, "ctl-redraw-timing", "data-count")
-                .await?
-                .parse()
-                .ok()?;
-            if n < k + 1 {
-                return None;
-            }
-            attr_f64(&c, "ctl-redraw-timing", "data-last-ms").await
-        })
-        .await;
-        each.push(last);
-    }
-    println!("control slider: each move {each:.1?} ms");
-    println!(
-        "control slider: the last move's parts (ms): {}",
-        testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
-            .await
-            .unwrap_or_default()
+    let p95_of = |v: &[f64]| {
+        let mut sorted = v.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        sorted[(0.95 * sorted.len() as f64).ceil() as usize - 1]
+    };
+    // A window where the control panel's sliders are what is on screen.
+    let each = timed_moves(&c, &slider, 0, 25).await;
+    let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
+        .await
+        .unwrap_or_default();
+    println!("control slider: each move {each:.1?} ms; the last move's parts (ms): {parts}");
+    let p95_moves = p95_of(&each[1..]);
+    assert!(
+        p95_moves <= 16.0,
+        "slider update p95 {p95_moves:.1} ms (≤ 16 ms: one frame)"
     );
-    let count = wait_for("twelve timed moves", T, || async {
+    // A tall screen with the analysis and accelerometer panels on screen as well: they
+    // re-simulate and redraw on every move too. More work than one frame holds on this
+    // machine; the page still never blocks for long.
+    c.set_window_size(1280, 3200).await.expect("resize");
+    look_at(&c, "ctl-title").await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let each = timed_moves(&c, &slider, 25, 25).await;
+    let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
+        .await
+        .unwrap_or_default();
+    println!(
+        "control slider, tall screen: each move {each:.1?} ms; the last move's parts (ms): {parts}"
+    );
+    assert!(
+        parts.contains("analysis"),
+        "the analysis panel was not on screen: {parts}"
+    );
+    let p95_tall = p95_of(&each[1..]);
+    println!("control slider, tall screen: p95 {p95_tall:.1} ms");
+    assert!(
+        p95_tall <= 50.0,
+        "slider update p95 {p95_tall:.1} ms with every panel on screen (the page must never block 50 ms)"
+    );
+    let count = wait_for("all timed moves", T, || async {
         let n: u32 = testid_attr(&c, "ctl-redraw-timing", "data-count")
             .await?
             .parse()
             .ok()?;
-        (n >= 24).then_some(n)
+        (n >= 50).then_some(n)
     })
     .await;
     let p95 = attr_f64(&c, "ctl-redraw-timing", "data-p95-ms")

@@ -100,7 +100,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
     });
     let result = Memo::new(move |_| match key.get() {
         None => Err(crate::PENDING.to_string()),
-        Some((p, d, c, m)) => simulate(&p, &d, &c, &m),
+        Some((p, d, c, m)) => crate::timing::timed("accelerometer", || simulate(&p, &d, &c, &m)),
     });
     let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
@@ -108,15 +108,17 @@ pub fn AccelerometerPanel() -> impl IntoView {
         let r = result.get();
         let Some(c) = canvas.get() else { return };
         if let Ok((_, run)) = r {
-            let _ = CanvasBackend::with_canvas_object(c).map(|b| {
-                draw_two_series(
-                    &b.into_drawing_area(),
-                    &run.t_s,
-                    &run.true_m_s2,
-                    &run.estimate_m_s2,
-                    "acceleration (m/s²)",
-                    ("true a", "estimate k_F·i_c/M"),
-                )
+            crate::timing::timed("accelerometer plot", || {
+                let _ = CanvasBackend::with_canvas_object(c).map(|b| {
+                    draw_two_series(
+                        &b.into_drawing_area(),
+                        &run.t_s,
+                        &run.true_m_s2,
+                        &run.estimate_m_s2,
+                        "acceleration (m/s²)",
+                        ("true a", "estimate k_F·i_c/M"),
+                    )
+                });
             });
             set_draws.update(|n| *n += 1);
         }

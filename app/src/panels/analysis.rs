@@ -47,16 +47,19 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     let mut lp = tuner.template.clone();
     let c = tuner.spec.structure.controller(coeffs).map_err(e)?;
     lp.controllers = [c, c];
-    let l = lp.axis_loop_gain(0).map_err(e)?;
+    use crate::timing::timed;
+    let l = timed("loop gain", || lp.axis_loop_gain(0)).map_err(e)?;
     let one = StateSpace::gain(nalgebra::DMatrix::identity(1, 1), Continuous).map_err(e)?;
     let t = l.feedback(&one, -1.0).map_err(e)?;
     let omega = logspace(-1.0, 3.0, BODE_POINTS);
     // Hessenberg-form frequency responses: O(n²) a point, any loop.
-    let fr = |sys: &StateSpace| sys.freq_response(&omega);
+    let fr = |sys: &StateSpace| timed("frequency responses", || sys.freq_response(&omega));
     let open = fr(&l).map_err(e)?.bode(0, 0).map_err(e)?;
     let closed = fr(&t).map_err(e)?.bode(0, 0).map_err(e)?;
-    let margins = margins_ss(&l).map_err(e)?;
-    let zeros = l.to_tf(0, 0).and_then(|g| g.zeros()).unwrap_or_default();
+    let margins = timed("margins", || margins_ss(&l)).map_err(e)?;
+    let zeros = timed("zeros", || {
+        l.to_tf(0, 0).and_then(|g| g.zeros()).unwrap_or_default()
+    });
     let ev = &le.evaluation;
     let portrait = match &le.trajectory {
         Some((ts, x, _)) if ts.len() > 2 => {

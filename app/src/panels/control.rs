@@ -352,18 +352,19 @@ pub fn ControlPanel() -> impl IntoView {
                                 prop:value=move || live.coeffs.get()[k].abs().max(1e-2).log10().to_string()
                                 on:input=move |ev| {
                                     if let Ok(v) = event_target_value(&ev).parse::<f64>() {
-                                        // Every panel that depends on the controller (this
-                                        // one, analysis, accelerometer) recomputes and redraws
-                                        // in effects queued as microtasks; a zero timeout runs
-                                        // after all of them, so it times the whole update.
+                                        // Every on-screen panel that depends on the controller
+                                        // (this one, analysis, accelerometer, jig) recomputes
+                                        // and redraws in effects queued as microtasks; this
+                                        // times the update from the input to the last of them
+                                        // (the browser's paint of the frame follows).
                                         let t0 = now_ms();
                                         crate::timing::take_breakdown();
                                         live.coeffs.update(|c| c[k] = 10f64.powf(v));
-                                        gloo::timers::callback::Timeout::new(0, move || {
+                                        wasm_bindgen_futures::spawn_local(async move {
+                                            crate::timing::after_effects().await;
                                             stats.update(|s| s.push(now_ms() - t0));
                                             breakdown.set(crate::timing::take_breakdown());
-                                        })
-                                        .forget();
+                                        });
                                     }
                                 }
                             />
@@ -437,7 +438,7 @@ pub fn ControlPanel() -> impl IntoView {
                 data-last-ms=move || stats.get().last().map(|v| v.to_string()).unwrap_or_default()
                 data-breakdown=move || breakdown.get()>
                 {move || match stats.get().p95() {
-                    Some(p) => format!("Slider: every dependent panel re-simulated and redrawn, p95 {p:.1} ms over {} moves", stats.get().count()),
+                    Some(p) => format!("Slider: input to every on-screen plot re-simulated and redrawn, p95 {p:.1} ms over {} moves (then the browser paints)", stats.get().count()),
                     None => "Move an α slider: the loop is re-simulated and redrawn live.".into(),
                 }}
             </p>
