@@ -302,28 +302,42 @@ impl StepSeries {
             }
             let nl = live.len();
             let end = (k + CHUNK).min(last + 1);
-            for kk in k..end {
+            // Two samples per pass: each term gives u_k and u_{k+1} and advances to
+            // u_{k+2}, u_{k+3} (fewer passes over the terms, two independent sums).
+            let mut kk = k;
+            while kk < end {
+                let two = kk + 1 < end;
                 let kf = kk as f64;
                 for (o, c) in lc.iter().enumerate() {
-                    // Two interleaved partial sums halve the dependency chain.
-                    let terms = &ua[o * nl..(o + 1) * nl];
-                    let (mut h0, mut h1) = (0.0, 0.0);
-                    let mut pairs = terms.chunks_exact(2);
-                    for t in pairs.by_ref() {
-                        h0 += t[0];
-                        h1 += t[1];
+                    let span = o * nl..(o + 1) * nl;
+                    let (mut y0, mut y1) = (*c, *c);
+                    for (((a, b), p), q) in ua[span.clone()]
+                        .iter_mut()
+                        .zip(ub[span.clone()].iter_mut())
+                        .zip(&tp[span.clone()])
+                        .zip(&tq[span])
+                    {
+                        y0 += *a;
+                        y1 += *b;
+                        let a2 = p * *b - q * *a;
+                        if two {
+                            *b = p * a2 - q * *b;
+                            *a = a2;
+                        } else {
+                            *a = *b;
+                            *b = a2;
+                        }
                     }
-                    let rest: f64 = pairs.remainder().iter().sum();
-                    let y = c + (h0 + h1) + rest;
-                    let e = y.abs();
-                    s0 += e;
-                    s1 += kf * e;
+                    let e0 = y0.abs();
+                    s0 += e0;
+                    s1 += kf * e0;
+                    if two {
+                        let e1 = y1.abs();
+                        s0 += e1;
+                        s1 += (kf + 1.0) * e1;
+                    }
                 }
-                for (((a, b), p), q) in ua.iter_mut().zip(ub.iter_mut()).zip(&tp).zip(&tq) {
-                    let next = p * *b - q * *a;
-                    *a = *b;
-                    *b = next;
-                }
+                kk += if two { 2 } else { 1 };
             }
             for (x, rc) in rk.iter_mut().zip(&r_chunk) {
                 *x *= rc;
