@@ -628,6 +628,65 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Nyquist plot of a loop gain L(jω): the ω > 0 branch (blue), its mirror for ω < 0 (light
+/// blue) and the critical point −1 (red ×). The window holds −1 and the curve out to |L| = 10;
+/// farther parts (a loop with integrators) run off the plot, which says so.
+pub fn draw_nyquist<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    re: &[f64],
+    im: &[f64],
+) -> Result<(), PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let pts = thin(finite_points(re, im), MAX_LINE_POINTS);
+    const REACH: f64 = 10.0;
+    let near: Vec<(f64, f64)> = pts
+        .iter()
+        .copied()
+        .filter(|p| p.0.hypot(p.1) <= REACH)
+        .collect();
+    let clipped = near.len() < pts.len();
+    let xs = near.iter().map(|p| p.0).chain([-1.0, 0.0]);
+    let (x0, x1) = padded_range(xs, 0.1);
+    let ys = near.iter().flat_map(|p| [p.1, -p.1]).chain([0.0]);
+    let (y0, y1) = padded_range(ys, 0.1);
+    let caption = if clipped {
+        "Nyquist: L(jω), −1 marked (|L| > 10 off the plot)"
+    } else {
+        "Nyquist: L(jω), −1 marked"
+    };
+    let mut chart = ChartBuilder::on(root)
+        .margin(12)
+        .caption(caption, ("sans-serif", 15))
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("Re L")
+        .y_desc("Im L")
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
+    let mirror: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, -p.1)).filter(inside).collect();
+    chart
+        .draw_series(LineSeries::new(
+            mirror,
+            RGBColor(150, 180, 230).stroke_width(1),
+        ))
+        .map_err(err)?;
+    let upper: Vec<(f64, f64)> = pts.iter().copied().filter(inside).collect();
+    chart
+        .draw_series(LineSeries::new(upper, BLUE.stroke_width(2)))
+        .map_err(err)?;
+    chart
+        .draw_series([Cross::new((-1.0, 0.0), 6, RED.stroke_width(2))])
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
 /// Phase portrait: x (mm) against ẋ (mm/s), with the start and the end marked.
 pub fn draw_phase_portrait<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -1002,6 +1061,34 @@ mod tests {
         assert!(stats.borrow().lines > 1000);
         let (root, _) = recorder();
         draw_phase_portrait(&root, &[], &[]).unwrap();
+        let (root, stats) = recorder();
+        draw_nyquist(&root, &v.nyquist.0, &v.nyquist.1).unwrap();
+        {
+            let s = stats.borrow();
+            assert!(s.texts.iter().any(|t| t == "Re L"));
+            assert!(s.texts.iter().any(|t| t == "Nyquist: L(jω), −1 marked"));
+            assert!(s.lines > 300, "{}", s.lines);
+            assert_eq!(s.out_of_bounds, 0);
+        }
+        // An integrator's curve runs off to infinity: clipped, said so, nothing out of bounds.
+        let w: Vec<f64> = (1..400).map(|k| 0.01 * k as f64).collect();
+        let (re, im): (Vec<f64>, Vec<f64>) = w
+            .iter()
+            .map(|w| {
+                let l = sim_core::Complex64::new(1.0, 0.0)
+                    / (sim_core::Complex64::new(0.0, *w) * sim_core::Complex64::new(1.0, *w));
+                (l.re, l.im)
+            })
+            .chain([(f64::NAN, 0.0)])
+            .unzip();
+        let (root, stats) = recorder();
+        draw_nyquist(&root, &re, &im).unwrap();
+        assert!(stats
+            .borrow()
+            .texts
+            .iter()
+            .any(|t| t.contains("off the plot")));
+        assert_eq!(stats.borrow().out_of_bounds, 0);
     }
 
     #[test]

@@ -48,6 +48,11 @@ async fn margins_follow_the_controller() {
     };
     let draws = draws_of().await;
     assert!(draws >= 2, "redrawn {draws} times");
+    let nyquist: u32 = testid_attr(&c, "ana-nyquist", "data-draws")
+        .await
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    assert!(nyquist >= 2, "Nyquist plot drawn {nyquist} times");
     // Off screen the panel does not recompute; scrolled to, it catches up.
     look_at(&c, "ctl-title").await;
     theta[0] = 45.0;

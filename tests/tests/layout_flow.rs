@@ -63,8 +63,11 @@ async fn check_size(width: u32, height: u32, tag: &str) {
         let shot = panel.screenshot().await.expect("screenshot");
         assert!(shot.len() > 1000, "{id}: empty screenshot");
         let name = id.trim_end_matches("-title");
-        std::fs::write(artifacts_dir().join(format!("layout-{tag}-{name}.png")), &shot)
-            .expect("artifact");
+        std::fs::write(
+            artifacts_dir().join(format!("layout-{tag}-{name}.png")),
+            &shot,
+        )
+        .expect("artifact");
         // No error box in a panel at its defaults.
         let errors = c
             .execute(
@@ -75,7 +78,11 @@ async fn check_size(width: u32, height: u32, tag: &str) {
             )
             .await
             .expect("errors");
-        assert_eq!(errors.as_str().unwrap_or(""), "", "{id} at {tag} shows an error");
+        assert_eq!(
+            errors.as_str().unwrap_or(""),
+            "",
+            "{id} at {tag} shows an error"
+        );
     }
     let (over, worst) = overflow(&c).await;
     assert!(

@@ -4,7 +4,7 @@
 //! the disturbance.
 
 use crate::format::sig;
-use crate::plots::{draw_loop_bode, draw_phase_portrait, draw_pole_zero, LoopMarks};
+use crate::plots::{draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero, LoopMarks};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
@@ -29,6 +29,8 @@ pub struct AnalysisView {
     pub poles: Vec<Complex64>,
     /// Zeros of L.
     pub zeros: Vec<Complex64>,
+    /// L(jω) on the Bode grid as (Re, Im), for the Nyquist plot.
+    pub nyquist: (Vec<f64>, Vec<f64>),
     /// Tip X (mm) and its velocity (mm/s) after the disturbance, for the phase portrait;
     /// empty for an unstable loop.
     pub portrait: (Vec<f64>, Vec<f64>),
@@ -57,6 +59,15 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     let open = fr(&l).map_err(e)?.bode(0, 0).map_err(e)?;
     let closed = fr(&t).map_err(e)?.bode(0, 0).map_err(e)?;
     let margins = timed("margins", || margins_ss(&l)).map_err(e)?;
+    let nyquist = open
+        .mag
+        .iter()
+        .zip(&open.phase_deg)
+        .map(|(m, p)| {
+            let (mag, ph) = (*m, p.to_radians());
+            (mag * ph.cos(), mag * ph.sin())
+        })
+        .unzip();
     let zeros = timed("zeros", || {
         l.to_tf(0, 0).and_then(|g| g.zeros()).unwrap_or_default()
     });
@@ -80,6 +91,7 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         margins,
         poles: ev.poles.clone(),
         zeros,
+        nyquist,
         portrait,
     })
 }
@@ -120,13 +132,18 @@ pub fn AnalysisPanel() -> impl IntoView {
     let bode_canvas = NodeRef::<html::Canvas>::new();
     let pz_canvas = NodeRef::<html::Canvas>::new();
     let pp_canvas = NodeRef::<html::Canvas>::new();
+    let ny_canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
     let (plot_error, set_plot_error) = signal(None::<String>);
     Effect::new(move |_| {
         let a = analysis.get();
         let unit = shared.freq_unit.get();
-        let (Some(bc), Some(pc), Some(qc)) = (bode_canvas.get(), pz_canvas.get(), pp_canvas.get())
-        else {
+        let (Some(bc), Some(pc), Some(qc), Some(nc)) = (
+            bode_canvas.get(),
+            pz_canvas.get(),
+            pp_canvas.get(),
+            ny_canvas.get(),
+        ) else {
             return;
         };
         let Ok(v) = a else { return };
@@ -151,6 +168,11 @@ pub fn AnalysisPanel() -> impl IntoView {
             crate::timing::timed("portrait plot", || {
                 area(qc).and_then(|a| draw_phase_portrait(&a, &v.portrait.0, &v.portrait.1))
             })
+        })
+        .and_then(|_| {
+            crate::timing::timed("nyquist plot", || {
+                area(nc).and_then(|a| draw_nyquist(&a, &v.nyquist.0, &v.nyquist.1))
+            })
         });
         set_plot_error.set(r.err());
         set_draws.update(|n| *n += 1);
@@ -172,7 +194,7 @@ pub fn AnalysisPanel() -> impl IntoView {
                 "loop closed) and the closed loop L/(1 + L). Gain and phase margins are found "
                 "exactly at the crossings (MATLAB margin conventions); the verdict counts Nyquist "
                 "encirclements, so it is right for open-loop-unstable loops. The pole-zero map "
-                "shows the whole loop's poles (×) and L's zeros (○); the phase portrait is the "
+                "shows the whole loop's poles (×) and L's zeros (○); the Nyquist plot is L(jω) with the critical point −1 (the closed loop is stable when the curve's encirclements of −1 match L's right-half-plane poles); the phase portrait is the "
                 "tip's path in (x, ẋ) after the 0.03 N step."
             </p>
             <Show when=move || err().is_some()>
@@ -208,6 +230,8 @@ pub fn AnalysisPanel() -> impl IntoView {
                     width="640" height="420" aria-label="Bode plot of the loop gain and the closed loop, with margins"></canvas>
                 <canvas node_ref=pz_canvas data-testid="ana-pz" data-draws=move || draws.get().to_string()
                     width="420" height="420" aria-label="Pole-zero map"></canvas>
+                <canvas node_ref=ny_canvas data-testid="ana-nyquist" data-draws=move || draws.get().to_string()
+                    width="420" height="420" aria-label="Nyquist plot of the loop gain with the critical point −1"></canvas>
                 <canvas node_ref=pp_canvas data-testid="ana-portrait" data-draws=move || draws.get().to_string()
                     width="420" height="420" aria-label="Phase portrait of the tip"></canvas>
             </div>
@@ -231,5 +255,24 @@ mod tests {
             assert!(v.open.mag_db[k].abs() < 1.0, "{}", v.open.mag_db[k]);
         }
         assert!(!v.portrait.0.is_empty() || !stable);
+        // The Nyquist points are L(jω) on the Bode grid.
+        let tuner = crate::panels::control::tuner("iae", "printed").unwrap();
+        let mut lp = tuner.template.clone();
+        let c = tuner
+            .spec
+            .structure
+            .controller(&crate::panels::control::START)
+            .unwrap();
+        lp.controllers = [c, c];
+        let l = lp.axis_loop_gain(0).unwrap();
+        for k in [0, 123, BODE_POINTS - 1] {
+            let w = v.open.omega_rad_s[k];
+            let g = sim_core::Lti::eval(&l, sim_core::Complex64::new(0.0, w)).unwrap()[(0, 0)];
+            let got = sim_core::Complex64::new(v.nyquist.0[k], v.nyquist.1[k]);
+            assert!(
+                (got - g).norm() <= 1e-9 * g.norm().max(1e-12),
+                "ω = {w}: {got} vs {g}"
+            );
+        }
     }
 }
