@@ -3,7 +3,9 @@
 
 use app::panels::control::{tuner, START};
 use fantoccini::{Client, Locator};
-use foa_tests::{artifacts_dir, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer};
+use foa_tests::{
+    artifacts_dir, dist_dir, look_at, set_value, testid_attr, wait_for, Driver, StaticServer,
+};
 use sim_core::identify::solve::RunState;
 use std::time::Duration;
 
@@ -84,7 +86,9 @@ async fn optimise_ise_then_cancel_a_search() {
     let chunk_ms = attr_f64(&c, "ctl-time-ms", "data-chunk-ms")
         .await
         .expect("chunk");
-    println!("ISE search in the browser: {total_ms:.0} ms, longest chunk {chunk_ms:.1} ms");
+    println!(
+        "ISE search in the browser, first after load: {total_ms:.0} ms, longest chunk {chunk_ms:.1} ms"
+    );
     assert!(
         chunk_ms < 100.0,
         "a chunk blocked the page for {chunk_ms} ms"
@@ -121,6 +125,31 @@ async fn optimise_ise_then_cancel_a_search() {
     }
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("control-panel.png"), &shot).expect("artifact");
+
+    // The same search again from the same start, the worker now loaded: the warm figure.
+    for (k, v) in START.iter().enumerate() {
+        set_value(&c, &format!("ctl-a{}", k + 1), &v.to_string()).await;
+    }
+    c.find(Locator::Css("[data-testid='ctl-run']"))
+        .await
+        .expect("optimise button")
+        .click()
+        .await
+        .expect("optimise");
+    wait_for("the second search to finish", T, || async {
+        let done = testid_attr(&c, "ctl-state", "data-value").await? == "done";
+        let ms = attr_f64(&c, "ctl-time-ms", "data-value").await?;
+        (done && ms != total_ms).then_some(())
+    })
+    .await;
+    let warm_ms = attr_f64(&c, "ctl-time-ms", "data-value")
+        .await
+        .expect("time");
+    println!("ISE search in the browser, worker loaded: {warm_ms:.0} ms");
+    let again = attr_f64(&c, "ctl-cost-value", "data-value")
+        .await
+        .expect("cost");
+    assert!((again - cost).abs() <= 1e-9 * cost, "{again} vs {cost}");
 
     // A second search (H∞, slower), cancelled at once: it stops and keeps a stable controller.
     c.find(Locator::Css("[data-testid='ctl-cost']"))
