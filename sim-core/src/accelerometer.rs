@@ -19,7 +19,7 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 /// A frame acceleration along X.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum FrameMotion {
     /// a(t) = A for t ≥ 0.
     Step {
@@ -42,6 +42,145 @@ pub enum FrameMotion {
         /// End frequency, Hz.
         f1_hz: f64,
     },
+    /// A recorded or designed acceleration, interpolated linearly between its samples and
+    /// held at its end values outside them.
+    Profile(Profile),
+}
+
+/// Most samples a loaded acceleration profile may have.
+pub const MAX_PROFILE_SAMPLES: usize = 200_000;
+
+/// An acceleration profile a(t): samples at strictly increasing times from t ≥ 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Profile {
+    t_s: Vec<f64>,
+    a_m_s2: Vec<f64>,
+}
+
+impl Profile {
+    /// A profile from its samples: at least two, at most [`MAX_PROFILE_SAMPLES`], finite,
+    /// times strictly increasing from t ≥ 0.
+    pub fn new(t_s: Vec<f64>, a_m_s2: Vec<f64>) -> Result<Self> {
+        if t_s.len() != a_m_s2.len() {
+            return Err(SimError::Dimension(format!(
+                "{} times but {} accelerations",
+                t_s.len(),
+                a_m_s2.len()
+            )));
+        }
+        if t_s.len() < 2 || t_s.len() > MAX_PROFILE_SAMPLES {
+            return Err(SimError::InvalidArgument(format!(
+                "a profile needs 2 to {MAX_PROFILE_SAMPLES} samples, got {}",
+                t_s.len()
+            )));
+        }
+        ensure_finite("profile times", t_s.iter())?;
+        ensure_finite("profile accelerations", a_m_s2.iter())?;
+        if t_s[0] < 0.0 {
+            return Err(SimError::InvalidArgument(
+                "profile times must start at t ≥ 0".into(),
+            ));
+        }
+        if let Some(k) = t_s.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(SimError::InvalidArgument(format!(
+                "profile times must increase: sample {} (t = {}) is not after t = {}",
+                k + 2,
+                t_s[k + 1],
+                t_s[k]
+            )));
+        }
+        Ok(Self { t_s, a_m_s2 })
+    }
+
+    /// Reads a profile from CSV text: two columns, time (s) and acceleration (m/s²), comma
+    /// separated; an optional header line; lines starting with `#` are comments. Errors name
+    /// the line.
+    pub fn parse_csv(text: &str) -> Result<Self> {
+        let data_error = |line: usize, column: Option<&str>, message: String| SimError::Data {
+            line,
+            column: column.map(str::to_string),
+            message,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let (mut t, mut a) = (Vec::new(), Vec::new());
+        for (k, rec) in reader.records().enumerate() {
+            let rec = rec.map_err(|e| {
+                let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+                data_error(line, None, format!("not CSV: {e}"))
+            })?;
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(k + 1);
+            if rec.iter().all(|f| f.is_empty()) {
+                continue;
+            }
+            if rec.len() < 2 {
+                return Err(data_error(
+                    line,
+                    None,
+                    "expected two columns: time (s), acceleration (m/s²)".into(),
+                ));
+            }
+            let parse = |i: usize, name: &str| -> Result<f64> {
+                rec[i].parse::<f64>().map_err(|_| {
+                    data_error(line, Some(name), format!("“{}” is not a number", &rec[i]))
+                })
+            };
+            match (parse(0, "time_s"), parse(1, "acceleration_m_s2")) {
+                (Ok(tk), Ok(ak)) => {
+                    if t.len() == MAX_PROFILE_SAMPLES {
+                        return Err(data_error(
+                            line,
+                            None,
+                            format!("more than {MAX_PROFILE_SAMPLES} samples"),
+                        ));
+                    }
+                    t.push(tk);
+                    a.push(ak);
+                }
+                // The first non-comment line may be a header.
+                (Err(_), Err(_)) if t.is_empty() && k == 0 => continue,
+                (Err(e), _) | (_, Err(e)) => return Err(e),
+            }
+        }
+        Profile::new(t, a).map_err(|e| match e {
+            SimError::Data { .. } => e,
+            other => data_error(0, None, other.to_string()),
+        })
+    }
+
+    /// Sample times, s.
+    pub fn t_s(&self) -> &[f64] {
+        &self.t_s
+    }
+
+    /// Accelerations, m/s².
+    pub fn a_m_s2(&self) -> &[f64] {
+        &self.a_m_s2
+    }
+
+    /// The last sample's time, s: the natural length of a run.
+    pub fn end_s(&self) -> f64 {
+        self.t_s[self.t_s.len() - 1]
+    }
+
+    /// a(t) by linear interpolation, held at the end values outside the samples.
+    pub fn at(&self, t: f64) -> f64 {
+        let n = self.t_s.len();
+        let k = self.t_s.partition_point(|&x| x <= t);
+        if k == 0 {
+            return self.a_m_s2[0];
+        }
+        if k >= n {
+            return self.a_m_s2[n - 1];
+        }
+        let (t0, t1) = (self.t_s[k - 1], self.t_s[k]);
+        let (a0, a1) = (self.a_m_s2[k - 1], self.a_m_s2[k]);
+        a0 + (a1 - a0) * (t - t0) / (t1 - t0)
+    }
 }
 
 impl FrameMotion {
@@ -62,6 +201,7 @@ impl FrameMotion {
                 let k = (f1_hz - f0_hz) / duration_s.max(f64::MIN_POSITIVE);
                 amplitude_m_s2 * (TAU * (f0_hz * t_s + 0.5 * k * t_s * t_s)).sin()
             }
+            FrameMotion::Profile(ref p) => p.at(t_s),
         }
     }
 
@@ -77,6 +217,8 @@ impl FrameMotion {
                 f0_hz,
                 f1_hz,
             } => vec![amplitude_m_s2, f0_hz, f1_hz],
+            // Validated when it was made.
+            FrameMotion::Profile(_) => return Ok(()),
         };
         ensure_finite("frame motion", v.iter())?;
         if v[1..].iter().any(|f| *f < 0.0) {
@@ -288,6 +430,53 @@ mod tests {
             s.rms_error_m_s2,
             s.rms_true_m_s2
         );
+    }
+
+    #[test]
+    fn a_loaded_profile_reads_like_the_motion_it_samples() {
+        let text =
+            "# a ramp to 2 m/s², then held\ntime_s, acceleration_m_s2\n0, 0\n0.5, 2\n\n30, 2\n";
+        let p = Profile::parse_csv(text).unwrap();
+        assert_eq!(p.t_s(), &[0.0, 0.5, 30.0]);
+        assert_eq!(p.end_s(), 30.0);
+        assert_eq!(p.at(0.25), 1.0);
+        assert_eq!(p.at(-1.0), 0.0);
+        assert_eq!(p.at(9.0), 2.0);
+        // Held at 2 m/s² after 0.5 s: the run ends like a step of 2 m/s² does.
+        let lp = pid_loop();
+        let prof = run(&lp, FrameMotion::Profile(p), 30.0, 1e-3).unwrap();
+        let step = run(
+            &lp,
+            FrameMotion::Step {
+                amplitude_m_s2: 2.0,
+            },
+            30.0,
+            1e-3,
+        )
+        .unwrap();
+        let (a, b) = (
+            prof.estimate_m_s2.last().unwrap(),
+            step.estimate_m_s2.last().unwrap(),
+        );
+        assert!((a - b).abs() < 1e-3 * b.abs(), "{a} vs {b}");
+        assert_eq!(prof.true_m_s2[250], 1.0);
+    }
+
+    #[test]
+    fn bad_profiles_name_the_line() {
+        let err = |t: &str| Profile::parse_csv(t).unwrap_err().to_string();
+        assert!(
+            err("t,a\n0,1\n0.1,x\n").contains("line 3"),
+            "{}",
+            err("t,a\n0,1\n0.1,x\n")
+        );
+        assert!(err("0,1\n0.1\n").contains("two columns"));
+        assert!(err("0,1\n0,2\n").contains("increase"));
+        assert!(err("0,1\n").contains("2 to"));
+        assert!(err("").contains("2 to"));
+        assert!(err("0,1\n1,NaN\n").contains("finite") || err("0,1\n1,NaN\n").contains("NaN"));
+        assert!(err("-1,0\n1,0\n").contains("t ≥ 0"));
+        assert!(Profile::new(vec![0.0, 1.0], vec![1.0]).is_err());
     }
 
     #[test]

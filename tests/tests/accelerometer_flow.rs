@@ -45,6 +45,53 @@ async fn the_instrument_reads_what_sim_core_predicts() {
             m.amplitude_m_s2 = 2.0;
         }
     }
+    // A loaded profile, as a person picks a file: the numbers are sim-core's for it.
+    let sample = foa_tests::workspace_root().join("public/data/accel-bump-and-step.csv");
+    let text = std::fs::read_to_string(&sample).expect("sample profile");
+    let profile_input = MotionInput {
+        kind: "profile".into(),
+        profile: Some(sim_core::accelerometer::Profile::parse_csv(&text).expect("parses")),
+        ..m.clone()
+    };
+    let (_, want) =
+        simulate("first-principles", "printed", &START, &profile_input).expect("native run");
+    c.find(Locator::Css("[data-testid='acc-profile-file']"))
+        .await
+        .expect("file input")
+        .send_keys(sample.to_str().expect("path"))
+        .await
+        .expect("pick the file");
+    wait_for("the profile's run", T, || async {
+        let e = testid_value(&c, "acc-rms-error").await?;
+        same(e, want.rms_error_m_s2).then_some(())
+    })
+    .await;
+    let note = foa_tests::testid_text(&c, "acc-profile-note")
+        .await
+        .unwrap_or_default();
+    assert!(note.contains("1201 samples"), "{note}");
+    // A damaged profile: a message naming the line, and the loaded one stays.
+    let bad = std::env::temp_dir().join("foa-bad-profile.csv");
+    std::fs::write(&bad, "time_s,acceleration_m_s2\n0,0\n0.1,zero\n").expect("write");
+    c.find(Locator::Css("[data-testid='acc-profile-file']"))
+        .await
+        .expect("file input")
+        .send_keys(bad.to_str().expect("path"))
+        .await
+        .expect("pick the bad file");
+    let msg = wait_for("the profile error", T, || async {
+        foa_tests::testid_text(&c, "acc-error")
+            .await
+            .filter(|t| !t.is_empty())
+    })
+    .await;
+    assert!(msg.contains("line 3"), "{msg}");
+    assert!(same(
+        testid_value(&c, "acc-rms-error").await.expect("kept"),
+        want.rms_error_m_s2
+    ));
+    set_value(&c, "acc-kind", "sine").await;
+
     // Bad input: a message, and the last good run stays on screen.
     set_value(&c, "acc-duration", "abc").await;
     wait_for("the input error", T, || async {

@@ -9,7 +9,7 @@ use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::accelerometer::{instrument, run, AccelRun, FrameMotion, Instrument};
+use sim_core::accelerometer::{instrument, run, AccelRun, FrameMotion, Instrument, Profile};
 use sim_core::closed_loop::ThesisLoop;
 
 /// Samples of a run (the step is the duration over this).
@@ -26,8 +26,10 @@ pub struct MotionInput {
     pub f0_hz: f64,
     /// Sweep end, Hz.
     pub f1_hz: f64,
-    /// Run length, s.
+    /// Run length, s (a loaded profile runs for its own length).
     pub duration_s: f64,
+    /// The loaded profile, for kind "profile".
+    pub profile: Option<Profile>,
 }
 
 impl Default for MotionInput {
@@ -38,6 +40,7 @@ impl Default for MotionInput {
             f0_hz: 0.2,
             f1_hz: 5.0,
             duration_s: 20.0,
+            profile: None,
         }
     }
 }
@@ -60,10 +63,23 @@ pub fn simulate(
         lp.controllers = [c, c];
         lp
     };
-    if !(m.duration_s.is_finite() && (0.1..=120.0).contains(&m.duration_s)) {
-        return Err("the run length must lie between 0.1 and 120 s".into());
+    let duration_s = match (&m.kind[..], &m.profile) {
+        ("profile", Some(p)) => p.end_s(),
+        ("profile", None) => {
+            return Err("load a profile first: a CSV of time (s), acceleration (m/s²)".into())
+        }
+        _ => m.duration_s,
+    };
+    if !(duration_s.is_finite() && (0.1..=120.0).contains(&duration_s)) {
+        return Err(format!(
+            "the run length must lie between 0.1 and 120 s (got {duration_s} s)"
+        ));
     }
     let motion = match m.kind.as_str() {
+        "profile" => match &m.profile {
+            Some(p) => FrameMotion::Profile(p.clone()),
+            None => return Err("load a profile first".into()),
+        },
         "step" => FrameMotion::Step {
             amplitude_m_s2: m.amplitude_m_s2,
         },
@@ -78,7 +94,7 @@ pub fn simulate(
         },
     };
     let ins = instrument(&lp).map_err(e)?;
-    let r = run(&lp, motion, m.duration_s, m.duration_s / RUN_SAMPLES as f64).map_err(e)?;
+    let r = run(&lp, motion, duration_s, duration_s / RUN_SAMPLES as f64).map_err(e)?;
     Ok((ins, r))
 }
 
@@ -89,6 +105,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
     let (preset, set_preset) = signal("first-principles".to_string());
     let motion = RwSignal::new(MotionInput::default());
     let (input_error, set_input_error) = signal(None::<String>);
+    let (profile_note, set_profile_note) = signal(String::new());
     let section = NodeRef::<html::Section>::new();
     let key = crate::visible_inputs(section, move || {
         (
@@ -161,7 +178,9 @@ pub fn AccelerometerPanel() -> impl IntoView {
                 "force k_F·i_c balances it and the control current reads the acceleration: "
                 "â = k_F·i_c/M (the linear form of eq 1.2). The scale factor is â/a at DC (1 when the "
                 "controller holds the tip exactly, e.g. with integral action); the bandwidth is where "
-                "|â/a| leaves the −3 dB…+3 dB band. The controller is the control panel's lead-lag."
+                "|â/a| leaves the −3 dB…+3 dB band. The controller is the control panel's lead-lag. "
+                "A loaded profile (a CSV of time and acceleration, e.g. public/data/accel-bump-and-step.csv) "
+                "is interpolated linearly and runs for its own length."
             </p>
             <div class="controls">
                 <label for="acc-preset">"Loop"</label>
@@ -170,11 +189,37 @@ pub fn AccelerometerPanel() -> impl IntoView {
                     <option value="printed">"thesis as printed (control panel's decoupler)"</option>
                 </select>
                 <label for="acc-kind">"Motion"</label>
-                <select id="acc-kind" data-testid="acc-kind" on:change=move |ev| motion.update(|m| m.kind = event_target_value(&ev))>
+                <select id="acc-kind" data-testid="acc-kind" prop:value=move || motion.get().kind
+                    on:change=move |ev| motion.update(|m| m.kind = event_target_value(&ev))>
                     <option value="step">"step"</option>
                     <option value="sine" selected=true>"sine"</option>
                     <option value="sweep">"sweep"</option>
+                    <option value="profile">"loaded profile"</option>
                 </select>
+                <label for="acc-profile-file">"Profile (CSV: time_s, acceleration_m_s2)"</label>
+                <input id="acc-profile-file" data-testid="acc-profile-file" type="file" accept=".csv,.txt,text/csv"
+                    on:change=move |ev: leptos::ev::Event| {
+                        use wasm_bindgen::JsCast;
+                        let input: Option<web_sys::HtmlInputElement> = ev.target().and_then(|t| t.dyn_into().ok());
+                        if let Some(file) = input.and_then(|i| i.files()).and_then(|f| f.get(0)) {
+                            let name = file.name();
+                            leptos::task::spawn_local(async move {
+                                match crate::panels::identify::read_file(file).await.and_then(|t| Profile::parse_csv(&t).map_err(|e| e.to_string())) {
+                                    Ok(p) => {
+                                        set_input_error.set(None);
+                                        set_profile_note.set(format!("{name}: {} samples over {} s", p.t_s().len(), sig(p.end_s(), 4)));
+                                        motion.update(|m| {
+                                            m.profile = Some(p);
+                                            m.kind = "profile".into();
+                                        });
+                                    }
+                                    // The last good profile and run stay: a bad file loses nothing.
+                                    Err(e) => set_input_error.set(Some(format!("{name}: {e}"))),
+                                }
+                            });
+                        }
+                    } />
+                <span data-testid="acc-profile-note">{move || profile_note.get()}</span>
                 <label for="acc-amp">"Amplitude (m/s²)"</label>
                 <input id="acc-amp" data-testid="acc-amp" type="number" step="any" prop:value=move || motion.get().amplitude_m_s2.to_string()
                     on:change=move |ev| set_field("amp", event_target_value(&ev)) />
@@ -241,5 +286,23 @@ mod tests {
             ..MotionInput::default()
         };
         assert!(simulate("printed", "printed", &theta, &nan).is_err());
+        // A loaded profile runs for its own length; none loaded is a message.
+        let mut m = MotionInput {
+            kind: "profile".into(),
+            ..MotionInput::default()
+        };
+        assert!(simulate("first-principles", "printed", &theta, &m)
+            .unwrap_err()
+            .contains("load a profile"));
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../public/data/accel-bump-and-step.csv"
+        ))
+        .unwrap();
+        m.profile = Some(Profile::parse_csv(&text).unwrap());
+        let (_, r) = simulate("first-principles", "printed", &theta, &m).unwrap();
+        assert!((r.t_s.last().unwrap() - 12.0).abs() < 1e-9);
+        let peak = r.true_m_s2.iter().fold(0.0f64, |a, v| a.max(*v));
+        assert!((peak - 1.5).abs() < 0.01, "{peak}");
     }
 }

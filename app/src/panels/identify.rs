@@ -54,7 +54,8 @@ async fn fetch_text(url: &str) -> Result<String, String> {
         .ok_or_else(|| format!("{url}: the body is not text"))
 }
 
-async fn read_file(file: web_sys::File) -> Result<String, String> {
+/// The text of a file the user picked (files over 10 MB are refused).
+pub(crate) async fn read_file(file: web_sys::File) -> Result<String, String> {
     if file.size() > sim_core::identify::data::MAX_FILE_BYTES as f64 {
         return Err(format!(
             "{} is {:.1} MB; files over 10 MB are refused",
