@@ -2,7 +2,8 @@
 //! optimiser or a fit. The worker
 //! runs a resumable Nelder–Mead search ([`sim_core::tune::TuneRun`]) in chunks of about
 //! [`CHUNK_MS`], reporting progress after each and yielding to its event loop between chunks
-//! (a zero timeout), so a `Cancel` that arrives mid-search is seen within one chunk.
+//! (a `MessageChannel` round trip), so a `Cancel` that arrives mid-search is seen within one
+//! chunk.
 //!
 //! plotters draws on the main thread only: the worker sends numbers, the page draws them.
 
@@ -137,6 +138,54 @@ pub struct TuneWorker {
     cancel: bool,
     /// Bumped for each new search, so a stale scheduled chunk does nothing.
     generation: u64,
+    /// The zero-delay yield between chunks (`None` until first used, or where the worker has
+    /// no `MessageChannel`: then a zero timeout).
+    yielder: Option<Yielder>,
+}
+
+/// Yields to the worker's event loop and comes back with a `Step`, through a `MessageChannel`
+/// round trip: a task like a zero timeout, without the 4 ms clamp browsers put on chained
+/// timeouts (a search of a few hundred ms has a dozen chunks). Generations queue in order, so
+/// a stale step still carries its own.
+struct Yielder {
+    channel: web_sys::MessageChannel,
+    pending: std::rc::Rc<std::cell::RefCell<std::collections::VecDeque<u64>>>,
+    _on_message: wasm_bindgen::closure::Closure<dyn FnMut()>,
+}
+
+impl Yielder {
+    fn new(scope: WorkerScope<TuneWorker>) -> Option<Self> {
+        use wasm_bindgen::JsCast;
+        let channel = web_sys::MessageChannel::new().ok()?;
+        let pending = std::rc::Rc::new(std::cell::RefCell::new(std::collections::VecDeque::new()));
+        let queue = pending.clone();
+        let on_message = wasm_bindgen::closure::Closure::<dyn FnMut()>::new(move || {
+            if let Some(g) = queue.borrow_mut().pop_front() {
+                scope.send_message(Step(g));
+            }
+        });
+        channel
+            .port1()
+            .set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+        Some(Self {
+            channel,
+            pending,
+            _on_message: on_message,
+        })
+    }
+
+    fn post(&self, generation: u64) -> bool {
+        self.pending.borrow_mut().push_back(generation);
+        let ok = self
+            .channel
+            .port2()
+            .post_message(&wasm_bindgen::JsValue::NULL)
+            .is_ok();
+        if !ok {
+            self.pending.borrow_mut().pop_back();
+        }
+        ok
+    }
 }
 
 /// The worker's internal message: run the next chunk of search `generation`.
@@ -157,7 +206,13 @@ impl TuneWorker {
         }
     }
 
-    fn schedule(scope: &WorkerScope<Self>, generation: u64) {
+    fn schedule(&mut self, scope: &WorkerScope<Self>, generation: u64) {
+        if self.yielder.is_none() {
+            self.yielder = Yielder::new(scope.clone());
+        }
+        if self.yielder.as_ref().is_some_and(|y| y.post(generation)) {
+            return;
+        }
         let scope = scope.clone();
         gloo::timers::callback::Timeout::new(0, move || scope.send_message(Step(generation)))
             .forget();
@@ -176,6 +231,7 @@ impl Worker for TuneWorker {
             longest_ms: 0.0,
             cancel: false,
             generation: 0,
+            yielder: None,
         }
     }
 
@@ -208,7 +264,7 @@ impl Worker for TuneWorker {
             },
         );
         if state == RunState::Running {
-            Self::schedule(scope, generation);
+            self.schedule(scope, generation);
         } else {
             self.finish(scope, false);
         }
@@ -230,7 +286,7 @@ impl Worker for TuneWorker {
                         self.cancel = false;
                         self.per_chunk = 2;
                         self.longest_ms = 0.0;
-                        Self::schedule(scope, self.generation);
+                        self.schedule(scope, self.generation);
                     }
                     Err(e) => scope.respond(id, FromWorker::Failed(e)),
                 }
