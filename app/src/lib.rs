@@ -159,8 +159,9 @@ pub struct LoopEval {
     pub tuner: sim_core::tune::Tuner,
     /// Metrics, poles and cost of the coefficients.
     pub evaluation: sim_core::tune::Evaluation,
-    /// (t, x, y) of the step-disturbance response; `None` for an unstable loop.
-    pub trajectory: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    /// The step-disturbance response (deflections and control currents); `None` for an
+    /// unstable loop.
+    pub trajectory: Option<sim_core::tune::Trajectory>,
 }
 
 impl LoopEval {

@@ -105,6 +105,20 @@ pub const MAX_COEFFICIENT: f64 = 1e6;
 /// Aperture radius of the sensor, m.
 const APERTURE_RADIUS_M: f64 = 0.020;
 
+/// The loop's response to the step disturbance over the horizon, at the simulation step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Sample times, s.
+    pub t_s: Vec<f64>,
+    /// Tip deflection X, m.
+    pub x_m: Vec<f64>,
+    /// Tip deflection Y, m.
+    pub y_m: Vec<f64>,
+    /// Control currents i_c of the X and Y coil pairs, A (eq 4.13; empty for a loop without
+    /// current outputs).
+    pub control_current_a: (Vec<f64>, Vec<f64>),
+}
+
 /// The loop's response to the disturbance for one controller, with its metrics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
@@ -288,13 +302,12 @@ impl Tuner {
         self.evaluate_with_trajectory(theta).map(|(ev, _)| ev)
     }
 
-    /// [`Self::evaluate`] and the (t, x, y) of [`Self::trajectory`] from one simulation
-    /// (`None` for an unstable loop), for a display that shows both.
-    #[allow(clippy::type_complexity)]
+    /// [`Self::evaluate`] and the response of [`Self::trajectory`] with the control currents,
+    /// from one simulation (`None` for an unstable loop), for a display that shows both.
     pub fn evaluate_with_trajectory(
         &self,
         theta: &[f64],
-    ) -> Result<(Evaluation, Option<(Vec<f64>, Vec<f64>, Vec<f64>)>)> {
+    ) -> Result<(Evaluation, Option<Trajectory>)> {
         let cl = self.closed_loop(theta)?;
         let poles = cl.poles()?;
         let stable = poles.iter().all(|p| p.re < 0.0);
@@ -333,7 +346,7 @@ impl Tuner {
             ic,
         )?;
         let mut trajectory = None;
-        if let Some((x, y)) = run.xy {
+        if let Some([x, y, icx, icy]) = run.xy {
             let peak = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let x_ss = ev.steady_state_error_m;
             if x_ss.abs() >= 0.1 * peak {
@@ -354,7 +367,12 @@ impl Tuner {
                     .map(|k| (k + 1) as f64 * self.spec.dt_s);
             }
             let t: Vec<f64> = (0..x.len()).map(|k| k as f64 * self.spec.dt_s).collect();
-            trajectory = Some((t, x, y));
+            trajectory = Some(Trajectory {
+                t_s: t,
+                x_m: x,
+                y_m: y,
+                control_current_a: (icx, icy),
+            });
         }
         Ok((ev, trajectory))
     }
@@ -529,15 +547,20 @@ impl Tuner {
         let (mut ise, mut iae, mut itse, mut itae) = (0.0, 0.0, 0.0, 0.0);
         let (mut peak_x, mut peak_i, mut peak_v) = (0.0f64, 0.0f64, 0.0f64);
         let mut prev_i = (0.0, 0.0);
-        let mut xs = keep_x.then(|| (Vec::with_capacity(steps + 1), Vec::with_capacity(steps + 1)));
+        let mut xs: Option<[Vec<f64>; 4]> =
+            keep_x.then(|| std::array::from_fn(|_| Vec::with_capacity(steps + 1)));
         let with_currents = self.spec.current_penalty > 0.0 || keep_x;
         for k in 0..=steps {
             let y = stepper.step(&u);
             let t = k as f64 * dt;
             let (ex, ey) = (y[0], y[1]);
-            if let Some((vx, vy)) = xs.as_mut() {
+            if let Some([vx, vy, vi, vj]) = xs.as_mut() {
                 vx.push(ex);
                 vy.push(ey);
+                if y.len() >= 4 {
+                    vi.push(y[2]);
+                    vj.push(y[3]);
+                }
             }
             // Rectangle rule on the sampled error (the step is the simulation's).
             let e2 = ex * ex + ey * ey;
@@ -597,8 +620,8 @@ struct RunSummary {
     peak_deflection: f64,
     peak_current: f64,
     peak_voltage: f64,
-    /// The X and Y deflections at every step, when asked for.
-    xy: Option<(Vec<f64>, Vec<f64>)>,
+    /// The X and Y deflections and control currents at every step, when asked for.
+    xy: Option<[Vec<f64>; 4]>,
 }
 
 /// One step of the optimisation, for a live display.
@@ -951,7 +974,19 @@ mod tests {
         let t = tuner(CostKind::Iae);
         let (ev, tr) = t.evaluate_with_trajectory(&START).unwrap();
         assert_eq!(ev, t.evaluate(&START).unwrap());
-        assert_eq!(tr.unwrap(), t.trajectory(&START).unwrap());
+        let tr = tr.unwrap();
+        assert_eq!((tr.t_s, tr.x_m, tr.y_m), t.trajectory(&START).unwrap());
+        // The currents are the loop's own outputs: the peak matches the evaluation's.
+        let (ix, iy) = &tr.control_current_a;
+        assert_eq!(ix.len(), iy.len());
+        let peak = ix
+            .iter()
+            .chain(iy)
+            .fold(0.0f64, |a, v| a.max(t.spec.bias_a + v.abs()));
+        assert!(
+            (peak - ev.peak_current_a).abs() <= 1e-12 * peak,
+            "{peak} vs {ev:?}"
+        );
         let c = thesis_table_5_6()[0].controller;
         let (ev, tr) = t
             .evaluate_with_trajectory(&[c.a1, c.a2, c.a3, c.a4])

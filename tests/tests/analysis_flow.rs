@@ -53,6 +53,13 @@ async fn margins_follow_the_controller() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(0);
     assert!(nyquist >= 2, "Nyquist plot drawn {nyquist} times");
+    // The peak control force is sim-core's for the last coefficients.
+    let want = analyse("iae", "printed", &theta).expect("native analysis");
+    let force = testid_value(&c, "ana-peak-force-n").await.expect("force");
+    assert!(
+        same(force, want.peak_control_force_n.expect("stable")),
+        "{force}"
+    );
     // Off screen the panel does not recompute; scrolled to, it catches up.
     look_at(&c, "ctl-title").await;
     theta[0] = 45.0;

@@ -4,7 +4,9 @@
 //! the disturbance.
 
 use crate::format::sig;
-use crate::plots::{draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero, LoopMarks};
+use crate::plots::{
+    draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero, draw_two_series, LoopMarks,
+};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
@@ -29,6 +31,11 @@ pub struct AnalysisView {
     pub poles: Vec<Complex64>,
     /// Zeros of L.
     pub zeros: Vec<Complex64>,
+    /// Time responses after the disturbance: t (s), X and Y (mm), control currents of the X
+    /// and Y coil pairs (A); empty for an unstable loop.
+    pub responses: [Vec<f64>; 5],
+    /// Largest control force k_F·|i_c| over the response, N (eqs 1.2, 4.13).
+    pub peak_control_force_n: Option<f64>,
     /// L(jω) on the Bode grid as (Re, Im), for the Nyquist plot.
     pub nyquist: (Vec<f64>, Vec<f64>),
     /// Tip X (mm) and its velocity (mm/s) after the disturbance, for the phase portrait;
@@ -72,8 +79,8 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         l.to_tf(0, 0).and_then(|g| g.zeros()).unwrap_or_default()
     });
     let ev = &le.evaluation;
-    let portrait = match &le.trajectory {
-        Some((ts, x, _)) if ts.len() > 2 => {
+    let portrait = match le.trajectory.as_ref().map(|t| (&t.t_s, &t.x_m)) {
+        Some((ts, x)) if ts.len() > 2 => {
             let dt = ts[1] - ts[0];
             let v: Vec<f64> = (0..x.len())
                 .map(|k| {
@@ -85,12 +92,33 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         }
         _ => (Vec::new(), Vec::new()),
     };
+    let (responses, peak_control_force_n) = match &le.trajectory {
+        Some(tr) if tr.control_current_a.0.len() == tr.t_s.len() => {
+            let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
+            let (ix, iy) = &tr.control_current_a;
+            let kf = tuner.template.reading.force_per_control_current_n_per_a;
+            let peak = ix.iter().chain(iy).fold(0.0f64, |a, v| a.max(v.abs())) * kf.abs();
+            (
+                [
+                    tr.t_s.clone(),
+                    mm(&tr.x_m),
+                    mm(&tr.y_m),
+                    ix.clone(),
+                    iy.clone(),
+                ],
+                Some(peak),
+            )
+        }
+        _ => (Default::default(), None),
+    };
     Ok(AnalysisView {
         open,
         closed,
         margins,
         poles: ev.poles.clone(),
         zeros,
+        responses,
+        peak_control_force_n,
         nyquist,
         portrait,
     })
@@ -133,16 +161,20 @@ pub fn AnalysisPanel() -> impl IntoView {
     let pz_canvas = NodeRef::<html::Canvas>::new();
     let pp_canvas = NodeRef::<html::Canvas>::new();
     let ny_canvas = NodeRef::<html::Canvas>::new();
+    let xy_canvas = NodeRef::<html::Canvas>::new();
+    let ic_canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
     let (plot_error, set_plot_error) = signal(None::<String>);
     Effect::new(move |_| {
         let a = analysis.get();
         let unit = shared.freq_unit.get();
-        let (Some(bc), Some(pc), Some(qc), Some(nc)) = (
+        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic)) = (
             bode_canvas.get(),
             pz_canvas.get(),
             pp_canvas.get(),
             ny_canvas.get(),
+            xy_canvas.get(),
+            ic_canvas.get(),
         ) else {
             return;
         };
@@ -173,6 +205,17 @@ pub fn AnalysisPanel() -> impl IntoView {
             crate::timing::timed("nyquist plot", || {
                 area(nc).and_then(|a| draw_nyquist(&a, &v.nyquist.0, &v.nyquist.1))
             })
+        })
+        .and_then(|_| {
+            crate::timing::timed("response plots", || {
+                let [t, x, y, ix, iy] = &v.responses;
+                area(xc)
+                    .and_then(|a| draw_two_series(&a, t, x, y, "tip deflection (mm)", ("X", "Y")))
+                    .and_then(|_| area(ic))
+                    .and_then(|a| {
+                        draw_two_series(&a, t, ix, iy, "control current (A)", ("i_c X", "i_c Y"))
+                    })
+            })
         });
         set_plot_error.set(r.err());
         set_draws.update(|n| *n += 1);
@@ -195,7 +238,8 @@ pub fn AnalysisPanel() -> impl IntoView {
                 "exactly at the crossings (MATLAB margin conventions); the verdict counts Nyquist "
                 "encirclements, so it is right for open-loop-unstable loops. The pole-zero map "
                 "shows the whole loop's poles (×) and L's zeros (○); the Nyquist plot is L(jω) with the critical point −1 (the closed loop is stable when the curve's encirclements of −1 match L's right-half-plane poles); the phase portrait is the "
-                "tip's path in (x, ẋ) after the 0.03 N step."
+                "tip's path in (x, ẋ) after the 0.03 N step; the time responses show both tips and the control "
+                "currents that hold them (the force is k_F·i_c)."
             </p>
             <Show when=move || err().is_some()>
                 <p class="error" role="alert" data-testid="ana-error">{move || err().unwrap_or_default()}</p>
@@ -217,6 +261,10 @@ pub fn AnalysisPanel() -> impl IntoView {
                 </dd>
                 <dt>"Delay margin"</dt>
                 <dd data-testid="ana-dm">{move || ok().map(|v| if v.margins.delay_margin_s.is_finite() { format!("{} ms", sig(v.margins.delay_margin_s * 1e3, 4)) } else { "∞".into() }).unwrap_or_else(|| "—".into())}</dd>
+                <dt>"Peak control force k_F·|i_c|"</dt>
+                <dd data-testid="ana-peak-force-n" data-value=move || ok().and_then(|v| v.peak_control_force_n).map(|f| f.to_string()).unwrap_or_default()>
+                    {move || ok().and_then(|v| v.peak_control_force_n).map(|f| format!("{} N", sig(f, 4))).unwrap_or_else(|| "—".into())}
+                </dd>
                 <dt>"Closed loop (Nyquist)"</dt>
                 <dd data-testid="ana-rhp" data-value=move || ok().map(|v| v.margins.closed_loop_rhp_poles.to_string()).unwrap_or_default()>
                     {move || ok().map(|v| match v.margins.closed_loop_rhp_poles {
@@ -230,6 +278,10 @@ pub fn AnalysisPanel() -> impl IntoView {
                     width="640" height="420" aria-label="Bode plot of the loop gain and the closed loop, with margins"></canvas>
                 <canvas node_ref=pz_canvas data-testid="ana-pz" data-draws=move || draws.get().to_string()
                     width="420" height="420" aria-label="Pole-zero map"></canvas>
+                <canvas node_ref=xy_canvas data-testid="ana-xy" data-draws=move || draws.get().to_string()
+                    width="520" height="300" aria-label="Tip deflections X and Y after the disturbance"></canvas>
+                <canvas node_ref=ic_canvas data-testid="ana-currents" data-draws=move || draws.get().to_string()
+                    width="520" height="300" aria-label="Control currents of the X and Y coil pairs after the disturbance"></canvas>
                 <canvas node_ref=ny_canvas data-testid="ana-nyquist" data-draws=move || draws.get().to_string()
                     width="420" height="420" aria-label="Nyquist plot of the loop gain with the critical point −1"></canvas>
                 <canvas node_ref=pp_canvas data-testid="ana-portrait" data-draws=move || draws.get().to_string()
@@ -255,6 +307,16 @@ mod tests {
             assert!(v.open.mag_db[k].abs() < 1.0, "{}", v.open.mag_db[k]);
         }
         assert!(!v.portrait.0.is_empty() || !stable);
+        // The time responses are the shared evaluation's, the force k_F times the peak current.
+        let le =
+            crate::LoopEval::compute("iae", "printed", &crate::panels::control::START).unwrap();
+        let tr = le.trajectory.as_ref().unwrap();
+        assert_eq!(v.responses[0], tr.t_s);
+        assert!((v.responses[1][500] - 1e3 * tr.x_m[500]).abs() < 1e-12);
+        let kf = le.tuner.template.reading.force_per_control_current_n_per_a;
+        let want = (le.evaluation.peak_current_a - le.tuner.spec.bias_a) * kf.abs();
+        let got = v.peak_control_force_n.unwrap();
+        assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
         // The Nyquist points are L(jω) on the Bode grid.
         let tuner = crate::panels::control::tuner("iae", "printed").unwrap();
         let mut lp = tuner.template.clone();

@@ -234,7 +234,10 @@ pub fn ControlPanel() -> impl IntoView {
             shared_loop.with(|r| {
                 let Ok(l) = r else { return Ok(()) };
                 let ev = &l.evaluation;
-                let Some((ts, x, _)) = &l.trajectory else {
+                let Some(sim_core::tune::Trajectory {
+                    t_s: ts, x_m: x, ..
+                }) = &l.trajectory
+                else {
                     return Ok(());
                 };
                 {
@@ -513,7 +516,14 @@ pub fn ControlPanel() -> impl IntoView {
                 <button data-testid="ctl-export-csv" on:click=move |_| {
                     let res = shared_loop
                         .with_untracked(|r| match r {
-                            Ok(l) => l.trajectory.as_ref().map(|(ts, x, y)| crate::export::columns_csv(&["time_s", "x_m", "y_m"], &[ts, x, y])).ok_or_else(|| "the loop is unstable: no response to export".to_string()),
+                            Ok(l) => l.trajectory.as_ref().map(|tr| {
+                                let (ix, iy) = &tr.control_current_a;
+                                if ix.len() == tr.t_s.len() {
+                                    crate::export::columns_csv(&["time_s", "x_m", "y_m", "control_current_x_a", "control_current_y_a"], &[&tr.t_s, &tr.x_m, &tr.y_m, ix, iy])
+                                } else {
+                                    crate::export::columns_csv(&["time_s", "x_m", "y_m"], &[&tr.t_s, &tr.x_m, &tr.y_m])
+                                }
+                            }).ok_or_else(|| "the loop is unstable: no response to export".to_string()),
                             Err(e) => Err(e.clone()),
                         })
                         .and_then(|csv| crate::export::download_text("foa-response.csv", "text/csv", &csv));
