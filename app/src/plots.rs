@@ -321,6 +321,39 @@ fn freq_chart<'a, DB: DrawingBackend>(
     Ok(chart)
 }
 
+/// A linear x–y chart with a caption, both axes described and light grid lines: the common
+/// frame of the pole-zero map, the Nyquist plot and the phase portrait.
+fn plane_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    (x_desc, y_desc): (&str, &str),
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    PlotError,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .caption(caption, ("sans-serif", 15))
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
 /// Draws a Bode plot: magnitude (dB) in the upper half, unwrapped phase (deg) in the lower,
 /// on a logarithmic frequency axis, with an optional marker at `peak_omega_rad_s`.
 pub fn draw_bode<DB: DrawingBackend>(
@@ -590,20 +623,13 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
     } else {
         "Poles × and zeros ○".to_string()
     };
-    let mut chart = ChartBuilder::on(root)
-        .margin(12)
-        .caption(caption, ("sans-serif", 15))
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("Re s (1/s)")
-        .y_desc("Im s (rad/s)")
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    let mut chart = plane_chart(
+        root,
+        &caption,
+        ("Re s (1/s)", "Im s (rad/s)"),
+        (x0, x1),
+        (y0, y1),
+    )?;
     chart
         .draw_series(LineSeries::new(
             [(0.0, y0), (0.0, y1)],
@@ -654,20 +680,7 @@ pub fn draw_nyquist<DB: DrawingBackend>(
     } else {
         "Nyquist: L(jω), −1 marked"
     };
-    let mut chart = ChartBuilder::on(root)
-        .margin(12)
-        .caption(caption, ("sans-serif", 15))
-        .x_label_area_size(36)
-        .y_label_area_size(56)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("Re L")
-        .y_desc("Im L")
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    let mut chart = plane_chart(root, caption, ("Re L", "Im L"), (x0, x1), (y0, y1))?;
     let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
     let mirror: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, -p.1)).filter(inside).collect();
     chart
@@ -697,20 +710,13 @@ pub fn draw_phase_portrait<DB: DrawingBackend>(
     let pts = thin(finite_points(x_mm, v_mm_s), MAX_LINE_POINTS);
     let (x0, x1) = padded_range(pts.iter().map(|p| p.0), 0.05);
     let (y0, y1) = padded_range(pts.iter().map(|p| p.1), 0.05);
-    let mut chart = ChartBuilder::on(root)
-        .margin(12)
-        .caption("Phase portrait of the tip (X)", ("sans-serif", 15))
-        .x_label_area_size(36)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (mm)")
-        .y_desc("dx/dt (mm/s)")
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    let mut chart = plane_chart(
+        root,
+        "Phase portrait of the tip (X)",
+        ("x (mm)", "dx/dt (mm/s)"),
+        (x0, x1),
+        (y0, y1),
+    )?;
     if let (Some(&a), Some(&b)) = (pts.first(), pts.last()) {
         chart
             .draw_series(LineSeries::new(pts, RGBColor(90, 0, 160).stroke_width(1)))
