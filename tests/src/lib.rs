@@ -286,6 +286,17 @@ pub async fn set_value(c: &Client, testid: &str, value: &str) {
     .expect("set a value");
 }
 
+/// Waits (up to a minute) until the page is up and the control panel is idle: the point where
+/// the browser tests start clicking.
+pub async fn control_idle(c: &Client) {
+    wait_for(
+        "the control panel",
+        std::time::Duration::from_secs(60),
+        || async { (testid_attr(c, "ctl-state", "data-value").await? == "idle").then_some(()) },
+    )
+    .await;
+}
+
 /// Scrolls the panel whose heading has id `title_id` into view, as a person does before
 /// reading it (panels recompute only while on screen).
 pub async fn look_at(c: &Client, title_id: &str) {

@@ -4,7 +4,8 @@
 use app::panels::control::{tuner, START};
 use fantoccini::{Client, Locator};
 use foa_tests::{
-    artifacts_dir, dist_dir, look_at, set_value, testid_attr, wait_for, Driver, StaticServer,
+    artifacts_dir, control_idle, dist_dir, look_at, set_value, testid_attr, wait_for, Driver,
+    StaticServer,
 };
 use sim_core::identify::solve::RunState;
 use std::time::Duration;
@@ -60,10 +61,7 @@ async fn optimise_ise_then_cancel_a_search() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
-    wait_for("the control panel", T, || async {
-        (testid_attr(&c, "ctl-state", "data-value").await? == "idle").then_some(())
-    })
-    .await;
+    control_idle(&c).await;
     c.find(Locator::Css("[data-testid='ctl-cost']"))
         .await
         .expect("cost picker")
@@ -185,10 +183,7 @@ async fn all_five_costs_in_the_browser() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
-    wait_for("the control panel", T, || async {
-        (testid_attr(&c, "ctl-state", "data-value").await? == "idle").then_some(())
-    })
-    .await;
+    control_idle(&c).await;
     let mut total = 0.0;
     let mut line = Vec::new();
     for cost in ["ise", "iae", "itse", "itae", "hinf"] {
@@ -232,10 +227,7 @@ async fn coefficient_slider_re_evaluates_live() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
-    wait_for("the control panel", T, || async {
-        (testid_attr(&c, "ctl-state", "data-value").await? == "idle").then_some(())
-    })
-    .await;
+    control_idle(&c).await;
     let slider = c
         .find(Locator::Css("[data-testid='ctl-slider-a1']"))
         .await
@@ -332,10 +324,7 @@ async fn five_cost_comparison_table() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
-    wait_for("the control panel", T, || async {
-        (testid_attr(&c, "ctl-state", "data-value").await? == "idle").then_some(())
-    })
-    .await;
+    control_idle(&c).await;
     c.find(Locator::Css("[data-testid='ctl-compare']"))
         .await
         .expect("compare button")

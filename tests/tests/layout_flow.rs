@@ -3,10 +3,8 @@
 //! of each panel at each size is saved as a test artifact.
 
 use fantoccini::{Client, Locator};
-use foa_tests::{artifacts_dir, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer};
+use foa_tests::{artifacts_dir, control_idle, dist_dir, look_at, Driver, StaticServer};
 use std::time::Duration;
-
-const T: Duration = Duration::from_secs(60);
 
 /// The panels, by the id of their heading.
 const PANELS: [&str; 10] = [
@@ -48,10 +46,7 @@ async fn check_size(width: u32, height: u32, tag: &str) {
     let driver = Driver::start();
     let c = driver.browser(width, height).await;
     c.goto(&server.url()).await.expect("open the app");
-    wait_for("the control panel", T, || async {
-        (testid_attr(&c, "ctl-state", "data-value").await? == "idle").then_some(())
-    })
-    .await;
+    control_idle(&c).await;
     for id in &PANELS[..9] {
         look_at(&c, id).await;
         // A panel computes once it is on screen (after the first paint); give it a moment.

@@ -4,7 +4,8 @@
 
 use fantoccini::{Client, Locator};
 use foa_tests::{
-    artifacts_dir, dist_dir, set_value, testid_attr, testid_text, wait_for, Driver, StaticServer,
+    artifacts_dir, control_idle, dist_dir, set_value, testid_attr, testid_text, wait_for, Driver,
+    StaticServer,
 };
 use std::time::Duration;
 
@@ -31,20 +32,13 @@ async fn readings(c: &Client) -> Vec<(String, String)> {
     out
 }
 
-async fn ready(c: &Client) {
-    wait_for("the control panel", T, || async {
-        (testid_attr(c, "ctl-state", "data-value").await? == "idle").then_some(())
-    })
-    .await;
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
     let server = StaticServer::start(dist_dir());
     let driver = Driver::start();
     let a = driver.browser(1280, 1000).await;
     a.goto(&server.url()).await.expect("open the app");
-    ready(&a).await;
+    control_idle(&a).await;
     let defaults = readings(&a).await;
 
     set_value(&a, "damping-number", "2.4902").await;
@@ -59,7 +53,7 @@ async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
 
     // Reload: the same numbers, from localStorage.
     a.refresh().await.expect("reload");
-    ready(&a).await;
+    control_idle(&a).await;
     assert_eq!(readings(&a).await, changed, "work lost on reload");
 
     a.find(Locator::Css("[data-testid='share-copy']"))
@@ -86,7 +80,7 @@ async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
     // A fresh profile opens the link: the same numbers and pickers.
     let b = driver.browser(1280, 1000).await;
     b.goto(&link).await.expect("open the link");
-    ready(&b).await;
+    control_idle(&b).await;
     assert_eq!(
         readings(&b).await,
         changed,
@@ -113,7 +107,7 @@ async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
     c.goto(&format!("{}#v1.not-a-real-state!!", server.url()))
         .await
         .expect("open a garbage link");
-    ready(&c).await;
+    control_idle(&c).await;
     let msg = wait_for("the error message", T, || testid_text(&c, "link-message")).await;
     assert!(msg.contains("could not be opened"), "message: {msg}");
     assert_eq!(readings(&c).await, defaults);
