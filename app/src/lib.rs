@@ -3,6 +3,7 @@
 
 pub mod export;
 pub mod format;
+pub mod model;
 pub mod panels;
 pub mod plots;
 pub mod share;
@@ -110,6 +111,8 @@ pub struct Shared {
     pub coeffs: RwSignal<[f64; 4]>,
     /// The last identified model.
     pub model: RwSignal<Option<SharedModel>>,
+    /// The jig's model every loop panel uses (the model panel edits it).
+    pub loop_model: RwSignal<model::ModelParams>,
 }
 
 impl Shared {
@@ -125,6 +128,7 @@ impl Shared {
             decoupler: RwSignal::new(s.decoupler.clone()),
             coeffs: RwSignal::new(s.coeffs),
             model: RwSignal::new(s.model.clone()),
+            loop_model: RwSignal::new(s.loop_model.clone()),
         }
     }
 
@@ -145,6 +149,7 @@ impl Shared {
             decoupler: self.decoupler.get(),
             coeffs: self.coeffs.get(),
             model: self.model.get(),
+            loop_model: self.loop_model.get(),
         }
     }
 }
@@ -153,8 +158,8 @@ impl Shared {
 /// read-outs and step plot, the analysis panel's poles and phase portrait.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopEval {
-    /// Cost function, decoupler and coefficients this was computed for.
-    pub key: (String, String, [f64; 4]),
+    /// Model, cost function, decoupler and coefficients this was computed for.
+    pub key: LoopKey,
     /// The tuner of that setup (its template loop and spec).
     pub tuner: sim_core::tune::Tuner,
     /// Metrics, poles and cost of the coefficients.
@@ -165,18 +170,55 @@ pub struct LoopEval {
 }
 
 impl LoopEval {
-    /// Evaluates the loop of a cost, decoupler and coefficients.
-    pub fn compute(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Result<Self, String> {
-        let tuner = panels::control::tuner(cost, decoupler)?;
+    /// Evaluates the loop of a model, cost, decoupler and coefficients.
+    pub fn compute(key: &LoopKey) -> Result<Self, String> {
+        let tuner = panels::control::tuner(&key.model, &key.cost, &key.decoupler)?;
         let (evaluation, trajectory) = tuner
-            .evaluate_with_trajectory(coeffs)
+            .evaluate_with_trajectory(&key.coeffs)
             .map_err(|e| e.to_string())?;
         Ok(Self {
-            key: (cost.to_string(), decoupler.to_string(), *coeffs),
+            key: key.clone(),
             tuner,
             evaluation,
             trajectory,
         })
+    }
+}
+
+/// What a loop evaluation depends on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopKey {
+    /// The jig's model.
+    pub model: model::ModelParams,
+    /// Cost function name.
+    pub cost: String,
+    /// Decoupler name.
+    pub decoupler: String,
+    /// Lead-lag coefficients.
+    pub coeffs: [f64; 4],
+}
+
+impl LoopKey {
+    /// The key of the thesis's model (the default).
+    pub fn thesis(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Self {
+        Self {
+            model: model::ModelParams::thesis(),
+            cost: cost.into(),
+            decoupler: decoupler.into(),
+            coeffs: *coeffs,
+        }
+    }
+}
+
+impl Shared {
+    /// The current [`LoopKey`] (tracked).
+    pub fn loop_key(&self) -> LoopKey {
+        LoopKey {
+            model: self.loop_model.get(),
+            cost: self.cost.get(),
+            decoupler: self.decoupler.get(),
+            coeffs: self.coeffs.get(),
+        }
     }
 }
 
@@ -187,12 +229,8 @@ pub struct SharedLoop(pub Memo<Result<LoopEval, String>>);
 impl SharedLoop {
     fn new(shared: Shared) -> Self {
         Self(Memo::new(move |_| {
-            let (cost, decoupler, coeffs) = (
-                shared.cost.get(),
-                shared.decoupler.get(),
-                shared.coeffs.get(),
-            );
-            timing::timed("loop", || LoopEval::compute(&cost, &decoupler, &coeffs))
+            let key = shared.loop_key();
+            timing::timed("loop", || LoopEval::compute(&key))
         }))
     }
 
@@ -333,6 +371,7 @@ pub fn App() -> impl IntoView {
         </header>
         <main>
             <panels::plant::PlantPanel />
+            <panels::model::ModelPanel />
             <panels::beam::BeamPanel />
             <panels::jig::JigPanel />
             <panels::identify::IdentifyPanel />

@@ -1041,8 +1041,12 @@ mod tests {
 
     #[test]
     fn loop_plots_draw_marks_points_and_paths() {
-        let v = crate::panels::analysis::analyse("iae", "printed", &crate::panels::control::START)
-            .unwrap();
+        let v = crate::panels::analysis::analyse(&crate::LoopKey::thesis(
+            "iae",
+            "printed",
+            &crate::panels::control::START,
+        ))
+        .unwrap();
         let (root, stats) = recorder();
         let marks = LoopMarks {
             gain_crossover_rad_s: v.margins.phase_margin_omega_rad_s,

@@ -51,6 +51,9 @@ pub struct SharedState {
     pub coeffs: [f64; 4],
     /// The identified model, if any.
     pub model: Option<SharedModel>,
+    /// The jig's model of the model panel (links made before it existed open the thesis's).
+    #[serde(default)]
+    pub loop_model: crate::model::ModelParams,
 }
 
 impl Default for SharedState {
@@ -62,6 +65,7 @@ impl Default for SharedState {
             decoupler: "printed".into(),
             coeffs: crate::panels::control::START,
             model: None,
+            loop_model: crate::model::ModelParams::default(),
         }
     }
 }
@@ -101,6 +105,9 @@ impl SharedState {
                 k + 1
             ));
         }
+        self.loop_model
+            .validate()
+            .map_err(|e| format!("the jig's model: {e}"))?;
         if let Some(m) = &self.model {
             if m.model.len() > 64 || m.experiment.len() > 256 || m.params.len() > 32 {
                 return Err("the identified model is too large".into());
@@ -194,6 +201,15 @@ mod tests {
                 ],
                 fit_percent: 99.87654,
             }),
+            loop_model: {
+                // An edited physical model: every number a full-precision double.
+                let (mut m, _) = crate::model::ModelParams::preset("first-principles").unwrap();
+                m.beam.length_m = 0.1234567891234;
+                m.coils[2].inductance_h = 0.031234567891;
+                m.channels[1].gain = 1234.567891234;
+                m.force_per_control_current_n_per_a = 0.04712345678;
+                m
+            },
         }
     }
 
@@ -217,6 +233,8 @@ mod tests {
         bad_state.coeffs[2] = f64::MAX;
         let mut bad_damping = full();
         bad_damping.damping_coeff_per_s = -1.0;
+        let mut bad_model = full();
+        bad_model.loop_model.beam.diameter_m = 1.0;
         let cases: Vec<String> = vec![
             String::new(),
             "#".into(),
@@ -249,6 +267,7 @@ mod tests {
             ),
             encode(&bad_state),
             encode(&bad_damping),
+            encode(&bad_model),
         ];
         for c in cases {
             let e = decode(&c).expect_err(&c);

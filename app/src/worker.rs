@@ -23,6 +23,8 @@ pub const SCRIPT: &str = "./worker.js";
 pub enum ToWorker {
     /// Start a search (a running one is replaced).
     Tune {
+        /// The jig's model.
+        model: Box<crate::model::ModelParams>,
         /// Cost name (ise, iae, itse, itae, hinf).
         cost: String,
         /// Decoupler name (printed, simple, none).
@@ -35,6 +37,8 @@ pub enum ToWorker {
     /// Table 5.6 recomputed: each cost tuned from `theta`, and the printed controllers
     /// evaluated, in the loop with this decoupler (answered when all five are done).
     Compare {
+        /// The jig's model.
+        model: Box<crate::model::ModelParams>,
         /// Decoupler name (printed, simple, none).
         decoupler: String,
         /// Start point of every search.
@@ -91,12 +95,12 @@ pub enum FromWorker {
 
 /// The five-cost comparison (Table 5.6) for a decoupler and start point.
 pub fn compare(
+    model: &crate::model::ModelParams,
     decoupler: &str,
     theta: &[f64; 4],
 ) -> Result<Vec<sim_core::tune::ComparisonRow>, String> {
-    let template = crate::panels::control::template(decoupler)?;
-    sim_core::tune::table_5_6(&template, theta, sim_core::tune::TuneSpec::default())
-        .map_err(|e| e.to_string())
+    let tuner = crate::panels::control::tuner(model, "iae", decoupler)?;
+    sim_core::tune::table_5_6(&tuner.template, theta, tuner.spec).map_err(|e| e.to_string())
 }
 
 /// The worker for a panel, spawned once into `slot` with `on_message` as its callback; false
@@ -273,11 +277,12 @@ impl Worker for TuneWorker {
     fn received(&mut self, scope: &WorkerScope<Self>, msg: Self::Input, id: HandlerId) {
         match msg {
             ToWorker::Tune {
+                model,
                 cost,
                 decoupler,
                 theta,
             } => {
-                let started = crate::panels::control::tuner(&cost, &decoupler)
+                let started = crate::panels::control::tuner(&model, &cost, &decoupler)
                     .and_then(|t| t.start(&theta).map_err(|e| e.to_string()));
                 match started {
                     Ok(run) => {
@@ -299,9 +304,13 @@ impl Worker for TuneWorker {
                 };
                 scope.respond(id, out);
             }
-            ToWorker::Compare { decoupler, theta } => {
+            ToWorker::Compare {
+                model,
+                decoupler,
+                theta,
+            } => {
                 let t0 = now_ms();
-                let out = match compare(&decoupler, &theta) {
+                let out = match compare(&model, &decoupler, &theta) {
                     Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
                     Err(e) => FromWorker::Failed(e),
                 };

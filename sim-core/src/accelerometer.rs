@@ -330,8 +330,16 @@ pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
     })
 }
 
-/// Simulates the linear loop under the frame motion for `duration_s` at `dt_s`.
-pub fn run(lp: &ThesisLoop, motion: FrameMotion, duration_s: f64, dt_s: f64) -> Result<AccelRun> {
+/// Simulates the linear loop under the frame motion for `duration_s` at `dt_s`, the tip mass
+/// `tip_mass_kg` feeling the inertial force −M·a (eq 1.1) and the estimate read back with the
+/// same M (the estimate does not depend on M; the deflection does).
+pub fn run(
+    lp: &ThesisLoop,
+    tip_mass_kg: f64,
+    motion: FrameMotion,
+    duration_s: f64,
+    dt_s: f64,
+) -> Result<AccelRun> {
     motion.validate()?;
     ensure_finite("run length", [duration_s, dt_s].iter())?;
     if !(dt_s > 0.0 && duration_s > dt_s && duration_s / dt_s <= 2e5) {
@@ -345,7 +353,7 @@ pub fn run(lp: &ThesisLoop, motion: FrameMotion, duration_s: f64, dt_s: f64) -> 
             "the loop is unstable: the instrument reads nothing".into(),
         ));
     }
-    let m = crate::physics::beam::BeamProperties::thesis_table_5_1().tip_mass_kg;
+    let m = tip_mass_kg;
     let n = (duration_s / dt_s).round() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt_s).collect();
     let a: Vec<f64> = t.iter().map(|&tk| motion.at(tk, duration_s)).collect();
@@ -383,6 +391,9 @@ mod tests {
     use super::*;
     use crate::control::{LeadLag, Pid};
 
+    /// The Table 5.1 tip mass, kg.
+    const M: f64 = 0.004;
+
     fn pid_loop() -> ThesisLoop {
         // A first-principles axis with integral action holds the tip at DC: scale factor 1.
         ThesisLoop::first_principles(Pid {
@@ -404,6 +415,7 @@ mod tests {
         // A slow sine well inside the bandwidth is read with a small error; a step settles.
         let r = run(
             &lp,
+            M,
             FrameMotion::Step {
                 amplitude_m_s2: 2.0,
             },
@@ -413,9 +425,25 @@ mod tests {
         .unwrap();
         let last = *r.estimate_m_s2.last().unwrap();
         assert!((last - 2.0).abs() < 1e-3 * 2.0, "{last}");
+        // Twice the mass: twice the deflection, the same estimate (the linear map â/a = −k_F·T).
+        let heavy = run(
+            &lp,
+            2.0 * M,
+            FrameMotion::Step {
+                amplitude_m_s2: 2.0,
+            },
+            60.0 / bw,
+            1e-2,
+        )
+        .unwrap();
+        for k in [10, r.x_m.len() / 2, r.x_m.len() - 1] {
+            assert!((heavy.x_m[k] - 2.0 * r.x_m[k]).abs() <= 1e-12 * r.x_m[k].abs().max(1e-9));
+            assert!((heavy.estimate_m_s2[k] - r.estimate_m_s2[k]).abs() <= 1e-9);
+        }
         let f = bw / 10.0;
         let s = run(
             &lp,
+            M,
             FrameMotion::Sine {
                 amplitude_m_s2: 1.0,
                 freq_hz: f,
@@ -444,9 +472,10 @@ mod tests {
         assert_eq!(p.at(9.0), 2.0);
         // Held at 2 m/s² after 0.5 s: the run ends like a step of 2 m/s² does.
         let lp = pid_loop();
-        let prof = run(&lp, FrameMotion::Profile(p), 30.0, 1e-3).unwrap();
+        let prof = run(&lp, M, FrameMotion::Profile(p), 30.0, 1e-3).unwrap();
         let step = run(
             &lp,
+            M,
             FrameMotion::Step {
                 amplitude_m_s2: 2.0,
             },
@@ -492,6 +521,7 @@ mod tests {
             let ins = instrument(&lp).unwrap();
             let r = run(
                 &lp,
+                M,
                 FrameMotion::Step {
                     amplitude_m_s2: 1.0,
                 },
@@ -507,6 +537,7 @@ mod tests {
         }
         assert!(run(
             &lp,
+            M,
             FrameMotion::Sine {
                 amplitude_m_s2: f64::NAN,
                 freq_hz: 1.0
@@ -517,6 +548,7 @@ mod tests {
         .is_err());
         assert!(run(
             &lp,
+            M,
             FrameMotion::Sweep {
                 amplitude_m_s2: 1.0,
                 f0_hz: -1.0,
@@ -528,6 +560,7 @@ mod tests {
         .is_err());
         assert!(run(
             &lp,
+            M,
             FrameMotion::Step {
                 amplitude_m_s2: 1.0
             },

@@ -227,8 +227,34 @@ impl ThesisLoop {
     /// from control current (A) to tip displacement in m (so `plant_output_per_m` = 1), the axes
     /// uncoupled and no decoupler; Table 3.1's coils.
     pub fn first_principles(controller: impl Into<Controller>) -> Result<Self> {
+        Self::physical(
+            &crate::physics::beam::BeamProperties::thesis_table_5_1(),
+            crate::identify::jig::FIRST_PRINCIPLES_DAMPING_RATIO,
+            LoopReading::documented().force_per_control_current_n_per_a,
+            Coil::thesis_table_3_1(),
+            controller,
+        )
+    }
+
+    /// The loop of any string: each axis the 3-link pendulum of `props` with its first mode
+    /// damped by `damping_ratio` ([`crate::identify::jig::Jig::physical`]), driven by the
+    /// push-pull force F = k_F·i_c, from control current (A) to tip displacement in m, the axes
+    /// uncoupled and no decoupler.
+    pub fn physical(
+        props: &crate::physics::beam::BeamProperties,
+        damping_ratio: f64,
+        force_per_control_current_n_per_a: f64,
+        coils: [Coil; 4],
+        controller: impl Into<Controller>,
+    ) -> Result<Self> {
         let controller = controller.into();
-        let jig = crate::identify::jig::Jig::first_principles(0.0, 0)?;
+        let jig = crate::identify::jig::Jig::physical(
+            props,
+            damping_ratio,
+            force_per_control_current_n_per_a,
+            0.0,
+            0,
+        )?;
         let g = &jig.plant;
         let n = g.nstates() / 2;
         let axis = StateSpace::new(
@@ -243,9 +269,10 @@ impl ThesisLoop {
             plant: [tf.clone(), zero.clone(), zero, tf],
             decoupler: [[1.0, 0.0], [0.0, 1.0]],
             controllers: [controller, controller],
-            coils: Coil::thesis_table_3_1(),
+            coils,
             reading: LoopReading {
                 plant_output_per_m: 1.0,
+                force_per_control_current_n_per_a,
                 ..LoopReading::documented()
             },
         })
@@ -789,6 +816,57 @@ mod tests {
             "{} vs {}",
             g[(0, 0)],
             1.0 / k
+        );
+    }
+
+    #[test]
+    fn a_physical_loop_follows_its_string() {
+        use crate::physics::beam::BeamProperties;
+        let zeta = crate::identify::jig::FIRST_PRINCIPLES_DAMPING_RATIO;
+        assert!((zeta - 0.4902 / (2.0 * 171.2f64.sqrt())).abs() < 1e-15);
+        let first_mode = |props: &BeamProperties, zeta: f64| {
+            let lp =
+                ThesisLoop::physical(props, zeta, 0.046, Coil::thesis_table_3_1(), iae()).unwrap();
+            let p = lp.plant[0].poles().unwrap();
+            let m = p
+                .iter()
+                .filter(|p| p.im > 0.0)
+                .min_by(|a, b| a.norm().total_cmp(&b.norm()))
+                .copied()
+                .unwrap();
+            (m.norm(), -m.re / m.norm())
+        };
+        let base = BeamProperties::thesis_table_5_1();
+        let (w0, z0) = first_mode(&base, zeta);
+        assert!((z0 - zeta).abs() < 1e-3 * zeta, "{z0} vs {zeta}");
+        // A shorter string is stiffer; a heavier tip is slower; the damping ratio is as asked.
+        let short = BeamProperties {
+            length_m: 0.08,
+            ..base
+        };
+        let heavy = BeamProperties {
+            tip_mass_kg: 0.008,
+            ..base
+        };
+        assert!(first_mode(&short, zeta).0 > w0);
+        assert!(first_mode(&heavy, zeta).0 < w0);
+        let (_, z) = first_mode(&base, 0.1);
+        assert!((z - 0.1).abs() < 2e-2, "{z}");
+        let first = ThesisLoop::first_principles(iae()).unwrap();
+        let same =
+            ThesisLoop::physical(&base, zeta, 0.046, Coil::thesis_table_3_1(), iae()).unwrap();
+        assert_eq!(first, same);
+        for bad in [0.0, 1.0, f64::NAN] {
+            assert!(
+                ThesisLoop::physical(&base, bad, 0.046, Coil::thesis_table_3_1(), iae()).is_err()
+            );
+        }
+        let negative = BeamProperties {
+            length_m: -0.1,
+            ..base
+        };
+        assert!(
+            ThesisLoop::physical(&negative, zeta, 0.046, Coil::thesis_table_3_1(), iae()).is_err()
         );
     }
 

@@ -21,14 +21,20 @@ use serde::{Deserialize, Serialize};
 /// G = [[G_XX, G_XY], [G_YX, G_YY]] (rows outputs). (G_YX is printed identical to G_YY.)
 /// The one source of these numbers in sim-core.
 pub fn printed_plants() -> Result<[TransferFunction; 4]> {
-    let tf = |c: f64, w2: f64| TransferFunction::second_order(3197.0, c, w2);
-    Ok([
-        tf(0.4902, 171.2)?,
-        tf(0.4552, 382.4)?,
-        tf(0.327, 236.8)?,
-        tf(0.4552, 382.4)?,
-    ])
+    let tf = |[k, c, w2]: [f64; 3]| TransferFunction::second_order(k, c, w2);
+    let [a, b, c, d] = PRINTED_CHANNELS;
+    Ok([tf(a)?, tf(b)?, tf(c)?, tf(d)?])
 }
+
+/// The printed channels of eqs 5.5–5.8 as (gain, c, ωn²) of `gain / (s² + c s + ωn²)`, in the
+/// order of [`printed_plants`] (G_XX, G_YX, G_XY, G_YY); the numbers [`printed_plants`] is
+/// built from.
+pub const PRINTED_CHANNELS: [[f64; 3]; 4] = [
+    [3197.0, 0.4902, 171.2],
+    [3197.0, 0.4552, 382.4],
+    [3197.0, 0.327, 236.8],
+    [3197.0, 0.4552, 382.4],
+];
 
 /// The static decoupler of eq 5.13, rows [[D₁₁, D₁₂], [D₂₁, D₂₂]].
 pub const PRINTED_DECOUPLER: [[f64; 2]; 2] = [[1.0, -0.7002], [-1.005, 1.0]];

@@ -72,8 +72,10 @@ pub struct TuneSpec {
     pub dt_s: f64,
     /// Step disturbance forces (X, Y), N (0.03 N in section 5.4).
     pub disturbance_n: (f64, f64),
-    /// Bias current per coil, A (a coil's i_b ± i_c must stay within the driver's 1 A).
+    /// Bias current per coil, A (a coil's i_b ± i_c must stay within the driver's limit).
     pub bias_a: f64,
+    /// The drivers' largest current, A (1 A on the jig): the current penalty's threshold.
+    pub max_current_a: f64,
     /// Weight of the squared excess of a coil's peak current over 1 A (0: no penalty),
     /// relative to the cost at the start point.
     pub current_penalty: f64,
@@ -92,6 +94,7 @@ impl Default for TuneSpec {
             dt_s: 1e-3,
             disturbance_n: (0.03, 0.0),
             bias_a: 0.2,
+            max_current_a: 1.0,
             current_penalty: 0.0,
             aperture_penalty: 0.0,
             max_iterations: 800,
@@ -176,6 +179,7 @@ impl Tuner {
                 spec.disturbance_n.0,
                 spec.disturbance_n.1,
                 spec.bias_a,
+                spec.max_current_a,
                 spec.current_penalty,
                 spec.aperture_penalty,
             ]
@@ -184,6 +188,11 @@ impl Tuner {
         if !(spec.dt_s > 0.0 && spec.horizon_s > spec.dt_s && spec.horizon_s / spec.dt_s <= 1e6) {
             return Err(SimError::InvalidArgument(
                 "the horizon must be longer than the step and at most 10⁶ steps".into(),
+            ));
+        }
+        if spec.max_current_a <= 0.0 {
+            return Err(SimError::InvalidArgument(
+                "the drivers' largest current must be positive".into(),
             ));
         }
         if spec.disturbance_n == (0.0, 0.0) && spec.cost != CostKind::Hinf {
@@ -598,7 +607,7 @@ impl Tuner {
             CostKind::Itae => itae,
             CostKind::Hinf => 0.0,
         };
-        let excess_i = (peak_i - 1.0).max(0.0);
+        let excess_i = (peak_i - spec.max_current_a).max(0.0);
         let excess_x = (peak_x - APERTURE_RADIUS_M).max(0.0) / APERTURE_RADIUS_M;
         let penalty = spec.current_penalty * excess_i * excess_i
             + spec.aperture_penalty * excess_x * excess_x;

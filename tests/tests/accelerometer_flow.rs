@@ -22,9 +22,22 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1000).await;
     c.goto(&server.url()).await.expect("open the app");
+    // The string from first principles, picked in the model panel as a person would.
+    let (fp, _) = app::model::ModelParams::preset("first-principles").expect("preset");
+    look_at(&c, "model-title").await;
+    set_value(&c, "model-preset", "first-principles").await;
+    let fp_mode = fp
+        .summary()
+        .expect("summary")
+        .first_mode_hz
+        .expect("a mode");
+    wait_for("the first-principles model", T, || async {
+        same(testid_value(&c, "model-first-mode-hz").await?, fp_mode).then_some(())
+    })
+    .await;
     let mut m = MotionInput::default();
     for step in 0..2 {
-        let (ins, run) = simulate("first-principles", "printed", &START, &m).expect("native run");
+        let (ins, run) = simulate(&fp, "none", &START, &m).expect("native run");
         look_at(&c, "acc-title").await;
         wait_for("the instrument's numbers", T, || async {
             let s = testid_value(&c, "acc-scale").await?;
@@ -53,8 +66,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
         profile: Some(sim_core::accelerometer::Profile::parse_csv(&text).expect("parses")),
         ..m.clone()
     };
-    let (_, want) =
-        simulate("first-principles", "printed", &START, &profile_input).expect("native run");
+    let (_, want) = simulate(&fp, "none", &START, &profile_input).expect("native run");
     c.find(Locator::Css("[data-testid='acc-profile-file']"))
         .await
         .expect("file input")

@@ -50,7 +50,7 @@ async fn timed_moves(
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn optimise_ise_then_cancel_a_search() {
     // Native reference: the same tuner and start, run to the end.
-    let mut run = tuner("ise", "printed")
+    let mut run = tuner(&app::model::ModelParams::thesis(), "ise", "printed")
         .expect("tuner")
         .start(&START)
         .expect("start");
@@ -299,7 +299,7 @@ async fn coefficient_slider_re_evaluates_live() {
         .and_then(|s| s.parse().ok())
         .expect("number");
     assert!(a1 > START[0], "the slider moved α1 up: {a1}");
-    let want = tuner("iae", "printed")
+    let want = tuner(&app::model::ModelParams::thesis(), "iae", "printed")
         .expect("tuner")
         .evaluate(&[a1, START[1], START[2], START[3]])
         .expect("evaluate");
@@ -317,7 +317,8 @@ async fn coefficient_slider_re_evaluates_live() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn five_cost_comparison_table() {
-    let template = app::panels::control::template("printed").expect("template");
+    let template = app::panels::control::template(&app::model::ModelParams::thesis(), "printed")
+        .expect("template");
     let native = sim_core::tune::table_5_6(&template, &START, sim_core::tune::TuneSpec::default())
         .expect("native table");
     let server = StaticServer::start(dist_dir());

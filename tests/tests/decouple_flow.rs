@@ -21,7 +21,7 @@ async fn decoupler_choices_show_sim_core_numbers() {
     let c = driver.browser(1280, 1000).await;
     c.goto(&server.url()).await.expect("open the app");
     for form in ["simple", "none", "inverse", "printed"] {
-        let want = analyse(form).expect("native analysis");
+        let want = analyse(&app::model::ModelParams::thesis(), form).expect("native analysis");
         c.find(Locator::Css("[data-testid='dec-form']"))
             .await
             .expect("decoupler picker")

@@ -7,8 +7,9 @@ use foa_tests::{artifacts_dir, control_idle, dist_dir, look_at, Driver, StaticSe
 use std::time::Duration;
 
 /// The panels, by the id of their heading.
-const PANELS: [&str; 10] = [
+const PANELS: [&str; 11] = [
     "plant-title",
+    "model-title",
     "beam-title",
     "jig-title",
     "ident-title",

@@ -1,5 +1,5 @@
 //! Real-browser test of sharing and keeping work: change the plant, the cost, the decoupler and
-//! a coefficient; the work survives a reload; "Copy link" gives a short link that opens the
+//! a coefficient and the model's G_XX; the work survives a reload; "Copy link" gives a short link that opens the
 //! same numbers in a fresh browser profile; a garbage link gives a message and the defaults.
 
 use fantoccini::{Client, Locator};
@@ -14,7 +14,7 @@ const T: Duration = Duration::from_secs(60);
 /// The numbers the test compares across reloads and browsers.
 async fn readings(c: &Client) -> Vec<(String, String)> {
     let mut out = Vec::new();
-    for id in ["damping-ratio", "ctl-cost-value"] {
+    for id in ["damping-ratio", "ctl-cost-value", "model-first-mode-hz"] {
         let v = wait_for(id, T, || async {
             testid_attr(c, id, "data-value")
                 .await
@@ -45,9 +45,10 @@ async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
     set_value(&a, "ctl-cost", "itae").await;
     set_value(&a, "ctl-decoupler", "simple").await;
     set_value(&a, "ctl-a1", "25").await;
+    set_value(&a, "model-gxx-w2", "300").await;
     let changed = wait_for("the new numbers", T, || async {
         let r = readings(&a).await;
-        (r[0] != defaults[0] && r[1] != defaults[1]).then_some(r)
+        (r[0] != defaults[0] && r[1] != defaults[1] && r[2] != defaults[2]).then_some(r)
     })
     .await;
 

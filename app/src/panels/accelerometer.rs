@@ -10,7 +10,6 @@ use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
 use sim_core::accelerometer::{instrument, run, AccelRun, FrameMotion, Instrument, Profile};
-use sim_core::closed_loop::ThesisLoop;
 
 /// Samples of a run (the step is the duration over this).
 pub const RUN_SAMPLES: usize = 4000;
@@ -45,9 +44,10 @@ impl Default for MotionInput {
     }
 }
 
-/// Runs the instrument: the loop of `preset` with the controller θ, under the motion.
+/// Runs the instrument: the model panel's loop with the decoupler and the controller θ,
+/// under the motion.
 pub fn simulate(
-    preset: &str,
+    model: &crate::model::ModelParams,
     decoupler: &str,
     theta: &[f64; 4],
     m: &MotionInput,
@@ -56,13 +56,8 @@ pub fn simulate(
     let c = sim_core::tune::Structure::LeadLag
         .controller(theta)
         .map_err(e)?;
-    let lp = if preset == "first-principles" {
-        ThesisLoop::first_principles(c).map_err(e)?
-    } else {
-        let mut lp = crate::panels::control::template(decoupler)?;
-        lp.controllers = [c, c];
-        lp
-    };
+    let mut lp = model.loop_template(decoupler)?;
+    lp.controllers = [c, c];
     let duration_s = match (&m.kind[..], &m.profile) {
         ("profile", Some(p)) => p.end_s(),
         ("profile", None) => {
@@ -94,7 +89,14 @@ pub fn simulate(
         },
     };
     let ins = instrument(&lp).map_err(e)?;
-    let r = run(&lp, motion, duration_s, duration_s / RUN_SAMPLES as f64).map_err(e)?;
+    let r = run(
+        &lp,
+        model.beam.tip_mass_kg,
+        motion,
+        duration_s,
+        duration_s / RUN_SAMPLES as f64,
+    )
+    .map_err(e)?;
     Ok((ins, r))
 }
 
@@ -102,14 +104,13 @@ pub fn simulate(
 #[component]
 pub fn AccelerometerPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
-    let (preset, set_preset) = signal("first-principles".to_string());
     let motion = RwSignal::new(MotionInput::default());
     let (input_error, set_input_error) = signal(None::<String>);
     let (profile_note, set_profile_note) = signal(String::new());
     let section = NodeRef::<html::Section>::new();
     let key = crate::visible_inputs(section, move || {
         (
-            preset.get(),
+            shared.loop_model.get(),
             shared.decoupler.get(),
             shared.coeffs.get(),
             motion.get(),
@@ -178,16 +179,12 @@ pub fn AccelerometerPanel() -> impl IntoView {
                 "force k_F·i_c balances it and the control current reads the acceleration: "
                 "â = k_F·i_c/M (the linear form of eq 1.2). The scale factor is â/a at DC (1 when the "
                 "controller holds the tip exactly, e.g. with integral action); the bandwidth is where "
-                "|â/a| leaves the −3 dB…+3 dB band. The controller is the control panel's lead-lag. "
+                "|â/a| leaves the −3 dB…+3 dB band. The loop is the model panel's (pick “First principles” "
+                "there for the string from its properties), the controller the control panel's lead-lag. "
                 "A loaded profile (a CSV of time and acceleration, e.g. public/data/accel-bump-and-step.csv) "
                 "is interpolated linearly and runs for its own length."
             </p>
             <div class="controls">
-                <label for="acc-preset">"Loop"</label>
-                <select id="acc-preset" data-testid="acc-preset" on:change=move |ev| set_preset.set(event_target_value(&ev))>
-                    <option value="first-principles" selected=true>"first-principles string (uncoupled)"</option>
-                    <option value="printed">"thesis as printed (control panel's decoupler)"</option>
-                </select>
                 <label for="acc-kind">"Motion"</label>
                 <select id="acc-kind" data-testid="acc-kind" prop:value=move || motion.get().kind
                     on:change=move |ev| motion.update(|m| m.kind = event_target_value(&ev))>
@@ -267,31 +264,32 @@ mod tests {
     #[test]
     fn runs_and_reports_bad_input() {
         let theta = crate::panels::control::START;
-        let (ins, r) = simulate(
-            "first-principles",
-            "printed",
-            &theta,
-            &MotionInput::default(),
-        )
-        .unwrap();
+        let (fp, none) = crate::model::ModelParams::preset("first-principles").unwrap();
+        let (ins, r) = simulate(&fp, none, &theta, &MotionInput::default()).unwrap();
         assert!(ins.scale_factor.is_finite());
         assert_eq!(r.t_s.len(), RUN_SAMPLES + 1);
         let bad = MotionInput {
             duration_s: 1e9,
             ..MotionInput::default()
         };
-        assert!(simulate("first-principles", "printed", &theta, &bad).is_err());
+        assert!(simulate(&fp, none, &theta, &bad).is_err());
         let nan = MotionInput {
             amplitude_m_s2: f64::NAN,
             ..MotionInput::default()
         };
-        assert!(simulate("printed", "printed", &theta, &nan).is_err());
+        assert!(simulate(
+            &crate::model::ModelParams::thesis(),
+            "printed",
+            &theta,
+            &nan
+        )
+        .is_err());
         // A loaded profile runs for its own length; none loaded is a message.
         let mut m = MotionInput {
             kind: "profile".into(),
             ..MotionInput::default()
         };
-        assert!(simulate("first-principles", "printed", &theta, &m)
+        assert!(simulate(&fp, none, &theta, &m)
             .unwrap_err()
             .contains("load a profile"));
         let text = std::fs::read_to_string(concat!(
@@ -300,7 +298,7 @@ mod tests {
         ))
         .unwrap();
         m.profile = Some(Profile::parse_csv(&text).unwrap());
-        let (_, r) = simulate("first-principles", "printed", &theta, &m).unwrap();
+        let (_, r) = simulate(&fp, none, &theta, &m).unwrap();
         assert!((r.t_s.last().unwrap() - 12.0).abs() < 1e-9);
         let peak = r.true_m_s2.iter().fold(0.0f64, |a, v| a.max(*v));
         assert!((peak - 1.5).abs() < 0.01, "{peak}");

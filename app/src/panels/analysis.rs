@@ -44,15 +44,15 @@ pub struct AnalysisView {
 }
 
 /// The analysis of the control panel's setup and coefficients.
-pub fn analyse(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Result<AnalysisView, String> {
-    analyse_loop(&crate::LoopEval::compute(cost, decoupler, coeffs)?)
+pub fn analyse(key: &crate::LoopKey) -> Result<AnalysisView, String> {
+    analyse_loop(&crate::LoopEval::compute(key)?)
 }
 
 /// The analysis of an evaluated loop (shared with the control panel, so its evaluation and
 /// step response are not computed twice).
 pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     let e = |e: sim_core::SimError| e.to_string();
-    let (tuner, coeffs) = (&le.tuner, &le.key.2);
+    let (tuner, coeffs) = (&le.tuner, &le.key.coeffs);
     let mut lp = tuner.template.clone();
     let c = tuner.spec.structure.controller(coeffs).map_err(e)?;
     lp.controllers = [c, c];
@@ -138,23 +138,17 @@ pub fn AnalysisPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
     let shared_loop = crate::SharedLoop::from_context().0;
     let section = NodeRef::<html::Section>::new();
-    let key = crate::visible_inputs(section, move || {
-        (
-            shared.cost.get(),
-            shared.decoupler.get(),
-            shared.coeffs.get(),
-        )
-    });
+    let key = crate::visible_inputs(section, move || shared.loop_key());
     let analysis = Memo::new(move |_| {
-        let Some((cost, decoupler, coeffs)) = key.get() else {
+        let Some(key) = key.get() else {
             return Err(crate::PENDING.to_string());
         };
         // The control panel's evaluation of the same setup when it has it (it always has,
         // but a mismatch is computed afresh rather than trusted).
         let l = shared_loop.get_untracked();
         crate::timing::timed("analysis", || match l {
-            Ok(l) if l.key == (cost.clone(), decoupler.clone(), coeffs) => analyse_loop(&l),
-            _ => analyse(&cost, &decoupler, &coeffs),
+            Ok(l) if l.key == key => analyse_loop(&l),
+            _ => analyse(&key),
         })
     });
     let bode_canvas = NodeRef::<html::Canvas>::new();
@@ -297,7 +291,12 @@ mod tests {
 
     #[test]
     fn the_start_controller_is_analysed_consistently() {
-        let v = analyse("iae", "printed", &crate::panels::control::START).unwrap();
+        let v = analyse(&crate::LoopKey::thesis(
+            "iae",
+            "printed",
+            &crate::panels::control::START,
+        ))
+        .unwrap();
         assert_eq!(v.open.omega_rad_s.len(), BODE_POINTS);
         let stable = v.poles.iter().all(|p| p.re < 0.0);
         assert_eq!(stable, v.margins.closed_loop_rhp_poles == 0);
@@ -308,8 +307,12 @@ mod tests {
         }
         assert!(!v.portrait.0.is_empty() || !stable);
         // The time responses are the shared evaluation's, the force k_F times the peak current.
-        let le =
-            crate::LoopEval::compute("iae", "printed", &crate::panels::control::START).unwrap();
+        let le = crate::LoopEval::compute(&crate::LoopKey::thesis(
+            "iae",
+            "printed",
+            &crate::panels::control::START,
+        ))
+        .unwrap();
         let tr = le.trajectory.as_ref().unwrap();
         assert_eq!(v.responses[0], tr.t_s);
         assert!((v.responses[1][500] - 1e3 * tr.x_m[500]).abs() < 1e-12);
@@ -318,7 +321,9 @@ mod tests {
         let got = v.peak_control_force_n.unwrap();
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
         // The Nyquist points are L(jω) on the Bode grid.
-        let tuner = crate::panels::control::tuner("iae", "printed").unwrap();
+        let tuner =
+            crate::panels::control::tuner(&crate::model::ModelParams::thesis(), "iae", "printed")
+                .unwrap();
         let mut lp = tuner.template.clone();
         let c = tuner
             .spec

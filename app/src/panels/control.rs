@@ -4,6 +4,7 @@
 //! cancel. The search runs in short chunks between frames, so the page keeps responding.
 
 use crate::format::sig;
+use crate::model::ModelParams;
 use crate::plots::{draw_time_response, StepMarks};
 use crate::timing::now_ms;
 use crate::worker::{FromWorker, ToWorker, TuneWorker};
@@ -14,8 +15,7 @@ use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
 use sim_core::closed_loop::ThesisLoop;
-use sim_core::control::{thesis_table_5_6, CostKind};
-use sim_core::decouple::{static_decoupler, StaticForm};
+use sim_core::control::CostKind;
 use sim_core::identify::solve::RunState;
 use sim_core::tune::{ComparisonRow, Evaluation, TuneRun, TuneSpec, Tuner};
 
@@ -24,18 +24,9 @@ pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 /// Time budget of one chunk of iterations, ms.
 const CHUNK_MS: f64 = 12.0;
 
-/// The loop the panel tunes: the printed preset with the chosen decoupler.
-pub fn template(decoupler: &str) -> Result<ThesisLoop, String> {
-    let mut lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).map_err(|e| e.to_string())?;
-    match decoupler {
-        "none" => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
-        "simple" => {
-            let g = lp.plant_ss().map_err(|e| e.to_string())?;
-            lp.decoupler = static_decoupler(StaticForm::Simple, &g).map_err(|e| e.to_string())?;
-        }
-        _ => {}
-    }
-    Ok(lp)
+/// The loop the panel tunes: the model panel's jig with the chosen decoupler.
+pub fn template(model: &ModelParams, decoupler: &str) -> Result<ThesisLoop, String> {
+    model.loop_template(decoupler)
 }
 
 /// The cost named by the picker.
@@ -50,11 +41,13 @@ pub fn cost_kind(name: &str) -> CostKind {
 }
 
 /// The panel's tuner for a cost and decoupler (10 s horizon, 1 ms step, 0.03 N on X).
-pub fn tuner(cost: &str, decoupler: &str) -> Result<Tuner, String> {
+pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, String> {
     Tuner::new(
-        template(decoupler)?,
+        template(model, decoupler)?,
         TuneSpec {
             cost: cost_kind(cost),
+            bias_a: model.bias_current_a,
+            max_current_a: model.driver_max_current_a,
             ..TuneSpec::default()
         },
     )
@@ -283,6 +276,7 @@ pub fn ControlPanel() -> impl IntoView {
             live.bridge.with_value(|b| {
                 if let Some(b) = b {
                     b.send(ToWorker::Tune {
+                        model: Box::new(shared.loop_model.get_untracked()),
                         cost: cost.get_untracked(),
                         decoupler: decoupler.get_untracked(),
                         theta: live.coeffs.get_untracked(),
@@ -291,7 +285,12 @@ pub fn ControlPanel() -> impl IntoView {
             });
             return;
         }
-        match tuner(&cost.get_untracked(), &decoupler.get_untracked()).and_then(|t| {
+        match tuner(
+            &shared.loop_model.get_untracked(),
+            &cost.get_untracked(),
+            &decoupler.get_untracked(),
+        )
+        .and_then(|t| {
             t.start(&live.coeffs.get_untracked())
                 .map_err(|e| e.to_string())
         }) {
@@ -450,15 +449,16 @@ pub fn ControlPanel() -> impl IntoView {
                     live.error.set(None);
                     live.state.set("comparing".into());
                     let (d, th) = (decoupler.get_untracked(), live.coeffs.get_untracked());
+                    let model = shared.loop_model.get_untracked();
                     if bridge(live) {
                         live.bridge.with_value(|b| {
                             if let Some(b) = b {
-                                b.send(ToWorker::Compare { decoupler: d, theta: th });
+                                b.send(ToWorker::Compare { model: Box::new(model), decoupler: d, theta: th });
                             }
                         });
                     } else {
                         let t0 = now_ms();
-                        let out = match crate::worker::compare(&d, &th) {
+                        let out = match crate::worker::compare(&model, &d, &th) {
                             Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
                             Err(e) => FromWorker::Failed(e),
                         };
@@ -506,6 +506,7 @@ pub fn ControlPanel() -> impl IntoView {
                         "coefficients": e.theta,
                         "cost_function": cost.get_untracked(),
                         "decoupler": decoupler.get_untracked(),
+                        "model": shared.loop_model.get_untracked(),
                         "evaluation": e,
                     }));
                     let res = doc.and_then(|d| serde_json::to_string_pretty(&d).ok())

@@ -3,13 +3,12 @@
 //! printed), the relative gain array, and how much cross-coupling is left at each frequency.
 
 use crate::format::sig;
+use crate::model::ModelParams;
 use crate::plots::{draw_coupling, CouplingCurves};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::closed_loop::ThesisLoop;
-use sim_core::control::thesis_table_5_6;
 use sim_core::decouple::{relative_gain_array, residual_coupling, static_decoupler, StaticForm};
 use sim_core::freq::logspace;
 use sim_core::Lti;
@@ -34,9 +33,9 @@ pub struct DecoupleView {
     pub dc_after: (f64, f64),
 }
 
-/// The decoupler named by the picker, for the printed plant.
-pub fn decoupler_for(form: &str) -> Result<[[f64; 2]; 2], String> {
-    let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).map_err(|e| e.to_string())?;
+/// The decoupler named by the picker, for the model's plant.
+pub fn decoupler_for(model: &ModelParams, form: &str) -> Result<[[f64; 2]; 2], String> {
+    let lp = model.loop_template("printed")?;
     let g = lp.plant_ss().map_err(|e| e.to_string())?;
     let f = match form {
         "printed" => return Ok(lp.decoupler),
@@ -49,11 +48,11 @@ pub fn decoupler_for(form: &str) -> Result<[[f64; 2]; 2], String> {
     static_decoupler(f, &g).map_err(|e| e.to_string())
 }
 
-/// The analysis for the decoupler `form`.
-pub fn analyse(form: &str) -> Result<DecoupleView, String> {
-    let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).map_err(|e| e.to_string())?;
+/// The analysis of the model's plant with the decoupler `form`.
+pub fn analyse(model: &ModelParams, form: &str) -> Result<DecoupleView, String> {
+    let lp = model.loop_template("none")?;
     let g = lp.plant_ss().map_err(|e| e.to_string())?;
-    let d = decoupler_for(form)?;
+    let d = decoupler_for(model, form)?;
     let g0 = g.dc_gain().map_err(|e| e.to_string())?;
     let rga = relative_gain_array(&g).map_err(|e| e.to_string())?;
     let omega = logspace(-1.0, 3.0, COUPLING_POINTS);
@@ -112,7 +111,7 @@ pub fn DecouplePanel() -> impl IntoView {
         if !ready.get() {
             return Err(crate::PENDING.to_string());
         }
-        analyse(&form.get())
+        analyse(&shared.loop_model.get(), &form.get())
     });
     let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
@@ -200,14 +199,14 @@ mod tests {
 
     #[test]
     fn each_static_form_cancels_the_dc_coupling_it_targets() {
-        let none = analyse("none").unwrap();
+        let none = analyse(&ModelParams::thesis(), "none").unwrap();
         assert!(
             none.dc_before.0 > 0.01 || none.dc_before.1 > 0.01,
             "the printed plant is coupled"
         );
         assert_eq!(none.dc_before, none.dc_after);
         for form in ["simple", "inverse"] {
-            let v = analyse(form).unwrap();
+            let v = analyse(&ModelParams::thesis(), form).unwrap();
             assert!(
                 v.dc_after.0 < 1e-9 && v.dc_after.1 < 1e-9,
                 "{form}: {:?}",

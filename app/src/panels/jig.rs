@@ -15,17 +15,33 @@ use sim_core::physics::beam::{cantilever_modes, BeamProperties};
 
 /// Length of the animated run, s.
 pub const RUN_S: f64 = 5.0;
-/// Bias current of every coil, A (section 5.1.6).
-pub const BIAS_A: f64 = 0.2;
 
-/// The run the panel animates: the printed loop with the controller θ and the decoupler, a
-/// 0.03 N step on X, Y or both.
-pub fn jig_run(decoupler: &str, theta: &[f64; 4], push: &str) -> Result<LoopRun, String> {
+/// A run of the loop with what its drawing needs of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JigRun {
+    /// The sampled-data run.
+    pub run: LoopRun,
+    /// Bias current of every coil, A.
+    pub bias_a: f64,
+    /// The drivers' largest current, A.
+    pub max_current_a: f64,
+    /// The string (its length and first mode for the side view).
+    pub beam: BeamProperties,
+}
+
+/// The run the panel animates: the model panel's loop with the controller θ and the
+/// decoupler, its bias current and driver limit, a 0.03 N step on X, Y or both.
+pub fn jig_run(
+    model: &crate::model::ModelParams,
+    decoupler: &str,
+    theta: &[f64; 4],
+    push: &str,
+) -> Result<JigRun, String> {
     let e = |e: sim_core::SimError| e.to_string();
     let c = sim_core::tune::Structure::LeadLag
         .controller(theta)
         .map_err(e)?;
-    let mut lp = crate::panels::control::template(decoupler)?;
+    let mut lp = model.loop_template(decoupler)?;
     lp.controllers = [c, c];
     let f = 0.03;
     let disturbance_n = match push {
@@ -33,17 +49,29 @@ pub fn jig_run(decoupler: &str, theta: &[f64; 4], push: &str) -> Result<LoopRun,
         "both" => (f, f),
         _ => (f, 0.0),
     };
-    lp.run(&RunOptions {
-        duration_s: RUN_S,
-        disturbance_n,
-        bias_a: BIAS_A,
-        ..RunOptions::default()
+    let run = lp
+        .run(&RunOptions {
+            duration_s: RUN_S,
+            disturbance_n,
+            bias_a: model.bias_current_a,
+            driver: sim_core::physics::electromagnet::Driver {
+                max_current_a: model.driver_max_current_a,
+                ..Default::default()
+            },
+            ..RunOptions::default()
+        })
+        .map_err(e)?;
+    Ok(JigRun {
+        run,
+        bias_a: model.bias_current_a,
+        max_current_a: model.driver_max_current_a,
+        beam: model.beam,
     })
-    .map_err(e)
 }
 
 /// The frame at time `t_s` of a run (the last sample at or before it).
-pub fn frame_at(run: &LoopRun, t_s: f64) -> Option<JigFrame> {
+pub fn frame_at(jr: &JigRun, t_s: f64) -> Option<JigFrame> {
+    let (run, bias, max) = (&jr.run, jr.bias_a, jr.max_current_a);
     let k = run.t_s.partition_point(|&t| t <= t_s).checked_sub(1)?;
     let (icx, icy) = run.control_current_a.get(k).copied()?;
     let from = k.saturating_sub(100);
@@ -53,10 +81,10 @@ pub fn frame_at(run: &LoopRun, t_s: f64) -> Option<JigFrame> {
         y_mm: run.y_m[k] * 1e3,
         // Push-pull pairs (eq 4.13): i_b ± i_c, clipped at the drivers' 0…1 A.
         coil_a: [
-            (BIAS_A + icx).clamp(0.0, 1.0),
-            (BIAS_A - icx).clamp(0.0, 1.0),
-            (BIAS_A + icy).clamp(0.0, 1.0),
-            (BIAS_A - icy).clamp(0.0, 1.0),
+            (bias + icx).clamp(0.0, max),
+            (bias - icx).clamp(0.0, max),
+            (bias + icy).clamp(0.0, max),
+            (bias - icy).clamp(0.0, max),
         ],
         trail_mm: (from..=k)
             .map(|i| (run.x_m[i] * 1e3, run.y_m[i] * 1e3))
@@ -71,11 +99,16 @@ pub fn JigPanel() -> impl IntoView {
     let (push, set_push) = signal("x".to_string());
     let section = NodeRef::<html::Section>::new();
     let key = crate::visible_inputs(section, move || {
-        (shared.decoupler.get(), shared.coeffs.get(), push.get())
+        (
+            shared.loop_model.get(),
+            shared.decoupler.get(),
+            shared.coeffs.get(),
+            push.get(),
+        )
     });
     let run = Memo::new(move |_| match key.get() {
         None => Err(crate::PENDING.to_string()),
-        Some((d, c, p)) => jig_run(&d, &c, &p),
+        Some((m, d, c, p)) => jig_run(&m, &d, &c, &p),
     });
     let playhead = RwSignal::new(0.0f64);
     let playing = RwSignal::new(false);
@@ -84,10 +117,13 @@ pub fn JigPanel() -> impl IntoView {
     let timer = StoredValue::new_local(None::<gloo::timers::callback::Interval>);
     let top = NodeRef::<html::Canvas>::new();
     let side = NodeRef::<html::Canvas>::new();
-    let modes = cantilever_modes(&BeamProperties::thesis_table_5_1(), 1).ok();
     let frame = Memo::new(move |_| run.get().ok().and_then(|r| frame_at(&r, playhead.get())));
+    let beam = Memo::new(move |_| run.get().ok().map(|r| r.beam));
+    let modes = Memo::new(move |_| beam.get().and_then(|b| cantilever_modes(&b, 1).ok()));
     Effect::new(move |_| {
         let Some(f) = frame.get() else { return };
+        let modes = modes.get();
+        let length_m = beam.get().map(|b| b.length_m).unwrap_or_default();
         let (Some(tc), Some(sc)) = (top.get(), side.get()) else {
             return;
         };
@@ -106,14 +142,7 @@ pub fn JigPanel() -> impl IntoView {
                 "side view (X): first-mode shape, tip {} mm / 20 mm",
                 sig(f.x_mm, 3)
             );
-            let _ = draw_mode_shape(
-                &b.into_drawing_area(),
-                &xi,
-                &bent,
-                BeamProperties::thesis_table_5_1().length_m,
-                &caption,
-                true,
-            );
+            let _ = draw_mode_shape(&b.into_drawing_area(), &xi, &bent, length_m, &caption, true);
         }
         frames.update(|n| *n += 1);
     });
@@ -141,9 +170,13 @@ pub fn JigPanel() -> impl IntoView {
     };
     let err = move || run.get().err().filter(|e| e != crate::PENDING);
     let lost = move || {
-        run.get()
-            .ok()
-            .map(|r| (r.lost_samples, r.saturated_samples, r.first_lost_s))
+        run.get().ok().map(|r| {
+            (
+                r.run.lost_samples,
+                r.run.saturated_samples,
+                r.run.first_lost_s,
+            )
+        })
     };
     view! {
         <section class="panel" aria-labelledby="jig-title" node_ref=section>
@@ -151,7 +184,7 @@ pub fn JigPanel() -> impl IntoView {
             <p class="explain">
                 "The rig seen from above: the tip (with its LED) inside the position sensor's 40 mm "
                 "aperture, and the four electromagnets, each shaded by its coil current — a pair per "
-                "axis carries i_b ± i_c (eq 4.13), the drivers clip at 0…1 A. The motion is the "
+                "axis carries i_b ± i_c (eq 4.13), the drivers clip at 0 and their limit (1 A on the jig; the model panel sets it). The motion is the "
                 "sampled-data loop with the control panel's controller after a 0.03 N push: a 100 Hz, "
                 "10-bit sensor, held controller outputs, saturating drivers. The sensor sees the LED's "
                 "spot a distance below the tip, W′ = W + d·tan θ (section 5.1.2), so the spot can leave "
@@ -212,16 +245,27 @@ mod tests {
 
     #[test]
     fn frames_follow_the_run() {
-        let r = jig_run("printed", &crate::panels::control::START, "both").unwrap();
-        assert!(r.t_s.len() > 100);
+        let m = crate::model::ModelParams::thesis();
+        let r = jig_run(&m, "printed", &crate::panels::control::START, "both").unwrap();
+        assert!(r.run.t_s.len() > 100);
         let f = frame_at(&r, 1.0).unwrap();
         assert!(f.t_s <= 1.0 && f.t_s > 0.98, "{}", f.t_s);
         assert!(f.coil_a.iter().all(|i| (0.0..=1.0).contains(i)));
         assert!(!f.trail_mm.is_empty());
         assert!(frame_at(&r, -1.0).is_none());
         // An unstable controller is animated, not refused: the drivers saturate.
-        let bad = jig_run("printed", &[1.0, 1.0, -1.0, 1.0], "x").unwrap();
-        assert!(bad.saturated_samples > 0 || bad.first_lost_s.is_some());
-        assert!(jig_run("printed", &[f64::NAN, 1.0, 1.0, 1.0], "x").is_err());
+        let bad = jig_run(&m, "printed", &[1.0, 1.0, -1.0, 1.0], "x").unwrap();
+        assert!(bad.run.saturated_samples > 0 || bad.run.first_lost_s.is_some());
+        assert!(jig_run(&m, "printed", &[f64::NAN, 1.0, 1.0, 1.0], "x").is_err());
+        // The coils are drawn within the model's driver limit.
+        let mut low = m.clone();
+        low.driver_max_current_a = 0.3;
+        let r = jig_run(&low, "printed", &crate::panels::control::START, "both").unwrap();
+        let f = frame_at(&r, 0.05).unwrap();
+        assert!(
+            f.coil_a.iter().all(|i| (0.0..=0.3).contains(i)),
+            "{:?}",
+            f.coil_a
+        );
     }
 }

@@ -7,5 +7,6 @@ pub mod control;
 pub mod decouple;
 pub mod identify;
 pub mod jig;
+pub mod model;
 pub mod plant;
 pub mod reproduction;

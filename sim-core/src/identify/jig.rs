@@ -33,6 +33,11 @@ pub enum Excitation {
     },
 }
 
+/// The damping ratio of the first mode of the "first principles" string: that of eq 5.5,
+/// ζ = 0.4902/(2√171.2), the one number borrowed from the identified plant (beam theory gives
+/// none).
+pub const FIRST_PRINCIPLES_DAMPING_RATIO: f64 = 0.018_732_314_088_801_08;
+
 /// The jig's settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Jig {
@@ -70,13 +75,40 @@ impl Jig {
     /// damping; the joint damping is set so the first mode has the damping ratio of eq 5.5
     /// (ζ = 0.4902/(2√171.2)), the one number borrowed from the identified plant.
     pub fn first_principles(noise_std_m: f64, seed: u64) -> Result<Self> {
-        use crate::physics::beam::BeamProperties;
+        Self::physical(
+            &crate::physics::beam::BeamProperties::thesis_table_5_1(),
+            FIRST_PRINCIPLES_DAMPING_RATIO,
+            2.0 * crate::physics::electromagnet::EmpiricalForceLaw::thesis_eq_5_12().slope_n_per_a,
+            noise_std_m,
+            seed,
+        )
+    }
+
+    /// A jig of any string: each axis the 3-link pendulum of `props` (appendix B.2.2, gravity
+    /// 9.81 m/s² stiffening the hanging string), driven by the push-pull force
+    /// F = k_F·i_c (`force_per_control_current_n_per_a`), the two axes alike and uncoupled, the
+    /// joint damping set so the first mode has the damping ratio `damping_ratio`.
+    pub fn physical(
+        props: &crate::physics::beam::BeamProperties,
+        damping_ratio: f64,
+        force_per_control_current_n_per_a: f64,
+        noise_std_m: f64,
+        seed: u64,
+    ) -> Result<Self> {
         use crate::physics::nlink::NLinkPendulum;
-        let props = BeamProperties::thesis_table_5_1();
-        let zeta_target = 0.4902 / (2.0 * 171.2f64.sqrt());
+        props.validate()?;
+        crate::error::ensure_finite(
+            "jig",
+            [damping_ratio, force_per_control_current_n_per_a].iter(),
+        )?;
+        if !(damping_ratio > 0.0 && damping_ratio < 1.0) {
+            return Err(SimError::InvalidArgument(format!(
+                "the damping ratio must lie strictly between 0 and 1 (got {damping_ratio})"
+            )));
+        }
         let probe = 1e-5;
         let zeta_of = |b: f64| -> Result<f64> {
-            let ss = NLinkPendulum::from_beam(&props, 3, b, 9.81)?.linear_ss()?;
+            let ss = NLinkPendulum::from_beam(props, 3, b, 9.81)?.linear_ss()?;
             crate::lti::Lti::poles(&ss)?
                 .iter()
                 .filter(|p| p.im > 0.0)
@@ -84,10 +116,11 @@ impl Jig {
                 .map(|p| -p.re / p.norm())
                 .ok_or_else(|| SimError::Numerical("no oscillatory mode".into()))
         };
-        let b = probe * zeta_target / zeta_of(probe)?;
-        let axis = NLinkPendulum::from_beam(&props, 3, b, 9.81)?.linear_ss()?;
-        let kf =
-            2.0 * crate::physics::electromagnet::EmpiricalForceLaw::thesis_eq_5_12().slope_n_per_a;
+        // Light joint damping is proportional to the modal damping ratio: one probe fixes the
+        // scale.
+        let b = probe * damping_ratio / zeta_of(probe)?;
+        let axis = NLinkPendulum::from_beam(props, 3, b, 9.81)?.linear_ss()?;
+        let kf = force_per_control_current_n_per_a;
         let n = axis.nstates();
         let mut a = nalgebra::DMatrix::zeros(2 * n, 2 * n);
         let mut bm = nalgebra::DMatrix::zeros(2 * n, 2);

@@ -1,0 +1,235 @@
+//! The model panel: the jig every loop panel (decouple, control, analysis, jig, accelerometer)
+//! uses. A preset picker (the thesis's printed plant, the same without its cross channels, or
+//! the string from first principles) and every number of the model with its unit and range;
+//! what the model implies beside what beam theory says of the string; the model as JSON out
+//! and in.
+
+use crate::format::sig;
+use crate::model::{fields, Field, Group, ModelParams, PlantKind, PRESETS};
+use leptos::prelude::*;
+
+/// The inputs of one group of fields.
+fn field_inputs(
+    model: RwSignal<ModelParams>,
+    group: Group,
+    on_error: impl Fn(Option<String>) + Copy + Send + Sync + 'static,
+) -> impl IntoView {
+    fields()
+        .into_iter()
+        .filter(|f| f.group == group)
+        .map(|f| {
+            let input_id = format!("model-{}", f.id);
+            let label = format!("{} ({})", f.label, f.unit);
+            let (key, scale) = (f.key, f.scale);
+            let fc: Field = f.clone();
+            view! {
+                <label class="field">
+                    <span>{label}</span>
+                    <input
+                        id=input_id.clone()
+                        data-testid=input_id
+                        type="number"
+                        step="any"
+                        min=f.min.to_string()
+                        max=f.max.to_string()
+                        prop:value=move || display(model.with(|m| m.get(key)) / scale)
+                        on:change=move |ev| match fc.parse(&event_target_value(&ev)) {
+                            Ok(v) => {
+                                let mut next = model.get_untracked();
+                                next.set(fc.key, v);
+                                match next.validate() {
+                                    Ok(()) => {
+                                        model.set(next);
+                                        on_error(None);
+                                    }
+                                    Err(e) => on_error(Some(e)),
+                                }
+                            }
+                            Err(e) => on_error(Some(e)),
+                        }
+                    />
+                </label>
+            }
+        })
+        .collect_view()
+}
+
+/// A number for an input box: up to 10 significant digits, no trailing noise.
+fn display(v: f64) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    let s = format!("{:.9e}", v);
+    s.parse::<f64>().map(|x| x.to_string()).unwrap_or(s)
+}
+
+/// Pick a preset, edit every number.
+#[component]
+pub fn ModelPanel() -> impl IntoView {
+    let shared = crate::Shared::from_context();
+    let model = shared.loop_model;
+    let (error, set_error) = signal(None::<String>);
+    let (status, set_status) = signal(String::new());
+    let on_error = move |e: Option<String>| set_error.set(e);
+    let summary = Memo::new(move |_| model.with(|m| m.summary()));
+    let preset = Memo::new(move |_| model.with(|m| m.matching_preset()));
+    let physical = move || model.with(|m| m.plant == PlantKind::Physical);
+    let pick = move |id: String| match ModelParams::preset(&id) {
+        Ok((m, decoupler)) => {
+            model.set(m);
+            shared.decoupler.set(decoupler.to_string());
+            set_error.set(None);
+            set_status.set(format!(
+                "Preset loaded; the control panel's decoupler is now “{decoupler}”."
+            ));
+        }
+        Err(e) => set_error.set(Some(e)),
+    };
+    let export = move |_| {
+        let r = serde_json::to_string_pretty(&model.get_untracked())
+            .map_err(|e| e.to_string())
+            .and_then(|j| crate::export::download_text("foa-model.json", "application/json", &j));
+        set_status.set(match r {
+            Ok(()) => "model exported as foa-model.json".into(),
+            Err(e) => e,
+        });
+    };
+    let import = move |ev: leptos::ev::Event| {
+        use wasm_bindgen::JsCast;
+        let Some(file) = ev
+            .target()
+            .and_then(|t| t.dyn_into::<web_sys::HtmlInputElement>().ok())
+            .and_then(|i| i.files())
+            .and_then(|f| f.get(0))
+        else {
+            return;
+        };
+        let name = file.name();
+        leptos::task::spawn_local(async move {
+            let parsed = crate::panels::identify::read_file(file)
+                .await
+                .and_then(|text| parse_model_json(&text));
+            match parsed {
+                Ok(m) => {
+                    model.set(m);
+                    set_error.set(None);
+                    set_status.set(format!("model loaded from {name}"));
+                }
+                Err(e) => set_error.set(Some(format!("{name}: {e}"))),
+            }
+        });
+    };
+    let s = move || summary.get().ok();
+    let hz = |v: Option<f64>| v.map(|f| format!("{} Hz", sig(f, 4))).unwrap_or("—".into());
+    let exact = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    view! {
+        <section class="panel" aria-labelledby="model-title">
+            <h2 id="model-title">"Model"</h2>
+            <p class="explain">
+                "The jig every loop panel below uses. The printed plant is four second-order "
+                "channels G = k/(s² + c·s + ωn²) from control current (A) to tip displacement (mm) "
+                "(eqs 5.5–5.8); the physical plant is the string itself, a 3-link pendulum "
+                "(appendix B.2.2) built from its length, diameter, modulus, density and tip body, "
+                "with gravity. Both are driven through the coils' RL lag R/(Ls + R) (eq 3.28) by the "
+                "push-pull force F = k_F·i_c (eqs 4.13, 5.12). The read-outs set the plant beside "
+                "beam theory: the stiffness the plant implies, k_F/G(0), against the string's 3EI/L³ "
+                "(eq 3.31), and its first mode against the cantilever's."
+            </p>
+            <div class="controls">
+                <label for="model-preset">"Preset"</label>
+                <select id="model-preset" data-testid="model-preset"
+                    on:change=move |ev| pick(event_target_value(&ev))>
+                    {PRESETS.iter().map(|(id, label)| view! {
+                        <option value=*id selected=move || preset.get() == Some(*id)>{*label}</option>
+                    }).collect_view()}
+                    <option value="" disabled=true selected=move || preset.get().is_none()>"custom (edited)"</option>
+                </select>
+                <label for="model-plant">"Plant"</label>
+                <select id="model-plant" data-testid="model-plant" on:change=move |ev| {
+                    let kind = if event_target_value(&ev) == "physical" { PlantKind::Physical } else { PlantKind::Printed };
+                    model.update(|m| m.plant = kind);
+                }>
+                    <option value="printed" selected=move || !physical()>"printed channels (eqs 5.5–5.8)"</option>
+                    <option value="physical" selected=physical>"the string from its properties"</option>
+                </select>
+                <button data-testid="model-export" on:click=export>"Model (JSON)"</button>
+                <label for="model-import">"Load a model (JSON)"</label>
+                <input id="model-import" data-testid="model-import" type="file" accept=".json,application/json" on:change=import />
+            </div>
+            <Show when=move || error.get().is_some()>
+                <p class="error" role="alert" data-testid="model-error">{move || error.get().unwrap_or_default()}</p>
+            </Show>
+            <p role="status" data-testid="model-status">{move || status.get()}</p>
+            <dl class="readouts">
+                <dt>"X plant's first mode"</dt>
+                <dd data-testid="model-first-mode-hz" data-value=move || exact(s().and_then(|s| s.first_mode_hz))>
+                    {move || format!("{}, ζ = {}", hz(s().and_then(|s| s.first_mode_hz)),
+                        s().and_then(|s| s.first_mode_damping_ratio).map(|z| sig(z, 3)).unwrap_or("—".into()))}
+                </dd>
+                <dt>"String's first cantilever mode (beam theory)"</dt>
+                <dd data-testid="model-string-mode-hz" data-value=move || exact(s().and_then(|s| s.string_first_mode_hz))>
+                    {move || hz(s().and_then(|s| s.string_first_mode_hz))}
+                </dd>
+                <dt>"Stiffness the plant implies, k_F/G_XX(0)"</dt>
+                <dd data-testid="model-implied-stiffness" data-value=move || exact(s().map(|s| s.implied_stiffness_n_per_m))>
+                    {move || s().map(|s| format!("{} N/m (G_XX(0) = {} mm/A)", sig(s.implied_stiffness_n_per_m, 4), sig(s.dc_gain_m_per_a * 1e3, 4))).unwrap_or("—".into())}
+                </dd>
+                <dt>"String's stiffness 3EI/L³"</dt>
+                <dd data-testid="model-string-stiffness" data-value=move || exact(s().map(|s| s.string_stiffness_n_per_m))>
+                    {move || s().map(|s| format!("{} N/m (ratio {})", sig(s.string_stiffness_n_per_m, 4),
+                        sig(s.implied_stiffness_n_per_m / s.string_stiffness_n_per_m, 3))).unwrap_or("—".into())}
+                </dd>
+            </dl>
+            <div class="model-groups">
+                <fieldset class="model-group" disabled=physical>
+                    <legend>"Printed plant (eqs 5.5–5.8)"</legend>
+                    {field_inputs(model, Group::Channels, on_error)}
+                </fieldset>
+                <fieldset class="model-group" disabled=move || !physical()>
+                    <legend>"String (Table 5.1)"</legend>
+                    {field_inputs(model, Group::String, on_error)}
+                </fieldset>
+                <fieldset class="model-group">
+                    <legend>"Coils (Table 3.1), drivers, force law (eq 5.12)"</legend>
+                    {field_inputs(model, Group::Actuators, on_error)}
+                </fieldset>
+            </div>
+        </section>
+    }
+}
+
+/// A model from a JSON file, checked as a link would be.
+pub fn parse_model_json(text: &str) -> Result<ModelParams, String> {
+    if text.len() > 64 * 1024 {
+        return Err("a model file is a few kilobytes; this one is larger than 64 KiB".into());
+    }
+    let m: ModelParams =
+        serde_json::from_str(text).map_err(|e| format!("not an FOA Lab model ({e})"))?;
+    m.validate()?;
+    Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn model_files_round_trip_and_bad_ones_are_messages() {
+        let (m, _) = ModelParams::preset("first-principles").unwrap();
+        let text = serde_json::to_string_pretty(&m).unwrap();
+        assert_eq!(parse_model_json(&text).unwrap(), m);
+        assert!(parse_model_json("").is_err());
+        assert!(parse_model_json("{}").is_err());
+        assert!(parse_model_json(&"x".repeat(70_000)).is_err());
+        let bad = text.replacen("\"length_m\": 0.12", "\"length_m\": 12.0", 1);
+        assert!(parse_model_json(&bad).unwrap_err().contains("Length"));
+    }
+
+    #[test]
+    fn inputs_show_short_exact_numbers() {
+        assert_eq!(display(0.12 / 1e-3), "120");
+        assert_eq!(display(29.6825e-3 / 1e-3), "29.6825");
+        assert_eq!(display(f64::NAN), "");
+        assert_eq!(display(3197.0), "3197");
+    }
+}
