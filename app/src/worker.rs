@@ -15,6 +15,40 @@ use sim_core::tune::TuneRun;
 /// Time budget of one chunk of iterations inside the worker, ms.
 pub const CHUNK_MS: f64 = 25.0;
 
+/// Least time between two progress reports of a fit, ms.
+pub const PROGRESS_MS: f64 = 40.0;
+
+/// Sends a fit's progress to the page, at most every [`PROGRESS_MS`]. A worker's
+/// `postMessage` is delivered while the fit goes on, so the page sees it live.
+struct FitReporter<'a> {
+    scope: &'a WorkerScope<TuneWorker>,
+    id: HandlerId,
+    last_ms: Option<f64>,
+}
+
+impl sim_core::identify::solve::Observer for FitReporter<'_> {
+    fn observe(
+        &mut self,
+        iteration: usize,
+        cost: f64,
+        theta: &[f64],
+    ) -> sim_core::identify::solve::Flow {
+        let now = now_ms();
+        if self.last_ms.is_none_or(|t| now - t >= PROGRESS_MS) {
+            self.last_ms = Some(now);
+            self.scope.respond(
+                self.id,
+                FromWorker::FitProgress(crate::panels::identify::FitProgress {
+                    iteration,
+                    ssr_m2: cost,
+                    theta: theta.to_vec(),
+                }),
+            );
+        }
+        sim_core::identify::solve::Flow::Continue
+    }
+}
+
 /// The worker's script, as trunk names it (`data-bin="worker"`).
 pub const SCRIPT: &str = "./worker.js";
 
@@ -87,6 +121,10 @@ pub enum FromWorker {
     Fitted(Box<sim_core::identify::fit::FitReport>, f64),
     /// The fit failed.
     FitFailed(String),
+    /// A fit's progress: at its first iteration, then every [`PROGRESS_MS`], and at its end.
+    FitProgress(crate::panels::identify::FitProgress),
+    /// A model comparison's progress, after every fit.
+    CompareProgress(crate::panels::identify::CompareProgress),
     /// The model comparison, with its time inside the worker (ms).
     ModelsCompared(Box<sim_core::identify::fit::Comparison>, f64),
     /// The five-cost comparison, with its time inside the worker (ms).
@@ -298,7 +336,12 @@ impl Worker for TuneWorker {
             }
             ToWorker::CompareModels { experiment, method } => {
                 let t0 = now_ms();
-                let out = match crate::panels::identify::compare_models(&experiment, &method) {
+                let mut report = |p| scope.respond(id, FromWorker::CompareProgress(p));
+                let out = match crate::panels::identify::compare_models_reporting(
+                    &experiment,
+                    &method,
+                    &mut report,
+                ) {
                     Ok(c) => FromWorker::ModelsCompared(Box::new(c), now_ms() - t0),
                     Err(e) => FromWorker::FitFailed(e),
                 };
@@ -322,8 +365,24 @@ impl Worker for TuneWorker {
                 method,
             } => {
                 let t0 = now_ms();
-                let out = match crate::panels::identify::fit(&experiment, &model, &method) {
-                    Ok(r) => FromWorker::Fitted(Box::new(r), now_ms() - t0),
+                let mut reporter = FitReporter {
+                    scope,
+                    id,
+                    last_ms: None,
+                };
+                let out = match crate::panels::identify::fit_watched(
+                    &experiment,
+                    &model,
+                    &method,
+                    &mut reporter,
+                ) {
+                    Ok(r) => {
+                        scope.respond(
+                            id,
+                            FromWorker::FitProgress(crate::panels::identify::final_progress(&r)),
+                        );
+                        FromWorker::Fitted(Box::new(r), now_ms() - t0)
+                    }
                     Err(e) => FromWorker::FitFailed(e),
                 };
                 scope.respond(id, out);

@@ -4,11 +4,11 @@
 
 use fantoccini::{Client, Locator};
 use foa_tests::{
-    artifacts_dir, dist_dir, testid_attr, testid_text, wait_for, workspace_root, Driver,
+    artifacts_dir, dist_dir, set_value, testid_attr, testid_text, wait_for, workspace_root, Driver,
     StaticServer,
 };
 use sim_core::identify::data::{parse_experiment, ImportOptions};
-use sim_core::identify::fit::{fit_experiment, FitOptions};
+use sim_core::identify::fit::{fit_experiment, FitOptions, Method};
 use sim_core::identify::models::ModelKind;
 use std::time::Duration;
 
@@ -109,6 +109,59 @@ async fn sample_data_identify_and_a_bad_file() {
         canvas_ink(&c, "ident-plot").await > 2000,
         "fit plot is blank"
     );
+    // The progress line ends on the fit's last iteration and cost.
+    let progress = |attr: &'static str| {
+        let c = &c;
+        async move {
+            testid_attr(c, "ident-progress", attr)
+                .await
+                .and_then(|v| v.parse::<f64>().ok())
+        }
+    };
+    assert_eq!(
+        progress("data-iteration").await,
+        Some(native.iterations as f64)
+    );
+    let ssr = progress("data-ssr").await.expect("SSR shown");
+    assert!(close(ssr, native.error_norm_m.powi(2), 1e-6), "{ssr}");
+
+    // Nelder–Mead (the thesis's estimator): reports from inside the run, then its end.
+    let nm = fit_experiment(
+        &exp,
+        ModelKind::SecondOrder,
+        &FitOptions {
+            method: Method::NelderMead,
+            ..FitOptions::default()
+        },
+    )
+    .expect("native NM fit");
+    set_value(&c, "ident-method", "nm").await;
+    c.find(Locator::Css("[data-testid='ident-run']"))
+        .await
+        .expect("run button")
+        .click()
+        .await
+        .expect("identify");
+    wait_for("the Nelder–Mead fit", T, || async {
+        let it = progress("data-iteration").await?;
+        let idle = testid_attr(&c, "ident-state", "data-value").await? == "idle";
+        (idle && it == nm.iterations as f64).then_some(())
+    })
+    .await;
+    let updates = progress("data-updates").await.expect("updates");
+    assert!(updates >= 2.0, "{updates} progress reports");
+    let ssr = progress("data-ssr").await.expect("SSR shown");
+    assert!(close(ssr, nm.error_norm_m.powi(2), 1e-6), "{ssr}");
+    let line = testid_text(&c, "ident-progress").await.unwrap_or_default();
+    assert!(
+        line.contains(&format!("Iteration {}", nm.iterations)),
+        "{line}"
+    );
+    println!(
+        "Nelder–Mead fit: {} iterations, {updates} progress reports",
+        nm.iterations
+    );
+
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("identify-panel.png"), &shot).expect("artifact");
 

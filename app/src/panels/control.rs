@@ -108,7 +108,11 @@ fn on_worker(live: Live, msg: FromWorker) {
             live.state.set("idle".into());
         }
         // Fits are the identification panel's (its own worker).
-        FromWorker::Fitted(..) | FromWorker::FitFailed(_) | FromWorker::ModelsCompared(..) => {}
+        FromWorker::Fitted(..)
+        | FromWorker::FitFailed(_)
+        | FromWorker::ModelsCompared(..)
+        | FromWorker::FitProgress(_)
+        | FromWorker::CompareProgress(_) => {}
     }
 }
 

@@ -12,9 +12,10 @@ use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
 use sim_core::identify::data::{parse_experiment, Experiment, ImportOptions};
 use sim_core::identify::fit::{
-    fit_experiment, fit_models, Comparison, FitOptions, FitReport, Method,
+    fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
 };
 use sim_core::identify::models::ModelKind;
+use sim_core::identify::solve::{Observer, Silent};
 use wasm_bindgen::JsCast;
 
 /// The synthetic sample files shipped in `public/data/`.
@@ -73,8 +74,51 @@ pub(crate) async fn read_file(file: web_sys::File) -> Result<String, String> {
 /// One fit of `model` by `method` to the experiment's input/output pair (the panel's and the
 /// worker's entry point).
 pub fn fit(exp: &Experiment, model: &str, method: &str) -> Result<FitReport, String> {
+    fit_watched(exp, model, method, &mut Silent)
+}
+
+/// As [`fit`], with an observer that sees every iteration (the worker's live progress).
+pub fn fit_watched(
+    exp: &Experiment,
+    model: &str,
+    method: &str,
+    observer: &mut impl Observer,
+) -> Result<FitReport, String> {
     let model = ModelKind::parse(model).map_err(|e| e.to_string())?;
-    fit_experiment(exp, model, &options(exp, method)?).map_err(|e| e.to_string())
+    fit_observed(exp, model, &options(exp, method)?, observer).map_err(|e| e.to_string())
+}
+
+/// A fit's progress as the panel shows it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FitProgress {
+    /// Iterations so far.
+    pub iteration: usize,
+    /// Sum of squared residuals at the best point so far, m².
+    pub ssr_m2: f64,
+    /// The best point so far (the model's parameters, in the order of its names).
+    pub theta: Vec<f64>,
+}
+
+/// The progress line of a finished fit (its last iteration, cost and parameters).
+pub fn final_progress(r: &FitReport) -> FitProgress {
+    FitProgress {
+        iteration: r.iterations,
+        ssr_m2: r.error_norm_m * r.error_norm_m,
+        theta: r.params.iter().map(|p| p.value).collect(),
+    }
+}
+
+/// A comparison's progress: fits done of all, and the last one's model and fit.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CompareProgress {
+    /// Fits done.
+    pub done: usize,
+    /// Fits in all.
+    pub total: usize,
+    /// The model just fitted.
+    pub model: String,
+    /// Its fit, %.
+    pub fit_percent: f64,
 }
 
 /// The fit options for an experiment: the axis with an input drives the axis with data.
@@ -97,13 +141,34 @@ fn options(exp: &Experiment, method: &str) -> Result<FitOptions, String> {
 /// Every input-driven model fitted to the experiment and ranked by AIC (the panel's model
 /// comparison; the worker's entry point).
 pub fn compare_models(exp: &Experiment, method: &str) -> Result<Comparison, String> {
+    compare_models_reporting(exp, method, &mut |_| {})
+}
+
+/// As [`compare_models`], calling `done` after every fit.
+pub fn compare_models_reporting(
+    exp: &Experiment,
+    method: &str,
+    done: &mut dyn FnMut(CompareProgress),
+) -> Result<Comparison, String> {
     let models = MODELS
         .iter()
         .filter(|(m, _)| *m != "free-decay")
         .map(|(m, _)| ModelKind::parse(m).map_err(|e| e.to_string()))
         .collect::<Result<Vec<_>, _>>()?;
-    fit_models(std::slice::from_ref(exp), &models, &options(exp, method)?)
-        .map_err(|e| e.to_string())
+    fit_models_reporting(
+        std::slice::from_ref(exp),
+        &models,
+        &options(exp, method)?,
+        &mut |k, n, r| {
+            done(CompareProgress {
+                done: k,
+                total: n,
+                model: r.model.clone(),
+                fit_percent: r.fit_percent,
+            })
+        },
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// Load, fit, inspect.
@@ -120,7 +185,22 @@ pub fn IdentifyPanel() -> impl IntoView {
     let (fitting, set_fitting) = signal(false);
     let (export_status, set_export_status) = signal(None::<String>);
     let (comparison, set_comparison) = signal(None::<(Comparison, f64)>);
+    let fit_progress = RwSignal::new(None::<FitProgress>);
+    let progress_updates = RwSignal::new(0usize);
+    let compare_progress = RwSignal::new(None::<CompareProgress>);
     let on_result = move |msg: FromWorker| {
+        match msg {
+            FromWorker::FitProgress(p) => {
+                fit_progress.set(Some(p));
+                progress_updates.update(|n| *n += 1);
+                return;
+            }
+            FromWorker::CompareProgress(p) => {
+                compare_progress.set(Some(p));
+                return;
+            }
+            _ => {}
+        }
         set_fitting.set(false);
         match msg {
             FromWorker::Fitted(r, ms) => {
@@ -209,6 +289,8 @@ pub fn IdentifyPanel() -> impl IntoView {
         };
         set_error.set(None);
         set_fitting.set(true);
+        fit_progress.set(None);
+        progress_updates.set(0);
         let (m, me) = (model.get_untracked(), method.get_untracked());
         // In the worker when the browser has one; else here (a fit takes milliseconds).
         if ensure_worker() {
@@ -225,7 +307,10 @@ pub fn IdentifyPanel() -> impl IntoView {
         }
         let t0 = crate::timing::now_ms();
         let out = match fit(&exp, &m, &me) {
-            Ok(r) => FromWorker::Fitted(Box::new(r), crate::timing::now_ms() - t0),
+            Ok(r) => {
+                on_result(FromWorker::FitProgress(final_progress(&r)));
+                FromWorker::Fitted(Box::new(r), crate::timing::now_ms() - t0)
+            }
             Err(e) => FromWorker::FitFailed(e),
         };
         on_result(out);
@@ -306,6 +391,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                     let Some(exp) = experiment.get_untracked() else { return };
                     set_error.set(None);
                     set_fitting.set(true);
+                    compare_progress.set(None);
                     let me = method.get_untracked();
                     if ensure_worker() {
                         worker.with_value(|w| {
@@ -326,6 +412,26 @@ pub fn IdentifyPanel() -> impl IntoView {
                     {move || if fitting.get() { "fitting in the worker…" } else { "" }}
                 </span>
             </div>
+            <p class="timing" data-testid="ident-progress"
+                data-iteration=move || fit_progress.get().map(|p| p.iteration.to_string()).unwrap_or_default()
+                data-ssr=move || fit_progress.get().map(|p| p.ssr_m2.to_string()).unwrap_or_default()
+                data-updates=move || progress_updates.get().to_string()
+                data-compare-done=move || compare_progress.get().map(|p| p.done.to_string()).unwrap_or_default()>
+                {move || {
+                    let names = ModelKind::parse(&model.get()).map(|m| m.param_names()).unwrap_or_default();
+                    let fit_line = fit_progress.get().map(|p| {
+                        let theta: Vec<String> = p.theta.iter().enumerate()
+                            .map(|(k, v)| format!("{} = {}", names.get(k).copied().unwrap_or("θ"), sig(*v, 5)))
+                            .collect();
+                        format!("Iteration {}: sum of squared residuals {} m²; best point {}.",
+                            p.iteration, sig(p.ssr_m2, 4), theta.join(", "))
+                    });
+                    let cmp_line = compare_progress.get().map(|p| format!(
+                        "Comparison: {} of {} fits done (last: {}, {} % fit).",
+                        p.done, p.total, p.model, sig(p.fit_percent, 4)));
+                    [fit_line, cmp_line].into_iter().flatten().collect::<Vec<_>>().join(" ")
+                }}
+            </p>
             <div
                 class=move || if dragging.get() { "drop active" } else { "drop" }
                 data-testid="ident-drop"

@@ -233,6 +233,19 @@ pub fn fit_models(
     models: &[ModelKind],
     opts: &FitOptions,
 ) -> Result<Comparison> {
+    fit_models_reporting(exps, models, opts, &mut |_, _, _| {})
+}
+
+/// As [`fit_models`], calling `done(fits_done, fits_total, &report)` after every fit (the
+/// comparison's progress).
+pub fn fit_models_reporting(
+    exps: &[Experiment],
+    models: &[ModelKind],
+    opts: &FitOptions,
+    done: &mut dyn FnMut(usize, usize, &FitReport),
+) -> Result<Comparison> {
+    let total = exps.len() * models.len();
+    let mut count = 0;
     if exps.is_empty() || models.is_empty() {
         return Err(SimError::InvalidArgument(
             "give at least one experiment and one model".into(),
@@ -242,7 +255,12 @@ pub fn fit_models(
     for &model in models {
         let fits: Vec<FitReport> = exps
             .iter()
-            .map(|e| fit_experiment(e, model, opts))
+            .map(|e| {
+                let r = fit_experiment(e, model, opts)?;
+                count += 1;
+                done(count, total, &r);
+                Ok(r)
+            })
             .collect::<Result<_>>()?;
         let names = model.param_names();
         let (mean, std): (Vec<f64>, Vec<f64>) = (0..names.len())
@@ -580,7 +598,21 @@ mod tests {
             ModelKind::AsmEigen { modes: 2 },
             ModelKind::KelvinVoigt { terms: 2 },
         ];
-        let cmp = fit_models(&exps, &models, &FitOptions::default()).unwrap();
+        let mut seen = Vec::new();
+        let cmp = fit_models_reporting(&exps, &models, &FitOptions::default(), &mut |k, n, r| {
+            seen.push((k, n, r.model.clone()))
+        })
+        .unwrap();
+        // One report per fit, in order, each naming its model.
+        assert_eq!(seen.len(), models.len());
+        for (i, (k, n, name)) in seen.iter().enumerate() {
+            assert_eq!((*k, *n), (i + 1, models.len()));
+            assert_eq!(name, &models[i].label());
+        }
+        assert_eq!(
+            cmp,
+            fit_models(&exps, &models, &FitOptions::default()).unwrap()
+        );
         for row in &cmp.rows {
             let f = row.natural_freq_hz.unwrap().0;
             assert!((f - 2.0825).abs() < 0.02, "{}: {f} Hz", row.model);
