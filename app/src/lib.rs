@@ -6,6 +6,7 @@ pub mod format;
 pub mod model;
 pub mod panels;
 pub mod plots;
+pub mod pointer;
 pub mod share;
 pub mod state;
 pub mod timing;
@@ -103,6 +104,8 @@ pub struct Shared {
     pub damping: RwSignal<f64>,
     /// Frequency unit of the Bode plots.
     pub freq_unit: RwSignal<FreqUnit>,
+    /// Length unit of the deflection plots.
+    pub length_unit: RwSignal<plots::LengthUnit>,
     /// Cost function of the control panel.
     pub cost: RwSignal<String>,
     /// Decoupler of the control panel.
@@ -123,6 +126,11 @@ impl Shared {
                 FreqUnit::RadPerS
             } else {
                 FreqUnit::Hz
+            }),
+            length_unit: RwSignal::new(if s.length_unit == "m" {
+                plots::LengthUnit::M
+            } else {
+                plots::LengthUnit::Mm
             }),
             cost: RwSignal::new(s.cost.clone()),
             decoupler: RwSignal::new(s.decoupler.clone()),
@@ -145,6 +153,7 @@ impl Shared {
                 FreqUnit::Hz => "hz".into(),
                 FreqUnit::RadPerS => "rad".into(),
             },
+            length_unit: self.length_unit.get().symbol().into(),
             cost: self.cost.get(),
             decoupler: self.decoupler.get(),
             coeffs: self.coeffs.get(),

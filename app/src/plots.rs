@@ -76,6 +76,69 @@ fn padded_range(values: impl Iterator<Item = f64>, pad_frac: f64) -> (f64, f64) 
     (lo - pad_frac * span, hi + pad_frac * span)
 }
 
+/// Where a chart's plotting area lies on its canvas and what its axes span: enough to turn a
+/// pointer position into data values (the pointer read-out). Plain data, so it is tested
+/// natively against the same drawing code the browser runs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ChartMap {
+    /// Canvas pixel columns of the x range's start and end.
+    pub px: (f64, f64),
+    /// Canvas pixel rows of the y range's start and end.
+    pub py: (f64, f64),
+    /// The x range (start, end), in the axis's unit.
+    pub x: (f64, f64),
+    /// The y range (start, end).
+    pub y: (f64, f64),
+    /// Whether the x axis is logarithmic.
+    pub x_log: bool,
+    /// The axes' descriptions, e.g. "time (s)".
+    pub desc: (String, String),
+}
+
+/// The charts of one drawing (two for a Bode plot), as the pointer read-out needs them.
+pub type Charts = Vec<ChartMap>;
+
+impl ChartMap {
+    /// The data point under canvas pixel (`px`, `py`), or `None` outside the plotting area.
+    pub fn data_at(&self, px: f64, py: f64) -> Option<(f64, f64)> {
+        let tx = (px - self.px.0) / (self.px.1 - self.px.0);
+        let ty = (py - self.py.0) / (self.py.1 - self.py.0);
+        if !(0.0..=1.0).contains(&tx) || !(0.0..=1.0).contains(&ty) {
+            return None;
+        }
+        let x = if self.x_log {
+            (self.x.0.ln() + tx * (self.x.1.ln() - self.x.0.ln())).exp()
+        } else {
+            self.x.0 + tx * (self.x.1 - self.x.0)
+        };
+        let y = self.y.0 + ty * (self.y.1 - self.y.0);
+        (x.is_finite() && y.is_finite()).then_some((x, y))
+    }
+}
+
+/// The [`ChartMap`] of a drawn chart: its ranges' ends mapped to canvas pixels by plotters.
+fn chart_map<DB: DrawingBackend, X, Y>(
+    chart: &ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    x_log: bool,
+    (x_desc, y_desc): (&str, &str),
+) -> ChartMap
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let a = chart.backend_coord(&(xr.start, yr.start));
+    let b = chart.backend_coord(&(xr.end, yr.end));
+    ChartMap {
+        px: (f64::from(a.0), f64::from(b.0)),
+        py: (f64::from(a.1), f64::from(b.1)),
+        x: (xr.start, xr.end),
+        y: (yr.start, yr.end),
+        x_log,
+        desc: (x_desc.to_string(), y_desc.to_string()),
+    }
+}
+
 /// Marks drawn on the time-response plot.
 #[derive(Debug, Clone, Default)]
 pub struct StepMarks {
@@ -94,7 +157,7 @@ pub fn draw_time_response<DB: DrawingBackend>(
     y: &[f64],
     y_desc: &str,
     marks: &StepMarks,
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let pts = thin(finite_points(t_s, y), MAX_LINE_POINTS);
     let (t0, t1) = padded_range(pts.iter().map(|p| p.0), 0.0);
@@ -137,7 +200,7 @@ pub fn draw_time_response<DB: DrawingBackend>(
             .map_err(err)?;
     }
     root.present().map_err(err)?;
-    Ok(())
+    Ok(vec![chart_map(&chart, false, ("time (s)", y_desc))])
 }
 
 /// Draws the bent string of one mode: the string hangs from the clamp at the top (position
@@ -205,17 +268,22 @@ pub fn draw_mode_shape<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Draws measured against fitted displacement (mm) over time in the upper two thirds and the
-/// residuals (mm) below.
+/// Draws measured against fitted displacement over time in the upper two thirds and the
+/// residuals below, in the length unit `unit`.
 pub fn draw_fit<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     t_s: &[f64],
     measured_m: &[f64],
     fitted_m: &[f64],
     caption: &str,
-) -> Result<(), PlotError> {
+    unit: LengthUnit,
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
+    let desc = (
+        format!("tip displacement ({})", unit.symbol()),
+        format!("residual ({})", unit.symbol()),
+    );
+    let mm = |v: &[f64]| v.iter().map(|x| x * unit.per_m()).collect::<Vec<f64>>();
     let (meas, fit) = (mm(measured_m), mm(fitted_m));
     let res: Vec<f64> = meas.iter().zip(&fit).map(|(a, b)| a - b).collect();
     let pm = finite_points(t_s, &meas);
@@ -234,7 +302,7 @@ pub fn draw_fit<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
-        .y_desc("tip displacement (mm)")
+        .y_desc(&desc.0)
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
@@ -252,14 +320,45 @@ pub fn draw_fit<DB: DrawingBackend>(
         .map_err(err)?;
     rc.configure_mesh()
         .x_desc("time (s)")
-        .y_desc("residual (mm)")
+        .y_desc(&desc.1)
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(err)?;
     rc.draw_series(LineSeries::new(pr, RGBColor(200, 60, 60).stroke_width(1)))
         .map_err(err)?;
+    let maps = vec![
+        chart_map(&chart, false, ("time (s)", &desc.0)),
+        chart_map(&rc, false, ("time (s)", &desc.1)),
+    ];
     root.present().map_err(err)?;
-    Ok(())
+    Ok(maps)
+}
+
+/// Length unit of the deflection plots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LengthUnit {
+    /// Millimetres.
+    Mm,
+    /// Metres.
+    M,
+}
+
+impl LengthUnit {
+    /// Units per metre.
+    pub fn per_m(self) -> f64 {
+        match self {
+            LengthUnit::Mm => 1e3,
+            LengthUnit::M => 1.0,
+        }
+    }
+
+    /// Its symbol.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            LengthUnit::Mm => "mm",
+            LengthUnit::M => "m",
+        }
+    }
 }
 
 /// Frequency axis unit of a Bode plot.
@@ -278,7 +377,14 @@ impl FreqUnit {
             FreqUnit::RadPerS => omega_rad_s,
         }
     }
-    fn label(self) -> &'static str {
+
+    /// A frequency given in Hz, in this unit.
+    pub fn from_hz(self, f_hz: f64) -> f64 {
+        self.convert(f_hz * 2.0 * std::f64::consts::PI)
+    }
+
+    /// The axis description, e.g. "frequency (Hz)".
+    pub fn label(self) -> &'static str {
         match self {
             FreqUnit::Hz => "frequency (Hz)",
             FreqUnit::RadPerS => "frequency (rad/s)",
@@ -361,7 +467,7 @@ pub fn draw_bode<DB: DrawingBackend>(
     bode: &Bode,
     unit: FreqUnit,
     peak_omega_rad_s: Option<f64>,
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let f: Vec<f64> = bode.omega_rad_s.iter().map(|&w| unit.convert(w)).collect();
     let mag = finite_points(&f, &bode.mag_db);
@@ -411,8 +517,12 @@ pub fn draw_bode<DB: DrawingBackend>(
     bottom
         .draw_series(LineSeries::new(phase, RGBColor(0, 128, 0).stroke_width(2)))
         .map_err(err)?;
+    let maps = vec![
+        chart_map(&top, true, (unit.label(), "magnitude (dB)")),
+        chart_map(&bottom, true, (unit.label(), "phase (deg)")),
+    ];
     root.present().map_err(err)?;
-    Ok(())
+    Ok(maps)
 }
 
 /// Coupling ratios against frequency, before and after a decoupler.
@@ -436,7 +546,7 @@ pub fn draw_coupling<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     c: &CouplingCurves,
     unit: FreqUnit,
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let f: Vec<f64> = c.omega_rad_s.iter().map(|&w| unit.convert(w)).collect();
     let db = |v: &[f64]| -> Vec<f64> { v.iter().map(|r| 20.0 * r.max(1e-12).log10()).collect() };
@@ -495,8 +605,9 @@ pub fn draw_coupling<DB: DrawingBackend>(
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
+    let map = chart_map(&chart, true, (unit.label(), "coupling ratio (dB)"));
     root.present().map_err(err)?;
-    Ok(())
+    Ok(vec![map])
 }
 
 /// Frequencies marked on a loop's Bode plot.
@@ -516,7 +627,7 @@ pub fn draw_loop_bode<DB: DrawingBackend>(
     closed: &Bode,
     unit: FreqUnit,
     marks: &LoopMarks,
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let conv = |b: &Bode| -> Vec<f64> { b.omega_rad_s.iter().map(|&w| unit.convert(w)).collect() };
     let (fo, fc) = (conv(open), conv(closed));
@@ -589,8 +700,12 @@ pub fn draw_loop_bode<DB: DrawingBackend>(
             .draw_series(LineSeries::new([(f, p0), (f, p1)], colour.stroke_width(1)))
             .map_err(err)?;
     }
+    let maps = vec![
+        chart_map(&top, true, (unit.label(), "magnitude (dB)")),
+        chart_map(&bottom, true, (unit.label(), "phase (deg)")),
+    ];
     root.present().map_err(err)?;
-    Ok(())
+    Ok(maps)
 }
 
 /// Pole-zero map: poles as crosses, zeros as circles, the imaginary axis drawn. The view is
@@ -600,7 +715,7 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     poles: &[sim_core::Complex64],
     zeros: &[sim_core::Complex64],
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let finite = |v: &[sim_core::Complex64]| -> Vec<(f64, f64)> {
         v.iter()
@@ -650,8 +765,9 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
                 .map(|q| Circle::new(q, 5, BLUE.stroke_width(2))),
         )
         .map_err(err)?;
+    let map = chart_map(&chart, false, ("Re s (1/s)", "Im s (rad/s)"));
     root.present().map_err(err)?;
-    Ok(())
+    Ok(vec![map])
 }
 
 /// Nyquist plot of a loop gain L(jω): the ω > 0 branch (blue), its mirror for ω < 0 (light
@@ -661,7 +777,7 @@ pub fn draw_nyquist<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     re: &[f64],
     im: &[f64],
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let pts = thin(finite_points(re, im), MAX_LINE_POINTS);
     const REACH: f64 = 10.0;
@@ -696,24 +812,28 @@ pub fn draw_nyquist<DB: DrawingBackend>(
     chart
         .draw_series([Cross::new((-1.0, 0.0), 6, RED.stroke_width(2))])
         .map_err(err)?;
+    let map = chart_map(&chart, false, ("Re L", "Im L"));
     root.present().map_err(err)?;
-    Ok(())
+    Ok(vec![map])
 }
 
-/// Phase portrait: x (mm) against ẋ (mm/s), with the start and the end marked.
+/// Phase portrait: x against ẋ in the length unit `unit` (e.g. "mm"), with the start and the
+/// end marked.
 pub fn draw_phase_portrait<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    x_mm: &[f64],
-    v_mm_s: &[f64],
-) -> Result<(), PlotError> {
+    x: &[f64],
+    v: &[f64],
+    unit: &str,
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let pts = thin(finite_points(x_mm, v_mm_s), MAX_LINE_POINTS);
+    let desc = (format!("x ({unit})"), format!("dx/dt ({unit}/s)"));
+    let pts = thin(finite_points(x, v), MAX_LINE_POINTS);
     let (x0, x1) = padded_range(pts.iter().map(|p| p.0), 0.05);
     let (y0, y1) = padded_range(pts.iter().map(|p| p.1), 0.05);
     let mut chart = plane_chart(
         root,
         "Phase portrait of the tip (X)",
-        ("x (mm)", "dx/dt (mm/s)"),
+        (&desc.0, &desc.1),
         (x0, x1),
         (y0, y1),
     )?;
@@ -728,23 +848,25 @@ pub fn draw_phase_portrait<DB: DrawingBackend>(
             ])
             .map_err(err)?;
     }
+    let map = chart_map(&chart, false, (&desc.0, &desc.1));
     root.present().map_err(err)?;
-    Ok(())
+    Ok(vec![map])
 }
 
-/// Two signals against time on one axis (e.g. a true and an estimated value), with a legend.
+/// Two signals against one x (time, or frequency for a spectrum) on one axis, e.g. a true and
+/// an estimated value, with a legend; `desc` describes the x and y axes.
 pub fn draw_two_series<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    t_s: &[f64],
+    x: &[f64],
     a: &[f64],
     b: &[f64],
-    y_desc: &str,
+    (x_desc, y_desc): (&str, &str),
     labels: (&str, &str),
-) -> Result<(), PlotError> {
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let (pa, pb) = (
-        thin(finite_points(t_s, a), MAX_LINE_POINTS),
-        thin(finite_points(t_s, b), MAX_LINE_POINTS),
+        thin(finite_points(x, a), MAX_LINE_POINTS),
+        thin(finite_points(x, b), MAX_LINE_POINTS),
     );
     let (t0, t1) = padded_range(pa.iter().chain(&pb).map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(pa.iter().chain(&pb).map(|p| p.1), 0.05);
@@ -756,7 +878,7 @@ pub fn draw_two_series<DB: DrawingBackend>(
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("time (s)")
+        .x_desc(x_desc)
         .y_desc(y_desc)
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
@@ -778,8 +900,9 @@ pub fn draw_two_series<DB: DrawingBackend>(
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
+    let map = chart_map(&chart, false, (x_desc, y_desc));
     root.present().map_err(err)?;
-    Ok(())
+    Ok(vec![map])
 }
 
 /// One frame of the jig's top view.
@@ -978,6 +1101,29 @@ mod tests {
     }
 
     #[test]
+    fn the_pointer_reads_the_drawn_axes() {
+        let (root, _) = recorder();
+        let w = f64::from(root.dim_in_pixel().0);
+        let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
+        let y: Vec<f64> = t.iter().map(|t| (-t).exp()).collect();
+        let maps = draw_time_response(&root, &t, &y, "y", &Default::default()).unwrap();
+        assert_eq!(maps.len(), 1);
+        let m = &maps[0];
+        // The range's ends map to the plotting area's corners and back.
+        let (x, y) = m.data_at(m.px.0, m.py.0).unwrap();
+        assert!((x - m.x.0).abs() < 1e-12 && (y - m.y.0).abs() < 1e-12);
+        let mid = m
+            .data_at(0.5 * (m.px.0 + m.px.1), 0.5 * (m.py.0 + m.py.1))
+            .unwrap();
+        assert!((mid.0 - 0.5 * (m.x.0 + m.x.1)).abs() < 1e-9);
+        assert!(m.data_at(1.0, 1.0).is_none(), "outside the plotting area");
+        assert!(m.px.0 > 0.0 && m.px.1 < w && m.py.0 > m.py.1);
+        let (k, _, _) = crate::pointer::locate(&maps, m.px.0 + 1.0, m.py.0 - 1.0).unwrap();
+        assert_eq!(k, 0);
+        assert!(crate::pointer::describe(m, 1.0, 0.5).starts_with("time (s) = 1"));
+    }
+
+    #[test]
     fn time_response_draws_curve_and_units() {
         let o = overview();
         let (root, stats) = recorder();
@@ -1066,11 +1212,11 @@ mod tests {
         assert!(stats.borrow().texts.iter().any(|t| t == "Re s (1/s)"));
         assert_eq!(stats.borrow().out_of_bounds, 0);
         let (root, stats) = recorder();
-        draw_phase_portrait(&root, &v.portrait.0, &v.portrait.1).unwrap();
+        draw_phase_portrait(&root, &v.portrait.0, &v.portrait.1, "mm").unwrap();
         assert!(stats.borrow().circles >= 2);
         assert!(stats.borrow().lines > 1000);
         let (root, _) = recorder();
-        draw_phase_portrait(&root, &[], &[]).unwrap();
+        draw_phase_portrait(&root, &[], &[], "mm").unwrap();
         let (root, stats) = recorder();
         draw_nyquist(&root, &v.nyquist.0, &v.nyquist.1).unwrap();
         {
@@ -1113,7 +1259,7 @@ mod tests {
             &t,
             &a,
             &b,
-            "acceleration (m/s²)",
+            ("time (s)", "acceleration (m/s²)"),
             ("true a", "estimate"),
         )
         .unwrap();
@@ -1162,7 +1308,7 @@ mod tests {
         let mut f = y.clone();
         f[10] = f64::NAN;
         let (root, stats) = recorder();
-        draw_fit(&root, &t, &y, &f, "fit").unwrap();
+        draw_fit(&root, &t, &y, &f, "fit", LengthUnit::Mm).unwrap();
         let s = stats.borrow();
         assert!(s.texts.iter().any(|t| t == "residual (mm)"));
         assert!(s.texts.iter().any(|t| t == "tip displacement (mm)"));

@@ -43,6 +43,9 @@ pub struct SharedState {
     pub damping_coeff_per_s: f64,
     /// Frequency unit of the plots: "hz" or "rad".
     pub freq_unit: String,
+    /// Length unit of the deflection plots: "mm" or "m" (links made before it open in mm).
+    #[serde(default = "default_length_unit")]
+    pub length_unit: String,
     /// Cost of the control panel: ise, iae, itse, itae or hinf.
     pub cost: String,
     /// Decoupler of the control panel: printed, simple or none.
@@ -61,6 +64,7 @@ impl Default for SharedState {
         Self {
             damping_coeff_per_s: crate::state::PlantParams::default().damping_coeff_per_s,
             freq_unit: "hz".into(),
+            length_unit: default_length_unit(),
             cost: "iae".into(),
             decoupler: "printed".into(),
             coeffs: crate::panels::control::START,
@@ -68,6 +72,10 @@ impl Default for SharedState {
             loop_model: crate::model::ModelParams::default(),
         }
     }
+}
+
+fn default_length_unit() -> String {
+    "mm".into()
 }
 
 #[derive(Serialize, Deserialize)]
@@ -88,6 +96,9 @@ impl SharedState {
         }
         if !matches!(self.freq_unit.as_str(), "hz" | "rad") {
             return Err("unknown frequency unit".into());
+        }
+        if !matches!(self.length_unit.as_str(), "mm" | "m") {
+            return Err("unknown length unit".into());
         }
         if !matches!(self.cost.as_str(), "ise" | "iae" | "itse" | "itae" | "hinf") {
             return Err("unknown cost function".into());
@@ -183,6 +194,7 @@ mod tests {
         SharedState {
             damping_coeff_per_s: 2.4902,
             freq_unit: "rad".into(),
+            length_unit: "m".into(),
             cost: "itae".into(),
             decoupler: "simple".into(),
             coeffs: [

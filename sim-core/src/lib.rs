@@ -35,6 +35,7 @@ pub mod poly;
 pub mod presets;
 pub mod reproduction;
 pub mod sim;
+pub mod spectrum;
 pub mod ss;
 pub mod step_sums;
 pub mod tf;

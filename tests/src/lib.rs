@@ -327,3 +327,49 @@ pub fn dist_dir() -> PathBuf {
     );
     d
 }
+
+/// The chart maps a canvas exposes in `data-charts` (what its pointer read-out uses).
+pub async fn chart_maps(c: &Client, testid: &str) -> Option<Vec<app::plots::ChartMap>> {
+    let json = testid_attr(c, testid, "data-charts").await?;
+    serde_json::from_str::<Vec<app::plots::ChartMap>>(&json)
+        .ok()
+        .filter(|m| !m.is_empty())
+}
+
+/// Moves a pointer over the canvas `testid` to the point at fractions (`fx`, `fy`) across its
+/// chart number `chart` (a `pointermove` at whole client pixels, as a mouse gives), and
+/// returns what that chart's map says lies under the pixel the page sees: the value the
+/// read-out must show.
+pub async fn point_at(c: &Client, testid: &str, chart: usize, fx: f64, fy: f64) -> (f64, f64) {
+    let maps = wait_for(
+        &format!("the charts of {testid}"),
+        std::time::Duration::from_secs(60),
+        || chart_maps(c, testid),
+    )
+    .await;
+    let m = &maps[chart];
+    let (px, py) = (
+        m.px.0 + fx * (m.px.1 - m.px.0),
+        m.py.0 + fy * (m.py.1 - m.py.0),
+    );
+    let got = c
+        .execute(
+            "const el = document.querySelector(`[data-testid='${arguments[0]}']`);
+             const r = el.getBoundingClientRect();
+             const cx = Math.round(r.left + arguments[1] * r.width / el.width);
+             const cy = Math.round(r.top + arguments[2] * r.height / el.height);
+             el.dispatchEvent(new PointerEvent('pointermove', { clientX: cx, clientY: cy, bubbles: true }));
+             return [cx, cy, r.left, r.top, r.width, r.height, el.width, el.height];",
+            vec![testid.into(), px.into(), py.into()],
+        )
+        .await
+        .expect("move the pointer");
+    let v: Vec<f64> = got
+        .as_array()
+        .expect("numbers")
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect();
+    let seen = ((v[0] - v[2]) * v[6] / v[4], (v[1] - v[3]) * v[7] / v[5]);
+    m.data_at(seen.0, seen.1).expect("inside the chart")
+}

@@ -5,8 +5,8 @@ use app::panels::analysis::analyse;
 use app::panels::control::START;
 use fantoccini::Locator;
 use foa_tests::{
-    artifacts_dir, dist_dir, look_at, set_value, testid_attr, testid_value, wait_for, Driver,
-    StaticServer,
+    artifacts_dir, chart_maps, dist_dir, look_at, point_at, set_value, testid_attr, testid_value,
+    wait_for, Driver, StaticServer,
 };
 use std::time::Duration;
 
@@ -36,6 +36,13 @@ async fn margins_follow_the_controller() {
         .await;
         let rhp = testid_value(&c, "ana-rhp").await.expect("verdict");
         assert_eq!(rhp as usize, want.margins.closed_loop_rhp_poles);
+        let peak = testid_value(&c, "ana-spectrum-peak-hz")
+            .await
+            .expect("spectrum peak");
+        assert!(
+            same(peak, want.spectrum_peak_hz.expect("a peak")),
+            "{peak} Hz"
+        );
         if step == 0 {
             theta[0] = 60.0;
             set_value(&c, "ctl-a1", "60").await;
@@ -86,6 +93,48 @@ async fn margins_follow_the_controller() {
     })
     .await;
     assert!(draws_of().await > draws, "not redrawn when shown");
+    // The pointer read-out: the values under the pointer on the spectrum and the Bode plot.
+    for (id, chart) in [("ana-spectrum", 0), ("ana-bode", 1)] {
+        let (x, y) = point_at(&c, id, chart, 0.3, 0.6).await;
+        wait_for(&format!("the read-out over {id}"), T, || async {
+            let gx = testid_attr(&c, "ana-pointer", "data-x")
+                .await?
+                .parse::<f64>()
+                .ok()?;
+            let gy = testid_attr(&c, "ana-pointer", "data-y")
+                .await?
+                .parse::<f64>()
+                .ok()?;
+            (same(gx, x) && same(gy, y)).then_some(())
+        })
+        .await;
+    }
+    let text = foa_tests::testid_text(&c, "ana-pointer")
+        .await
+        .unwrap_or_default();
+    assert!(text.contains("phase (deg)"), "{text}");
+
+    // The length toggle: deflections in m are the mm ones over 1000.
+    let in_mm = chart_maps(&c, "ana-xy").await.expect("charts")[0].clone();
+    assert_eq!(in_mm.desc.1, "tip deflection (mm)");
+    c.find(Locator::Css("[data-testid='unit-m']"))
+        .await
+        .expect("m toggle")
+        .click()
+        .await
+        .expect("pick m");
+    let in_m = wait_for("the plots in m", T, || async {
+        chart_maps(&c, "ana-xy")
+            .await
+            .map(|m| m[0].clone())
+            .filter(|m| m.desc.1 == "tip deflection (m)")
+    })
+    .await;
+    assert!(same(in_m.y.0, in_mm.y.0 * 1e-3) && same(in_m.y.1, in_mm.y.1 * 1e-3));
+    let portrait = chart_maps(&c, "ana-portrait").await.expect("charts");
+    assert_eq!(portrait[0].desc.0, "x (m)");
+
+    look_at(&c, "ana-title").await;
     let panel = c
         .find(Locator::Css("section[aria-labelledby='ana-title']"))
         .await

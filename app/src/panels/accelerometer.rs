@@ -121,6 +121,8 @@ pub fn AccelerometerPanel() -> impl IntoView {
         Some((p, d, c, m)) => crate::timing::timed("accelerometer", || simulate(&p, &d, &c, &m)),
     });
     let canvas = NodeRef::<html::Canvas>::new();
+    let readout = crate::pointer::Readout::new();
+    let pointer = readout.pointer();
     let (draws, set_draws) = signal(0u32);
     Effect::new(move |_| {
         let r = result.get();
@@ -128,14 +130,14 @@ pub fn AccelerometerPanel() -> impl IntoView {
         if let Ok((_, run)) = r {
             crate::timing::timed("accelerometer plot", || {
                 let _ = CanvasBackend::with_canvas_object(c).map(|b| {
-                    draw_two_series(
+                    pointer.keep(draw_two_series(
                         &b.into_drawing_area(),
                         &run.t_s,
                         &run.true_m_s2,
                         &run.estimate_m_s2,
-                        "acceleration (m/s²)",
+                        ("time (s)", "acceleration (m/s²)"),
                         ("true a", "estimate k_F·i_c/M"),
-                    )
+                    ))
                 });
             });
             set_draws.update(|n| *n += 1);
@@ -251,8 +253,11 @@ pub fn AccelerometerPanel() -> impl IntoView {
             </dl>
             <div class="plots">
                 <canvas node_ref=canvas data-testid="acc-plot" data-draws=move || draws.get().to_string()
+                    data-charts=move || pointer.charts_json()
+                    on:pointermove=move |ev| pointer.moved(ev) on:pointerleave=move |_| pointer.left()
                     width="760" height="360" aria-label="True and estimated frame acceleration"></canvas>
             </div>
+            {readout.view("acc-pointer")}
         </section>
     }
 }

@@ -7,6 +7,7 @@ use crate::format::sig;
 use crate::plots::{
     draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero, draw_two_series, LoopMarks,
 };
+use crate::pointer::Readout;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
@@ -41,6 +42,46 @@ pub struct AnalysisView {
     /// Tip X (mm) and its velocity (mm/s) after the disturbance, for the phase portrait;
     /// empty for an unstable loop.
     pub portrait: (Vec<f64>, Vec<f64>),
+    /// Amplitude spectra of the X and Y responses (mean removed, Hann window) up to
+    /// [`SPECTRUM_MAX_HZ`]: frequency (Hz), X and Y amplitudes (mm); empty when unstable.
+    pub spectrum: [Vec<f64>; 3],
+    /// Frequency of the X response's strongest spectral peak, Hz.
+    pub spectrum_peak_hz: Option<f64>,
+}
+
+/// Highest frequency of the spectrum plot, Hz (the 100 Hz sensor's Nyquist frequency).
+pub const SPECTRUM_MAX_HZ: f64 = 50.0;
+
+/// The spectra of the X and Y responses (mm, sampled every `dt_s`) and the X peak.
+fn spectra(x_mm: &[f64], y_mm: &[f64], dt_s: f64) -> ([Vec<f64>; 3], Option<f64>) {
+    use sim_core::spectrum::{amplitude_spectrum, Window};
+    let (Ok(sx), Ok(sy)) = (
+        amplitude_spectrum(x_mm, dt_s, Window::Hann, 1),
+        amplitude_spectrum(y_mm, dt_s, Window::Hann, 1),
+    ) else {
+        return (Default::default(), None);
+    };
+    let (f, ax) = sx.up_to(SPECTRUM_MAX_HZ);
+    let (_, ay) = sy.up_to(SPECTRUM_MAX_HZ);
+    // The first bins hold what the mean removal and the window leave of the settled offset.
+    let first = (4 * (sx.freq_hz.len() - 1) / x_mm.len().max(1)).max(1);
+    ([f.to_vec(), ax.to_vec(), ay.to_vec()], sx.peak_hz(first))
+}
+
+/// Amplitudes in dB re 1 unit (after `scale`), floored 120 dB below the largest so that a
+/// zero (a perfectly decoupled axis) stays on the plot.
+fn amplitude_db(a: &[f64], b: &[f64], scale: f64) -> (Vec<f64>, Vec<f64>) {
+    let top = a
+        .iter()
+        .chain(b)
+        .fold(0.0f64, |m, v| m.max(v.abs() * scale));
+    let floor = if top > 0.0 { top * 1e-6 } else { 1e-300 };
+    let db = |v: &[f64]| -> Vec<f64> {
+        v.iter()
+            .map(|x| 20.0 * (x.abs() * scale).max(floor).log10())
+            .collect()
+    };
+    (db(a), db(b))
 }
 
 /// The analysis of the control panel's setup and coefficients.
@@ -111,6 +152,10 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         }
         _ => (Default::default(), None),
     };
+    let (spectrum, spectrum_peak_hz) = match &responses {
+        [t, x, y, ..] if t.len() > 8 => timed("spectra", || spectra(x, y, t[1] - t[0])),
+        _ => (Default::default(), None),
+    };
     Ok(AnalysisView {
         open,
         closed,
@@ -121,6 +166,8 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         peak_control_force_n,
         nyquist,
         portrait,
+        spectrum,
+        spectrum_peak_hz,
     })
 }
 
@@ -157,18 +204,23 @@ pub fn AnalysisPanel() -> impl IntoView {
     let ny_canvas = NodeRef::<html::Canvas>::new();
     let xy_canvas = NodeRef::<html::Canvas>::new();
     let ic_canvas = NodeRef::<html::Canvas>::new();
+    let sp_canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
     let (plot_error, set_plot_error) = signal(None::<String>);
+    let readout = Readout::new();
+    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_sp] = [(); 7].map(|_| readout.pointer());
     Effect::new(move |_| {
         let a = analysis.get();
         let unit = shared.freq_unit.get();
-        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic)) = (
+        let length = shared.length_unit.get();
+        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic), Some(sc)) = (
             bode_canvas.get(),
             pz_canvas.get(),
             pp_canvas.get(),
             ny_canvas.get(),
             xy_canvas.get(),
             ic_canvas.get(),
+            sp_canvas.get(),
         ) else {
             return;
         };
@@ -182,33 +234,65 @@ pub fn AnalysisPanel() -> impl IntoView {
             gain_crossover_rad_s: v.margins.phase_margin_omega_rad_s,
             phase_crossover_rad_s: v.margins.gain_margin_omega_rad_s,
         };
-        let r = crate::timing::timed("bode plot", || {
-            area(bc).and_then(|a| draw_loop_bode(&a, &v.open, &v.closed, unit, &marks))
+        // The view holds deflections in mm; the plots show them in the chosen unit.
+        let k = length.per_m() / 1e3;
+        let scaled = |v: &[f64]| v.iter().map(|x| x * k).collect::<Vec<f64>>();
+        let u = length.symbol();
+        use crate::timing::timed;
+        let r = timed("bode plot", || {
+            p_bode.keep(area(bc).and_then(|a| draw_loop_bode(&a, &v.open, &v.closed, unit, &marks)))
         })
         .and_then(|_| {
-            crate::timing::timed("pole-zero plot", || {
-                area(pc).and_then(|a| draw_pole_zero(&a, &v.poles, &v.zeros))
+            timed("pole-zero plot", || {
+                p_pz.keep(area(pc).and_then(|a| draw_pole_zero(&a, &v.poles, &v.zeros)))
             })
         })
         .and_then(|_| {
-            crate::timing::timed("portrait plot", || {
-                area(qc).and_then(|a| draw_phase_portrait(&a, &v.portrait.0, &v.portrait.1))
+            timed("portrait plot", || {
+                let (x, xd) = (scaled(&v.portrait.0), scaled(&v.portrait.1));
+                p_pp.keep(area(qc).and_then(|a| draw_phase_portrait(&a, &x, &xd, u)))
             })
         })
         .and_then(|_| {
-            crate::timing::timed("nyquist plot", || {
-                area(nc).and_then(|a| draw_nyquist(&a, &v.nyquist.0, &v.nyquist.1))
+            timed("nyquist plot", || {
+                p_ny.keep(area(nc).and_then(|a| draw_nyquist(&a, &v.nyquist.0, &v.nyquist.1)))
             })
         })
         .and_then(|_| {
-            crate::timing::timed("response plots", || {
+            timed("response plots", || {
                 let [t, x, y, ix, iy] = &v.responses;
-                area(xc)
-                    .and_then(|a| draw_two_series(&a, t, x, y, "tip deflection (mm)", ("X", "Y")))
-                    .and_then(|_| area(ic))
-                    .and_then(|a| {
-                        draw_two_series(&a, t, ix, iy, "control current (A)", ("i_c X", "i_c Y"))
-                    })
+                let desc = format!("tip deflection ({u})");
+                p_xy.keep(area(xc).and_then(|a| {
+                    draw_two_series(
+                        &a,
+                        t,
+                        &scaled(x),
+                        &scaled(y),
+                        ("time (s)", &desc),
+                        ("X", "Y"),
+                    )
+                }))?;
+                p_ic.keep(area(ic).and_then(|a| {
+                    draw_two_series(
+                        &a,
+                        t,
+                        ix,
+                        iy,
+                        ("time (s)", "control current (A)"),
+                        ("i_c X", "i_c Y"),
+                    )
+                }))
+            })
+        })
+        .and_then(|_| {
+            timed("spectrum plot", || {
+                let [f, ax, ay] = &v.spectrum;
+                let fx: Vec<f64> = f.iter().map(|f| unit.from_hz(*f)).collect();
+                let (dx, dy) = amplitude_db(ax, ay, k);
+                let desc = format!("amplitude (dB re 1 {u})");
+                p_sp.keep(area(sc).and_then(|a| {
+                    draw_two_series(&a, &fx, &dx, &dy, (unit.label(), &desc), ("X", "Y"))
+                }))
             })
         });
         set_plot_error.set(r.err());
@@ -233,7 +317,8 @@ pub fn AnalysisPanel() -> impl IntoView {
                 "encirclements, so it is right for open-loop-unstable loops. The pole-zero map "
                 "shows the whole loop's poles (×) and L's zeros (○); the Nyquist plot is L(jω) with the critical point −1 (the closed loop is stable when the curve's encirclements of −1 match L's right-half-plane poles); the phase portrait is the "
                 "tip's path in (x, ẋ) after the 0.03 N step; the time responses show both tips and the control "
-                "currents that hold them (the force is k_F·i_c)."
+                "currents that hold them (the force is k_F·i_c); the spectrum is the responses' amplitude "
+                "spectrum (FFT, Hann window, mean removed), whose peaks are the loop's lightly damped modes."
             </p>
             <Show when=move || err().is_some()>
                 <p class="error" role="alert" data-testid="ana-error">{move || err().unwrap_or_default()}</p>
@@ -259,6 +344,10 @@ pub fn AnalysisPanel() -> impl IntoView {
                 <dd data-testid="ana-peak-force-n" data-value=move || ok().and_then(|v| v.peak_control_force_n).map(|f| f.to_string()).unwrap_or_default()>
                     {move || ok().and_then(|v| v.peak_control_force_n).map(|f| format!("{} N", sig(f, 4))).unwrap_or_else(|| "—".into())}
                 </dd>
+                <dt>"Strongest frequency in the X response"</dt>
+                <dd data-testid="ana-spectrum-peak-hz" data-value=move || ok().and_then(|v| v.spectrum_peak_hz).map(|f| f.to_string()).unwrap_or_default()>
+                    {move || ok().and_then(|v| v.spectrum_peak_hz).map(|f| format!("{} Hz", sig(f, 4))).unwrap_or_else(|| "—".into())}
+                </dd>
                 <dt>"Closed loop (Nyquist)"</dt>
                 <dd data-testid="ana-rhp" data-value=move || ok().map(|v| v.margins.closed_loop_rhp_poles.to_string()).unwrap_or_default()>
                     {move || ok().map(|v| match v.margins.closed_loop_rhp_poles {
@@ -269,18 +358,28 @@ pub fn AnalysisPanel() -> impl IntoView {
             </dl>
             <div class="plots">
                 <canvas node_ref=bode_canvas data-testid="ana-bode" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_bode.charts_json() on:pointermove=move |ev| p_bode.moved(ev) on:pointerleave=move |_| p_bode.left()
                     width="640" height="420" aria-label="Bode plot of the loop gain and the closed loop, with margins"></canvas>
                 <canvas node_ref=pz_canvas data-testid="ana-pz" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_pz.charts_json() on:pointermove=move |ev| p_pz.moved(ev) on:pointerleave=move |_| p_pz.left()
                     width="420" height="420" aria-label="Pole-zero map"></canvas>
                 <canvas node_ref=xy_canvas data-testid="ana-xy" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_xy.charts_json() on:pointermove=move |ev| p_xy.moved(ev) on:pointerleave=move |_| p_xy.left()
                     width="520" height="300" aria-label="Tip deflections X and Y after the disturbance"></canvas>
                 <canvas node_ref=ic_canvas data-testid="ana-currents" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_ic.charts_json() on:pointermove=move |ev| p_ic.moved(ev) on:pointerleave=move |_| p_ic.left()
                     width="520" height="300" aria-label="Control currents of the X and Y coil pairs after the disturbance"></canvas>
                 <canvas node_ref=ny_canvas data-testid="ana-nyquist" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_ny.charts_json() on:pointermove=move |ev| p_ny.moved(ev) on:pointerleave=move |_| p_ny.left()
                     width="420" height="420" aria-label="Nyquist plot of the loop gain with the critical point −1"></canvas>
                 <canvas node_ref=pp_canvas data-testid="ana-portrait" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_pp.charts_json() on:pointermove=move |ev| p_pp.moved(ev) on:pointerleave=move |_| p_pp.left()
                     width="420" height="420" aria-label="Phase portrait of the tip"></canvas>
+                <canvas node_ref=sp_canvas data-testid="ana-spectrum" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_sp.charts_json() on:pointermove=move |ev| p_sp.moved(ev) on:pointerleave=move |_| p_sp.left()
+                    width="520" height="300" aria-label="Amplitude spectra of the X and Y responses"></canvas>
             </div>
+            {readout.view("ana-pointer")}
         </section>
     }
 }
@@ -298,6 +397,23 @@ mod tests {
         ))
         .unwrap();
         assert_eq!(v.open.omega_rad_s.len(), BODE_POINTS);
+        // The X response's spectral peak is a lightly damped closed-loop mode.
+        let [f, ax, ay] = &v.spectrum;
+        assert!(f.len() == ax.len() && f.len() == ay.len() && f.len() > 100);
+        assert!(*f.last().unwrap() <= SPECTRUM_MAX_HZ);
+        let peak = v.spectrum_peak_hz.unwrap();
+        let nearest = v
+            .poles
+            .iter()
+            .filter(|p| p.im > 0.0 && -p.re / p.norm() < 0.3)
+            .map(|p| (p.im / std::f64::consts::TAU - peak).abs())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 0.1,
+            "peak {peak} Hz is {nearest} Hz from any light mode"
+        );
+        let (dx, dy) = amplitude_db(ax, ay, 1.0);
+        assert!(dx.iter().chain(&dy).all(|d| d.is_finite()));
         let stable = v.poles.iter().all(|p| p.re < 0.0);
         assert_eq!(stable, v.margins.closed_loop_rhp_poles == 0);
         // At the gain crossover |L| = 1.

@@ -225,8 +225,12 @@ pub fn ControlPanel() -> impl IntoView {
                 .map_err(Clone::clone)
         })
     });
+    let readout = crate::pointer::Readout::new();
+    let pointer = readout.pointer();
+    let length_unit = shared.length_unit;
     Effect::new(move |_| {
         let Some(c) = canvas.get() else { return };
+        let unit = length_unit.get();
         let result = crate::timing::timed("control plot", || {
             shared_loop.with(|r| {
                 let Ok(l) = r else { return Ok(()) };
@@ -238,22 +242,22 @@ pub fn ControlPanel() -> impl IntoView {
                     return Ok(());
                 };
                 {
-                    let mm: Vec<f64> = x.iter().map(|v| v * 1e3).collect();
+                    let scaled: Vec<f64> = x.iter().map(|v| v * unit.per_m()).collect();
                     let marks = StepMarks {
-                        y_final: Some(ev.steady_state_error_m * 1e3),
+                        y_final: Some(ev.steady_state_error_m * unit.per_m()),
                         band: None,
                         settling_time_s: ev.settling_time_s,
                     };
                     CanvasBackend::with_canvas_object(c.clone())
                         .ok_or_else(|| "the browser gave no 2D context".to_string())
                         .and_then(|b| {
-                            draw_time_response(
+                            pointer.keep(draw_time_response(
                                 &b.into_drawing_area(),
                                 ts,
-                                &mm,
-                                "tip X (mm)",
+                                &scaled,
+                                &format!("tip X ({})", unit.symbol()),
                                 &marks,
-                            )
+                            ))
                         })
                 }
             })
@@ -546,11 +550,15 @@ pub fn ControlPanel() -> impl IntoView {
                     node_ref=canvas
                     data-testid="ctl-plot"
                     data-draws=move || draws.get().to_string()
+                    data-charts=move || pointer.charts_json()
+                    on:pointermove=move |ev| pointer.moved(ev)
+                    on:pointerleave=move |_| pointer.left()
                     width="560"
                     height="360"
                     aria-label="Closed-loop response of X to the disturbance"
                 ></canvas>
             </div>
+            {readout.view("ctl-pointer")}
         </section>
     }
 }

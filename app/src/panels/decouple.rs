@@ -116,6 +116,8 @@ pub fn DecouplePanel() -> impl IntoView {
     let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
     let (plot_error, set_plot_error) = signal(None::<String>);
+    let readout = crate::pointer::Readout::new();
+    let pointer = readout.pointer();
     Effect::new(move |_| {
         let a = analysis.get();
         let unit = shared.freq_unit.get();
@@ -123,7 +125,7 @@ pub fn DecouplePanel() -> impl IntoView {
         if let Ok(v) = a {
             let r = CanvasBackend::with_canvas_object(c)
                 .ok_or_else(|| "the browser gave no 2D context".to_string())
-                .and_then(|b| draw_coupling(&b.into_drawing_area(), &v.curves, unit));
+                .and_then(|b| pointer.keep(draw_coupling(&b.into_drawing_area(), &v.curves, unit)));
             set_plot_error.set(r.err());
             set_draws.update(|n| *n += 1);
         }
@@ -184,11 +186,15 @@ pub fn DecouplePanel() -> impl IntoView {
                     node_ref=canvas
                     data-testid="dec-plot"
                     data-draws=move || draws.get().to_string()
+                    data-charts=move || pointer.charts_json()
+                    on:pointermove=move |ev| pointer.moved(ev)
+                    on:pointerleave=move |_| pointer.left()
                     width="640"
                     height="360"
                     aria-label="Coupling left before and after decoupling, against frequency"
                 ></canvas>
             </div>
+            {readout.view("dec-pointer")}
         </section>
     }
 }

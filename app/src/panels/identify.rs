@@ -316,7 +316,10 @@ pub fn IdentifyPanel() -> impl IntoView {
         on_result(out);
     };
 
+    let readout = crate::pointer::Readout::new();
+    let pointer = readout.pointer();
     Effect::new(move |_| {
+        let unit = shared.length_unit.get();
         let (Some(r), Some(exp), Some(c)) =
             (report.get(), experiment.get_untracked(), canvas.get())
         else {
@@ -332,13 +335,14 @@ pub fn IdentifyPanel() -> impl IntoView {
         let result = CanvasBackend::with_canvas_object(c.clone())
             .ok_or_else(|| "the browser gave no 2D context for the fit canvas".to_string())
             .and_then(|b| {
-                draw_fit(
+                pointer.keep(draw_fit(
                     &b.into_drawing_area(),
                     &exp.t_s,
                     &measured,
                     &r.fitted,
                     &caption,
-                )
+                    unit,
+                ))
             });
         if let Err(e) = result {
             set_error.set(Some(e));
@@ -572,11 +576,15 @@ pub fn IdentifyPanel() -> impl IntoView {
                     node_ref=canvas
                     data-testid="ident-plot"
                     data-draws=move || draws.get().to_string()
+                    data-charts=move || pointer.charts_json()
+                    on:pointermove=move |ev| pointer.moved(ev)
+                    on:pointerleave=move |_| pointer.left()
                     width="760"
                     height="420"
                     aria-label="Measured and fitted response with residuals"
                 ></canvas>
             </div>
+            {readout.view("ident-pointer")}
         </section>
     }
 }

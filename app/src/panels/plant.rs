@@ -2,7 +2,7 @@
 //! the damping coefficient changes.
 
 use crate::format::sig;
-use crate::plots::{draw_bode, draw_time_response, FreqUnit, StepMarks};
+use crate::plots::{draw_bode, draw_time_response, FreqUnit, LengthUnit, StepMarks};
 use crate::state::{parse_damping, PlantParams, DAMPING_MAX, DAMPING_MIN, DAMPING_STEP};
 use crate::timing::RedrawStats;
 use leptos::html;
@@ -12,11 +12,12 @@ use plotters_canvas::CanvasBackend;
 use sim_core::SisoOverview;
 use web_sys::HtmlCanvasElement;
 
+use crate::pointer::{Pointer, Readout};
 use crate::timing::now_ms;
 
 fn draw_all(
-    step_canvas: &HtmlCanvasElement,
-    bode_canvas: &HtmlCanvasElement,
+    (step_canvas, step_pointer): (&HtmlCanvasElement, Pointer),
+    (bode_canvas, bode_pointer): (&HtmlCanvasElement, Pointer),
     o: &SisoOverview,
     unit: FreqUnit,
 ) -> Result<(), String> {
@@ -29,11 +30,22 @@ fn draw_all(
         settling_time_s: o.step_info.and_then(|i| i.settling_time_s),
     };
     let y = o.step.y.first().map(Vec::as_slice).unwrap_or(&[]);
-    draw_time_response(&step_root, &o.step.t_s, y, "y, unit-step response", &marks)?;
+    step_pointer.keep(draw_time_response(
+        &step_root,
+        &o.step.t_s,
+        y,
+        "y, unit-step response",
+        &marks,
+    ))?;
     let bode_root = CanvasBackend::with_canvas_object(bode_canvas.clone())
         .ok_or("the browser gave no 2D context for the Bode canvas")?
         .into_drawing_area();
-    draw_bode(&bode_root, &o.bode, unit, Some(o.peak.omega_rad_s))
+    bode_pointer.keep(draw_bode(
+        &bode_root,
+        &o.bode,
+        unit,
+        Some(o.peak.omega_rad_s),
+    ))
 }
 
 /// Full-precision value for `data-value` attributes (shortest round-trip form), empty if none.
@@ -60,6 +72,9 @@ pub fn PlantPanel() -> impl IntoView {
     let overview = Memo::new(move |_| params.get().overview());
     let step_canvas = NodeRef::<html::Canvas>::new();
     let bode_canvas = NodeRef::<html::Canvas>::new();
+    let readout = Readout::new();
+    let (step_pointer, bode_pointer) = (readout.pointer(), readout.pointer());
+    let length_unit = shared.length_unit;
 
     Effect::new(move |_| {
         let ov = overview.get();
@@ -68,7 +83,7 @@ pub fn PlantPanel() -> impl IntoView {
             return;
         };
         let result = match &ov {
-            Ok(o) => draw_all(&sc, &bc, o, unit),
+            Ok(o) => draw_all((&sc, step_pointer), (&bc, bode_pointer), o, unit),
             Err(_) => Ok(()),
         };
         set_plot_error.set(result.err());
@@ -155,6 +170,29 @@ pub fn PlantPanel() -> impl IntoView {
                         "rad/s"
                     </label>
                 </fieldset>
+                <fieldset class="unit">
+                    <legend>"Length unit (deflection plots)"</legend>
+                    <label>
+                        <input
+                            type="radio"
+                            name="length-unit"
+                            data-testid="unit-mm"
+                            prop:checked=move || length_unit.get() == LengthUnit::Mm
+                            on:change=move |_| length_unit.set(LengthUnit::Mm)
+                        />
+                        "mm"
+                    </label>
+                    <label>
+                        <input
+                            type="radio"
+                            name="length-unit"
+                            data-testid="unit-m"
+                            prop:checked=move || length_unit.get() == LengthUnit::M
+                            on:change=move |_| length_unit.set(LengthUnit::M)
+                        />
+                        "m"
+                    </label>
+                </fieldset>
             </div>
             <Show when=move || input_error.get().is_some()>
                 <p class="error" role="alert" data-testid="input-error">
@@ -196,6 +234,9 @@ pub fn PlantPanel() -> impl IntoView {
                     data-testid="step-plot"
                     data-draws=move || draws.get().to_string()
                     data-first-draw-ms=move || first_draw_ms.get().map(|v| v.to_string()).unwrap_or_default()
+                    data-charts=move || step_pointer.charts_json()
+                    on:pointermove=move |ev| step_pointer.moved(ev)
+                    on:pointerleave=move |_| step_pointer.left()
                     width="560"
                     height="400"
                     aria-label="Step response plot"
@@ -204,11 +245,15 @@ pub fn PlantPanel() -> impl IntoView {
                     node_ref=bode_canvas
                     data-testid="bode-plot"
                     data-draws=move || draws.get().to_string()
+                    data-charts=move || bode_pointer.charts_json()
+                    on:pointermove=move |ev| bode_pointer.moved(ev)
+                    on:pointerleave=move |_| bode_pointer.left()
                     width="560"
                     height="400"
                     aria-label="Bode plot"
                 ></canvas>
             </div>
+            {readout.view("plant-pointer")}
             <p class="timing" data-testid="redraw-timing"
                 data-last-ms=move || exact(stats.get().last())
                 data-p95-ms=move || exact(stats.get().p95())

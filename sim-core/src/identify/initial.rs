@@ -25,42 +25,15 @@ pub struct InitialEstimate {
 /// Damped frequency (Hz) of the strongest spectral peak of `y` sampled every `dt_s`, from a
 /// Hann-windowed, zero-padded FFT with parabolic interpolation of the peak bin.
 pub fn fft_peak_hz(y: &[f64], dt_s: f64) -> Option<f64> {
-    use rustfft::num_complex::Complex;
+    use crate::spectrum::{amplitude_spectrum, Window};
     let n = y.len();
-    if n < 8 || dt_s.is_nan() || dt_s <= 0.0 {
+    if n < 8 {
         return None;
     }
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let len = (4 * n).next_power_of_two();
-    let mut buf: Vec<Complex<f64>> = (0..len)
-        .map(|k| {
-            if k < n {
-                let w = 0.5 - 0.5 * (TAU * k as f64 / (n - 1) as f64).cos();
-                Complex::new((y[k] - mean) * w, 0.0)
-            } else {
-                Complex::new(0.0, 0.0)
-            }
-        })
-        .collect();
-    let mut planner = rustfft::FftPlanner::new();
-    planner.plan_fft_forward(len).process(&mut buf);
-    let mags: Vec<f64> = buf[..len / 2].iter().map(|c| c.norm()).collect();
+    let s = amplitude_spectrum(y, dt_s, Window::Hann, 4).ok()?;
     // Skip the bins the mean removal and window leave near DC.
-    let start = (2 * len / n).max(1);
-    let (k, _) = mags
-        .iter()
-        .enumerate()
-        .skip(start)
-        .take(len / 2 - start - 1)
-        .max_by(|a, b| a.1.total_cmp(b.1))?;
-    let (a, b, c) = (mags[k - 1], mags[k], mags[k + 1]);
-    let denom = a - 2.0 * b + c;
-    let shift = if denom.abs() > 0.0 {
-        0.5 * (a - c) / denom
-    } else {
-        0.0
-    };
-    Some((k as f64 + shift.clamp(-0.5, 0.5)) / (len as f64 * dt_s))
+    let len = 2 * (s.freq_hz.len() - 1);
+    s.peak_hz((2 * len / n).max(1))
 }
 
 /// Damping ratio from the logarithmic decrement of the positive peaks of `y` about its final

@@ -1,0 +1,144 @@
+//! Read-out of the values under the pointer on a plot. Each plot function returns the
+//! [`ChartMap`]s of what it drew; a panel keeps them in a [`Pointer`] and hands its canvas's
+//! pointer events to it, and the read-out line below the plots shows the axes' values there.
+
+use crate::format::sig;
+use crate::plots::{ChartMap, Charts};
+use leptos::prelude::*;
+use wasm_bindgen::JsCast;
+
+/// The chart under canvas pixel (`px`, `py`) and the data point there, if any.
+pub fn locate(charts: &[ChartMap], px: f64, py: f64) -> Option<(usize, f64, f64)> {
+    charts
+        .iter()
+        .enumerate()
+        .find_map(|(k, c)| c.data_at(px, py).map(|(x, y)| (k, x, y)))
+}
+
+/// The read-out's text: each axis's description and its value there.
+pub fn describe(map: &ChartMap, x: f64, y: f64) -> String {
+    format!(
+        "{} = {}, {} = {}",
+        map.desc.0,
+        sig(x, 5),
+        map.desc.1,
+        sig(y, 5)
+    )
+}
+
+/// The pixel of `canvas` under a pointer event, in the canvas's own pixels (the canvas may be
+/// drawn smaller than its size by CSS).
+fn canvas_pixel(ev: &web_sys::PointerEvent) -> Option<(f64, f64)> {
+    let canvas: web_sys::HtmlCanvasElement = ev.target()?.dyn_into().ok()?;
+    let r = canvas.get_bounding_client_rect();
+    if r.width() <= 0.0 || r.height() <= 0.0 {
+        return None;
+    }
+    Some((
+        (f64::from(ev.client_x()) - r.left()) * f64::from(canvas.width()) / r.width(),
+        (f64::from(ev.client_y()) - r.top()) * f64::from(canvas.height()) / r.height(),
+    ))
+}
+
+/// A panel's read-out line: what is under the pointer on any of its plots.
+#[derive(Clone, Copy)]
+pub struct Readout {
+    at: RwSignal<Option<(String, f64, f64)>>,
+}
+
+impl Default for Readout {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Readout {
+    /// Empty.
+    pub fn new() -> Self {
+        Self {
+            at: RwSignal::new(None),
+        }
+    }
+
+    /// A [`Pointer`] for one of the panel's canvases.
+    pub fn pointer(&self) -> Pointer {
+        Pointer {
+            charts: RwSignal::new(Vec::new()),
+            at: self.at,
+        }
+    }
+
+    /// The read-out line (`data-x`, `data-y` hold the exact values).
+    pub fn view(&self, testid: &'static str) -> impl IntoView {
+        let at = self.at;
+        view! {
+            <p class="pointer" data-testid=testid
+                data-x=move || at.get().map(|a| a.1.to_string()).unwrap_or_default()
+                data-y=move || at.get().map(|a| a.2.to_string()).unwrap_or_default()>
+                {move || at.get().map(|a| a.0).unwrap_or_else(|| "Point at a plot to read its values.".into())}
+            </p>
+        }
+    }
+}
+
+/// One canvas's charts, reporting to its panel's [`Readout`].
+#[derive(Clone, Copy)]
+pub struct Pointer {
+    charts: RwSignal<Charts>,
+    at: RwSignal<Option<(String, f64, f64)>>,
+}
+
+impl Pointer {
+    /// Keeps the charts a drawing returned (an error keeps the old ones and is passed on).
+    pub fn keep<E>(&self, drawn: Result<Charts, E>) -> Result<(), E> {
+        let charts = drawn?;
+        if self.charts.with_untracked(|c| c != &charts) {
+            self.charts.set(charts);
+        }
+        Ok(())
+    }
+
+    /// The charts as JSON, for the canvas's `data-charts` attribute (what the browser tests
+    /// point at).
+    pub fn charts_json(&self) -> String {
+        self.charts
+            .with(|c| serde_json::to_string(c).unwrap_or_default())
+    }
+
+    /// Handles a pointer moving over the canvas.
+    pub fn moved(&self, ev: web_sys::PointerEvent) {
+        let found = canvas_pixel(&ev).and_then(|(px, py)| {
+            self.charts.with_untracked(|cs| {
+                locate(cs, px, py).map(|(k, x, y)| (describe(&cs[k], x, y), x, y))
+            })
+        });
+        self.at.set(found);
+    }
+
+    /// Handles the pointer leaving the canvas.
+    pub fn left(&self) {
+        self.at.set(None);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_log_axis_reads_geometrically() {
+        let m = ChartMap {
+            px: (100.0, 500.0),
+            py: (300.0, 20.0),
+            x: (0.1, 1000.0),
+            y: (-40.0, 20.0),
+            x_log: true,
+            desc: ("frequency (Hz)".into(), "magnitude (dB)".into()),
+        };
+        // Halfway across four decades is the middle decade.
+        let (x, y) = m.data_at(300.0, 160.0).unwrap();
+        assert!((x - 10.0).abs() < 1e-9, "{x}");
+        assert!((y + 10.0).abs() < 1e-9, "{y}");
+        assert!(m.data_at(99.0, 160.0).is_none());
+    }
+}
