@@ -75,9 +75,10 @@ pub fn amplitude_spectrum(
             }
         })
         .collect();
-    rustfft::FftPlanner::new()
-        .plan_fft_forward(len)
-        .process(&mut buf);
+    // The padded length is a power of two, so Radix-4 alone does it: naming the algorithm
+    // (rather than asking `FftPlanner`) keeps the planner's other algorithms out of the wasm.
+    use rustfft::Fft;
+    rustfft::algorithm::Radix4::new(len, rustfft::FftDirection::Forward).process(&mut buf);
     let half = len / 2;
     let df = 1.0 / (len as f64 * dt_s);
     let amplitude = buf[..=half]

@@ -37,6 +37,9 @@ pub struct AnalysisView {
     pub responses: [Vec<f64>; 5],
     /// Largest control force k_F·|i_c| over the response, N (eqs 1.2, 4.13).
     pub peak_control_force_n: Option<f64>,
+    /// The control forces k_F·i_c of the X and Y coil pairs over the response, N (eqs 4.13,
+    /// 5.12); empty for an unstable loop.
+    pub forces_n: [Vec<f64>; 2],
     /// L(jω) on the Bode grid as (Re, Im), for the Nyquist plot.
     pub nyquist: (Vec<f64>, Vec<f64>),
     /// Tip X (mm) and its velocity (mm/s) after the disturbance, for the phase portrait;
@@ -133,11 +136,11 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         }
         _ => (Vec::new(), Vec::new()),
     };
+    let kf = tuner.template.reading.force_per_control_current_n_per_a;
     let (responses, peak_control_force_n) = match &le.trajectory {
         Some(tr) if tr.control_current_a.0.len() == tr.t_s.len() => {
             let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
             let (ix, iy) = &tr.control_current_a;
-            let kf = tuner.template.reading.force_per_control_current_n_per_a;
             let peak = ix.iter().chain(iy).fold(0.0f64, |a, v| a.max(v.abs())) * kf.abs();
             (
                 [
@@ -152,6 +155,10 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         }
         _ => (Default::default(), None),
     };
+    let forces_n = [
+        responses[3].iter().map(|i| kf * i).collect(),
+        responses[4].iter().map(|i| kf * i).collect(),
+    ];
     let (spectrum, spectrum_peak_hz) = match &responses {
         [t, x, y, ..] if t.len() > 8 => timed("spectra", || spectra(x, y, t[1] - t[0])),
         _ => (Default::default(), None),
@@ -164,6 +171,7 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         zeros,
         responses,
         peak_control_force_n,
+        forces_n,
         nyquist,
         portrait,
         spectrum,
@@ -208,18 +216,20 @@ pub fn AnalysisPanel() -> impl IntoView {
     let (draws, set_draws) = signal(0u32);
     let (plot_error, set_plot_error) = signal(None::<String>);
     let readout = Readout::new();
-    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_sp] = [(); 7].map(|_| readout.pointer());
+    let fc_canvas = NodeRef::<html::Canvas>::new();
+    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp] = [(); 8].map(|_| readout.pointer());
     Effect::new(move |_| {
         let a = analysis.get();
         let unit = shared.freq_unit.get();
         let length = shared.length_unit.get();
-        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic), Some(sc)) = (
+        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic), Some(fc), Some(sc)) = (
             bode_canvas.get(),
             pz_canvas.get(),
             pp_canvas.get(),
             ny_canvas.get(),
             xy_canvas.get(),
             ic_canvas.get(),
+            fc_canvas.get(),
             sp_canvas.get(),
         ) else {
             return;
@@ -281,6 +291,17 @@ pub fn AnalysisPanel() -> impl IntoView {
                         ("time (s)", "control current (A)"),
                         ("i_c X", "i_c Y"),
                     )
+                }))?;
+                let [fx, fy] = &v.forces_n;
+                p_fc.keep(area(fc).and_then(|a| {
+                    draw_two_series(
+                        &a,
+                        t,
+                        fx,
+                        fy,
+                        ("time (s)", "control force k_F·i_c (N)"),
+                        ("X", "Y"),
+                    )
                 }))
             })
         })
@@ -317,7 +338,7 @@ pub fn AnalysisPanel() -> impl IntoView {
                 "encirclements, so it is right for open-loop-unstable loops. The pole-zero map "
                 "shows the whole loop's poles (×) and L's zeros (○); the Nyquist plot is L(jω) with the critical point −1 (the closed loop is stable when the curve's encirclements of −1 match L's right-half-plane poles); the phase portrait is the "
                 "tip's path in (x, ẋ) after the 0.03 N step; the time responses show both tips and the control "
-                "currents that hold them (the force is k_F·i_c); the spectrum is the responses' amplitude "
+                "currents and forces k_F·i_c that hold them; the spectrum is the responses' amplitude "
                 "spectrum (FFT, Hann window, mean removed), whose peaks are the loop's lightly damped modes."
             </p>
             <Show when=move || err().is_some()>
@@ -369,6 +390,9 @@ pub fn AnalysisPanel() -> impl IntoView {
                 <canvas node_ref=ic_canvas data-testid="ana-currents" data-draws=move || draws.get().to_string()
                     data-charts=move || p_ic.charts_json() on:pointermove=move |ev| p_ic.moved(ev) on:pointerleave=move |_| p_ic.left()
                     width="520" height="300" aria-label="Control currents of the X and Y coil pairs after the disturbance"></canvas>
+                <canvas node_ref=fc_canvas data-testid="ana-forces" data-draws=move || draws.get().to_string()
+                    data-charts=move || p_fc.charts_json() on:pointermove=move |ev| p_fc.moved(ev) on:pointerleave=move |_| p_fc.left()
+                    width="520" height="300" aria-label="Control forces of the X and Y coil pairs after the disturbance"></canvas>
                 <canvas node_ref=ny_canvas data-testid="ana-nyquist" data-draws=move || draws.get().to_string()
                     data-charts=move || p_ny.charts_json() on:pointermove=move |ev| p_ny.moved(ev) on:pointerleave=move |_| p_ny.left()
                     width="420" height="420" aria-label="Nyquist plot of the loop gain with the critical point −1"></canvas>
@@ -435,6 +459,8 @@ mod tests {
         let kf = le.tuner.template.reading.force_per_control_current_n_per_a;
         let want = (le.evaluation.peak_current_a - le.tuner.spec.bias_a) * kf.abs();
         let got = v.peak_control_force_n.unwrap();
+        let [fx, _] = &v.forces_n;
+        assert!((fx[500] - kf * tr.control_current_a.0[500]).abs() <= 1e-15);
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
         // The Nyquist points are L(jω) on the Bode grid.
         let tuner =
