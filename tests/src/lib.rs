@@ -373,3 +373,13 @@ pub async fn point_at(c: &Client, testid: &str, chart: usize, fx: f64, fy: f64) 
     let seen = ((v[0] - v[2]) * v[6] / v[4], (v[1] - v[3]) * v[7] / v[5]);
     m.data_at(seen.0, seen.1).expect("inside the chart")
 }
+
+/// Clicks the element with `data-testid`, as a person would.
+pub async fn click(c: &Client, testid: &str) {
+    c.find(Locator::Css(&format!("[data-testid='{testid}']")))
+        .await
+        .unwrap_or_else(|e| panic!("no {testid}: {e}"))
+        .click()
+        .await
+        .unwrap_or_else(|e| panic!("cannot click {testid}: {e}"));
+}

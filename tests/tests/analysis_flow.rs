@@ -117,12 +117,7 @@ async fn margins_follow_the_controller() {
     // The length toggle: deflections in m are the mm ones over 1000.
     let in_mm = chart_maps(&c, "ana-xy").await.expect("charts")[0].clone();
     assert_eq!(in_mm.desc.1, "tip deflection (mm)");
-    c.find(Locator::Css("[data-testid='unit-m']"))
-        .await
-        .expect("m toggle")
-        .click()
-        .await
-        .expect("pick m");
+    foa_tests::click(&c, "unit-m").await;
     let in_m = wait_for("the plots in m", T, || async {
         chart_maps(&c, "ana-xy")
             .await

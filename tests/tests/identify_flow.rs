@@ -4,8 +4,8 @@
 
 use fantoccini::{Client, Locator};
 use foa_tests::{
-    artifacts_dir, dist_dir, set_value, testid_attr, testid_text, wait_for, workspace_root, Driver,
-    StaticServer,
+    artifacts_dir, click, dist_dir, set_value, testid_attr, testid_text, wait_for, workspace_root,
+    Driver, StaticServer,
 };
 use sim_core::identify::data::{parse_experiment, ImportOptions};
 use sim_core::identify::fit::{fit_experiment, FitOptions, Method};
@@ -61,12 +61,7 @@ async fn sample_data_identify_and_a_bad_file() {
     })
     .await;
     assert!(loaded.contains("synthetic"), "{loaded}");
-    c.find(Locator::Css("[data-testid='ident-run']"))
-        .await
-        .expect("run button")
-        .click()
-        .await
-        .expect("identify");
+    click(&c, "ident-run").await;
     let f: f64 = wait_for("fₙ read-out", T, || async {
         testid_attr(&c, "ident-fn-hz", "data-value")
             .await?
@@ -136,12 +131,7 @@ async fn sample_data_identify_and_a_bad_file() {
     )
     .expect("native NM fit");
     set_value(&c, "ident-method", "nm").await;
-    c.find(Locator::Css("[data-testid='ident-run']"))
-        .await
-        .expect("run button")
-        .click()
-        .await
-        .expect("identify");
+    click(&c, "ident-run").await;
     wait_for("the Nelder–Mead fit", T, || async {
         let it = progress("data-iteration").await?;
         let idle = testid_attr(&c, "ident-state", "data-value").await? == "idle";

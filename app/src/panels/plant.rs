@@ -48,6 +48,32 @@ fn draw_all(
     ))
 }
 
+/// A labelled pair of radio buttons choosing a unit: each option is (value, test id, label).
+fn unit_toggle<T: Copy + PartialEq + Send + Sync + 'static>(
+    legend: &'static str,
+    name: &'static str,
+    unit: RwSignal<T>,
+    options: [(T, &'static str, &'static str); 2],
+) -> impl IntoView {
+    view! {
+        <fieldset class="unit">
+            <legend>{legend}</legend>
+            {options.map(|(value, testid, label)| view! {
+                <label>
+                    <input
+                        type="radio"
+                        name=name
+                        data-testid=testid
+                        prop:checked=move || unit.get() == value
+                        on:change=move |_| unit.set(value)
+                    />
+                    {label}
+                </label>
+            }).to_vec()}
+        </fieldset>
+    }
+}
+
 /// Full-precision value for `data-value` attributes (shortest round-trip form), empty if none.
 fn exact(v: Option<f64>) -> String {
     v.map(|x| x.to_string()).unwrap_or_default()
@@ -147,52 +173,10 @@ pub fn PlantPanel() -> impl IntoView {
                     prop:value=move || params.get().damping_coeff_per_s.to_string()
                     on:change=move |ev| apply(event_target_value(&ev))
                 />
-                <fieldset class="unit">
-                    <legend>"Frequency unit"</legend>
-                    <label>
-                        <input
-                            type="radio"
-                            name="freq-unit"
-                            data-testid="unit-hz"
-                            prop:checked=move || freq_unit.get() == FreqUnit::Hz
-                            on:change=move |_| freq_unit.set(FreqUnit::Hz)
-                        />
-                        "Hz"
-                    </label>
-                    <label>
-                        <input
-                            type="radio"
-                            name="freq-unit"
-                            data-testid="unit-rad"
-                            prop:checked=move || freq_unit.get() == FreqUnit::RadPerS
-                            on:change=move |_| freq_unit.set(FreqUnit::RadPerS)
-                        />
-                        "rad/s"
-                    </label>
-                </fieldset>
-                <fieldset class="unit">
-                    <legend>"Length unit (deflection plots)"</legend>
-                    <label>
-                        <input
-                            type="radio"
-                            name="length-unit"
-                            data-testid="unit-mm"
-                            prop:checked=move || length_unit.get() == LengthUnit::Mm
-                            on:change=move |_| length_unit.set(LengthUnit::Mm)
-                        />
-                        "mm"
-                    </label>
-                    <label>
-                        <input
-                            type="radio"
-                            name="length-unit"
-                            data-testid="unit-m"
-                            prop:checked=move || length_unit.get() == LengthUnit::M
-                            on:change=move |_| length_unit.set(LengthUnit::M)
-                        />
-                        "m"
-                    </label>
-                </fieldset>
+                {unit_toggle("Frequency unit", "freq-unit", freq_unit,
+                    [(FreqUnit::Hz, "unit-hz", "Hz"), (FreqUnit::RadPerS, "unit-rad", "rad/s")])}
+                {unit_toggle("Length unit (deflection plots)", "length-unit", length_unit,
+                    [(LengthUnit::Mm, "unit-mm", "mm"), (LengthUnit::M, "unit-m", "m")])}
             </div>
             <Show when=move || input_error.get().is_some()>
                 <p class="error" role="alert" data-testid="input-error">
