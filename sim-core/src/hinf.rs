@@ -71,7 +71,8 @@ const BRENT_TOL: f64 = 1e-8;
 
 /// Maximises σ_max(G(e^u j)) over u = ln ω in [lo, hi], starting from `u0`, by Brent's
 /// method (golden section with parabolic steps; Brent, *Algorithms for Minimization without
-/// Derivatives*, 1973, ch. 5), to |Δu| ≈ `rel_u`·(1 + |u|). Returns (σ, ω).
+/// Derivatives*, 1973, ch. 5), to |Δu| ≈ `rel_u`·(1 + |u|); `known` is σ at `u0` when the
+/// caller has it. Returns (σ, ω).
 ///
 /// Written here rather than with argmin's `BrentOpt`: this runs a dozen times inside every
 /// H∞ evaluation of the tuner, where the executor's per-call setup would cost more than the
@@ -81,13 +82,17 @@ fn brent_max(
     (lo, hi, u0): (f64, f64, f64),
     rel_u: f64,
     max_iter: usize,
+    known: Option<f64>,
 ) -> (f64, f64) {
     const CGOLD: f64 = 0.381_966_011_250_105;
     let mut f = |u: f64| -sigma.at(u.exp());
     let (mut a, mut b) = (lo.min(hi), lo.max(hi));
     let mut x = u0.clamp(a, b);
     let (mut w, mut v) = (x, x);
-    let mut fx = f(x);
+    let mut fx = match known {
+        Some(s) if x == u0 => -s,
+        _ => f(x),
+    };
     let (mut fw, mut fv) = (fx, fx);
     let (mut d, mut e) = (0.0f64, 0.0f64);
     for _ in 0..max_iter {
@@ -227,23 +232,23 @@ fn hamiltonian(
     Ok(())
 }
 
-/// Frequencies ω > 0 with jω (numerically) an eigenvalue of the Hamiltonian `h`, sorted, by
-/// the square-reduced method, or by the full 2n×2n QR when that does not converge or when H is
-/// ill-conditioned (`well_conditioned` false: γ close to σ(D) makes R = DᵀD − γ²I nearly
-/// singular, and squaring H would merge close imaginary pairs into a complex quadruple).
+/// Frequencies ω > 0 with jω (numerically) an eigenvalue of the Hamiltonian `h`, sorted: from
+/// `squares`, the eigenvalues of H² by the square-reduced method (with ‖H²‖), or by the full
+/// 2n×2n QR of `h` when there are none (the method did not converge, or H is ill-conditioned:
+/// γ close to σ(D) makes R = DᵀD − γ²I nearly singular, and squaring H would merge close
+/// imaginary pairs into a complex quadruple).
 ///
 /// The test is loose on purpose: a false candidate only costs one evaluation of σ, a missed
 /// one would stop the iteration early. So μ = λ² counts as real negative when
 /// |Im μ| ≤ 2·10⁻⁶|μ| (|Re λ| ≤ 10⁻⁶|λ|) or when |Im μ| is within the method's error,
 /// a thousand times ε‖H²‖.
-fn imaginary_eigen_frequencies(h: &[f64], n: usize, well_conditioned: bool) -> Result<Vec<f64>> {
+fn imaginary_eigen_frequencies(
+    squares: Option<(Vec<Complex64>, f64)>,
+    h: &[f64],
+    n: usize,
+) -> Result<Vec<f64>> {
     let nn = 2 * n;
-    let fast = if well_conditioned {
-        crate::hqr::hamiltonian_squared_eigenvalues(h, n)
-    } else {
-        None
-    };
-    let mut omegas: Vec<f64> = match fast {
+    let mut omegas: Vec<f64> = match squares {
         Some((mu, w_norm)) => {
             let err = 1e3 * f64::EPSILON * w_norm;
             mu.iter()
@@ -331,7 +336,13 @@ fn hinf_norm_with(
     }
     // A resonance at Im λ peaks within a few damping ratios ζ = |Re λ|/|λ| of it (in ln ω).
     let mut half_width = 0.05;
+    let mut seeds: Vec<f64> = Vec::with_capacity(poles.len());
     for z in poles.iter().filter(|z| z.im > 0.0) {
+        // The two axes' modes can share a frequency: one evaluation serves both.
+        if seeds.iter().any(|w| (w - z.im).abs() <= 1e-9 * z.im) {
+            continue;
+        }
+        seeds.push(z.im);
         let s = sigma.at(z.im);
         if s > best.0 {
             best = (s, z.im);
@@ -340,11 +351,16 @@ fn hinf_norm_with(
     }
     if best.1.is_finite() && best.1 > 0.0 {
         let u = best.1.ln();
+        // The peak of a mode with damping ζ (half_width ≈ 4ζ) found to δu leaves σ low by
+        // about (δu/2ζ)²: Brent's tolerance 10⁻⁵·half_width (δu ≤ 8·10⁻⁵ζ) keeps that below
+        // 2·10⁻⁹, inside the certificate's 2·rel_tol margin, without polishing further.
+        let rel_u = (1e-5 * half_width / (1.0 + u.abs())).max(BRENT_TOL);
         let (s, w) = brent_max(
             &mut sigma,
             (u - half_width, u + half_width, u),
-            BRENT_TOL,
+            rel_u,
             60,
+            Some(best.0),
         );
         if s > best.0 {
             best = (s, w);
@@ -371,7 +387,7 @@ fn hinf_norm_with(
         }
         if let Some((_, w)) = scan_best {
             let u = w.ln();
-            let (s, w) = brent_max(&mut sigma, (u - step, u + step, u), BRENT_TOL, 60);
+            let (s, w) = brent_max(&mut sigma, (u - step, u + step, u), BRENT_TOL, 60, None);
             if s > best.0 {
                 best = (s, w);
             }
@@ -387,11 +403,32 @@ fn hinf_norm_with(
         });
     }
     let mut h = vec![0.0; 4 * n * n];
+    let strictly_proper = d.iter().all(|v| *v == 0.0);
     for _ in 0..60 {
         let gamma = (1.0 + 2.0 * rel_tol) * best.0;
-        hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
-        let well_conditioned = gamma > sd * (1.0 + 1e-3);
-        let omegas = imaginary_eigen_frequencies(&h, n, well_conditioned)?;
+        // D = 0 (the usual case): H² straight from the low-rank factors; H itself is built
+        // only if the full QR has to step in.
+        let squares = if strictly_proper {
+            crate::hqr::hamiltonian_squared_eigenvalues_low_rank(
+                &ham_a,
+                &ham_b,
+                &ham_c,
+                (n, m, p),
+                gamma,
+            )
+        } else {
+            hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
+            let well_conditioned = gamma > sd * (1.0 + 1e-3);
+            if well_conditioned {
+                crate::hqr::hamiltonian_squared_eigenvalues(&h, n)
+            } else {
+                None
+            }
+        };
+        if squares.is_none() && strictly_proper {
+            hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
+        }
+        let omegas = imaginary_eigen_frequencies(squares, &h, n)?;
         if omegas.is_empty() {
             return Ok(HinfNorm {
                 norm: best.0,
@@ -423,7 +460,13 @@ fn hinf_norm_with(
         };
         for (lo, hi) in intervals {
             let mid = 0.5 * (lo + hi);
-            let (s, w) = brent_max(&mut sigma, (lo.ln(), hi.ln(), mid.ln()), BRENT_TOL, 80);
+            let (s, w) = brent_max(
+                &mut sigma,
+                (lo.ln(), hi.ln(), mid.ln()),
+                BRENT_TOL,
+                80,
+                None,
+            );
             if s > best.0 {
                 best = (s, w);
             }

@@ -110,50 +110,163 @@ fn house(x: &[f64], v: &mut [f64]) -> f64 {
     }
 }
 
-/// Applies the orthogonal symplectic similarity diag(P, P), P = I − β v vᵀ acting on indices
-/// `k..k+len` of each half, to the column-major `2n×2n` matrix `w` at step `j = k − 1` of the
-/// reduction; `t` is scratch of 2n.
-///
-/// Only the entries that still matter are updated: columns `< j` of the left half are already
-/// zero in the rows touched, and rows and columns `n..n+k` of the right/bottom half never feed
-/// back into W₁₁ or into a later transformation (those mix indices `≥ k` of each half only).
-fn apply_pair_reflector(w: &mut [f64], n: usize, k: usize, v: &[f64], beta: f64, t: &mut [f64]) {
-    let nn = 2 * n;
-    let len = v.len();
-    let j = k - 1;
-    // Left: rows k.. and n+k.. of the live columns.
-    for c in (j..n).chain(n + k..nn) {
-        let col = &mut w[c * nn..(c + 1) * nn];
-        for off in [k, n + k] {
-            let seg = &mut col[off..off + len];
-            let s = beta * seg.iter().zip(v).map(|(x, y)| x * y).sum::<f64>();
-            for (x, y) in seg.iter_mut().zip(v) {
-                *x -= s * y;
-            }
+/// Applies P = I − β v vᵀ (acting on indices `k..n`) from the left to the columns `cols` of
+/// the column-major n×n block `x`.
+fn reflect_left(
+    x: &mut [f64],
+    n: usize,
+    k: usize,
+    cols: std::ops::Range<usize>,
+    v: &[f64],
+    beta: f64,
+) {
+    for c in cols {
+        let seg = &mut x[c * n + k..c * n + n];
+        let s = beta * seg.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+        for (a, b) in seg.iter_mut().zip(v) {
+            *a -= s * b;
         }
     }
-    // Right: columns k.. and n+k.. of the live rows (0..n and n+k..2n).
-    for off in [k, n + k] {
-        t[..nn].fill(0.0);
-        for (jj, vj) in v.iter().enumerate() {
-            let cj = &w[(off + jj) * nn..(off + jj + 1) * nn];
-            for (ti, x) in t[..n].iter_mut().zip(&cj[..n]) {
-                *ti += x * vj;
+}
+
+/// Applies P from the right to the rows `rows` of the block `x`; `t` is scratch of n.
+#[allow(clippy::too_many_arguments)]
+fn reflect_right(
+    x: &mut [f64],
+    n: usize,
+    k: usize,
+    rows: std::ops::Range<usize>,
+    v: &[f64],
+    beta: f64,
+    t: &mut [f64],
+) {
+    let t = &mut t[rows.clone()];
+    t.fill(0.0);
+    for (jj, vj) in v.iter().enumerate() {
+        let col = &x[(k + jj) * n + rows.start..(k + jj) * n + rows.end];
+        for (ti, a) in t.iter_mut().zip(col) {
+            *ti += a * vj;
+        }
+    }
+    for (jj, vj) in v.iter().enumerate() {
+        let s = beta * vj;
+        let col = &mut x[(k + jj) * n + rows.start..(k + jj) * n + rows.end];
+        for (a, ti) in col.iter_mut().zip(t.iter()) {
+            *a -= s * ti;
+        }
+    }
+}
+
+/// A skew-Hamiltonian W = [[W₁₁, W₁₂], [W₂₁, W₁₁ᵀ]] (W₁₂, W₂₁ skew-symmetric) kept as its three
+/// n×n column-major blocks: W₂₂ = W₁₁ᵀ is never stored, and every orthogonal symplectic
+/// similarity of the PVL reduction keeps that form, so its updates of W₂₂ are skipped.
+struct SkewHamiltonian {
+    n: usize,
+    w11: Vec<f64>,
+    w12: Vec<f64>,
+    w21: Vec<f64>,
+}
+
+impl SkewHamiltonian {
+    /// The Frobenius norm of the whole W.
+    fn norm(&self) -> f64 {
+        let sq = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+        (2.0 * sq(&self.w11) + sq(&self.w12) + sq(&self.w21)).sqrt()
+    }
+
+    /// The similarity diag(P, P) at step j (P acting on k = j + 1..n): P·Wᵢⱼ·P for each block,
+    /// on the entries that still matter (as the dense reduction: columns < j of the left half
+    /// are already zero in the rows touched, and rows < k of W₂₁ never feed back).
+    fn pair_reflector(&mut self, k: usize, v: &[f64], beta: f64, t: &mut [f64]) {
+        let (n, j) = (self.n, k - 1);
+        reflect_left(&mut self.w11, n, k, j..n, v, beta);
+        reflect_left(&mut self.w21, n, k, j..n, v, beta);
+        reflect_left(&mut self.w12, n, k, k..n, v, beta);
+        reflect_right(&mut self.w11, n, k, 0..n, v, beta, t);
+        reflect_right(&mut self.w12, n, k, 0..n, v, beta, t);
+        reflect_right(&mut self.w21, n, k, k..n, v, beta, t);
+    }
+
+    /// The symplectic Givens rotation M = [[C, S], [−S, C]] in the plane (r, n + r)
+    /// (C = I but c at r, S = s at r only), as W ← M·W·Mᵀ: rows r and n + r, then columns r and
+    /// n + r, reading W₂₂ = W₁₁ᵀ as it was before the rotation where it is needed. `t` is
+    /// scratch of n.
+    fn givens(&mut self, j: usize, c: f64, s: f64, t: &mut [f64]) {
+        let n = self.n;
+        let r = j + 1;
+        let at = |i: usize, jj: usize| i + jj * n;
+        // W₂₂[r, r..] = W₁₁[r.., r] and W₂₂[r.., r] = W₁₁[r, r..], before the rotation.
+        let w22_row: Vec<f64> = (r..n).map(|i| self.w11[at(i, r)]).collect();
+        let w22_col: Vec<f64> = (r..n).map(|i| self.w11[at(r, i)]).collect();
+        // Rows: [W₁₁ W₁₂] row r with [W₂₁ W₂₂] row r, over the live columns (j.. of the left
+        // half, r.. of the right half).
+        for col in j..n {
+            let (p, q) = (self.w11[at(r, col)], self.w21[at(r, col)]);
+            self.w11[at(r, col)] = c * p + s * q;
+            self.w21[at(r, col)] = -s * p + c * q;
+        }
+        // W₂₂[r, r..] after the row rotation, kept for the column step (its [r, r] entry).
+        let t = &mut t[..n - r];
+        for (k, col) in (r..n).enumerate() {
+            let (p, q) = (self.w12[at(r, col)], w22_row[k]);
+            self.w12[at(r, col)] = c * p + s * q;
+            t[k] = -s * p + c * q;
+        }
+        // Columns: [W₁₁; W₂₁] column r with [W₁₂; W₂₂] column r, over the live rows (all of the
+        // top half, r.. of the bottom half).
+        for row in 0..n {
+            let (p, q) = (self.w11[at(row, r)], self.w12[at(row, r)]);
+            self.w11[at(row, r)] = c * p + s * q;
+            self.w12[at(row, r)] = -s * p + c * q;
+        }
+        for (k, row) in (r..n).enumerate() {
+            let q = if k == 0 { t[0] } else { w22_col[k] };
+            let p = self.w21[at(row, r)];
+            self.w21[at(row, r)] = c * p + s * q;
+        }
+        self.w21[at(r, j)] = 0.0;
+    }
+
+    /// The PVL reduction (Benner & Kressner): orthogonal symplectic similarities that make
+    /// W₂₁ zero and W₁₁ upper Hessenberg; then the eigenvalues of W₁₁, with ‖W‖_F.
+    fn eigenvalues(mut self) -> Option<(Vec<Complex64>, f64)> {
+        let n = self.n;
+        let w_norm = self.norm();
+        if !w_norm.is_finite() {
+            return None;
+        }
+        let at = |i: usize, jj: usize| i + jj * n;
+        let mut v = vec![0.0; n];
+        let mut t = vec![0.0; n];
+        let mut x = vec![0.0; n];
+        for j in 0..n.saturating_sub(1) {
+            let (k, len) = (j + 1, n - j - 1);
+            // 1. Reflector on W₂₁'s column j below its diagonal.
+            x[..len].copy_from_slice(&self.w21[at(k, j)..at(k, j) + len]);
+            let beta = house(&x[..len], &mut v);
+            if beta != 0.0 {
+                self.pair_reflector(k, &v[..len], beta, &mut t);
+                for i in k + 1..n {
+                    self.w21[at(i, j)] = 0.0;
+                }
             }
-            for (ti, x) in t[n + k..nn].iter_mut().zip(&cj[n + k..nn]) {
-                *ti += x * vj;
+            // 2. Symplectic Givens rotation in the plane (k, n + k) zeroing W₂₁[k, j].
+            let (a, b) = (self.w11[at(k, j)], self.w21[at(k, j)]);
+            if b != 0.0 {
+                let r = a.hypot(b);
+                self.givens(j, a / r, b / r, &mut t);
+            }
+            // 3. Reflector on W₁₁'s column j below its subdiagonal: Hessenberg there.
+            x[..len].copy_from_slice(&self.w11[at(k, j)..at(k, j) + len]);
+            let beta = house(&x[..len], &mut v);
+            if beta != 0.0 {
+                self.pair_reflector(k, &v[..len], beta, &mut t);
+                for i in k + 1..n {
+                    self.w11[at(i, j)] = 0.0;
+                }
             }
         }
-        for (jj, vj) in v.iter().enumerate() {
-            let s = beta * vj;
-            let cj = &mut w[(off + jj) * nn..(off + jj + 1) * nn];
-            for (x, ti) in cj[..n].iter_mut().zip(&t[..n]) {
-                *x -= s * ti;
-            }
-            for (x, ti) in cj[n + k..nn].iter_mut().zip(&t[n + k..nn]) {
-                *x -= s * ti;
-            }
-        }
+        eigenvalues_hqr(&mut self.w11, n).map(|mu| (mu, w_norm))
     }
 }
 
@@ -204,76 +317,109 @@ pub fn hamiltonian_squared_eigenvalues(h: &[f64], n: usize) -> Option<(Vec<Compl
     };
     let mut p1 = vec![0.0; n * n];
     let mut p2 = vec![0.0; n * n];
-    let mut w = vec![0.0; nn * nn];
+    let mut w11 = vec![0.0; n * n];
     mul(&a, &a, &mut p1);
     mul(&g, &k, &mut p2);
-    for j in 0..n {
-        for i in 0..n {
-            let v = p1[i + j * n] + p2[i + j * n];
-            w[i + j * nn] = v;
-            w[n + j + (n + i) * nn] = v;
-        }
+    for (w, (x, y)) in w11.iter_mut().zip(p1.iter().zip(&p2)) {
+        *w = x + y;
     }
+    let (mut w12, mut w21) = (vec![0.0; n * n], vec![0.0; n * n]);
     mul(&a, &g, &mut p1);
     mul(&k, &a, &mut p2);
     for j in 0..n {
         for i in 0..n {
-            w[i + (n + j) * nn] = p1[i + j * n] - p1[j + i * n];
-            w[n + i + j * nn] = p2[i + j * n] - p2[j + i * n];
+            w12[i + j * n] = p1[i + j * n] - p1[j + i * n];
+            w21[i + j * n] = p2[i + j * n] - p2[j + i * n];
         }
     }
-    let w_norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
-    if !w_norm.is_finite() {
-        return None;
-    }
-    let idx = |i: usize, j: usize| i + j * nn;
-    let mut v = vec![0.0; n];
-    let mut t = vec![0.0; nn];
-    let mut x = vec![0.0; n];
-    for j in 0..n.saturating_sub(1) {
-        let len = n - j - 1;
-        // 1. Reflector on rows n+j+1.. (W₂₁ part of column j), applied to both halves.
-        x[..len].copy_from_slice(&w[idx(n + j + 1, j)..idx(n + j + 1, j) + len]);
-        let beta = house(&x[..len], &mut v);
-        if beta != 0.0 {
-            apply_pair_reflector(&mut w, n, j + 1, &v[..len], beta, &mut t);
-            for i in n + j + 2..nn {
-                w[idx(i, j)] = 0.0;
-            }
-        }
-        // 2. Symplectic Givens rotation in the plane (j+1, n+j+1) zeroing W[n+j+1, j].
-        let (a, b) = (w[idx(j + 1, j)], w[idx(n + j + 1, j)]);
-        if b != 0.0 {
-            let r = a.hypot(b);
-            let (c, s) = (a / r, b / r);
-            let (r1, r2) = (j + 1, n + j + 1);
-            for col in (j..n).chain(r2..nn) {
-                let (p, q) = (w[idx(r1, col)], w[idx(r2, col)]);
-                w[idx(r1, col)] = c * p + s * q;
-                w[idx(r2, col)] = -s * p + c * q;
-            }
-            for row in (0..n).chain(r2..nn) {
-                let (p, q) = (w[idx(row, r1)], w[idx(row, r2)]);
-                w[idx(row, r1)] = c * p + s * q;
-                w[idx(row, r2)] = -s * p + c * q;
-            }
-            w[idx(r2, j)] = 0.0;
-        }
-        // 3. Reflector on rows j+1.. (W₁₁ part of column j): W₁₁ becomes Hessenberg there.
-        x[..len].copy_from_slice(&w[idx(j + 1, j)..idx(j + 1, j) + len]);
-        let beta = house(&x[..len], &mut v);
-        if beta != 0.0 {
-            apply_pair_reflector(&mut w, n, j + 1, &v[..len], beta, &mut t);
-            for i in j + 2..n {
-                w[idx(i, j)] = 0.0;
-            }
-        }
+    SkewHamiltonian { n, w11, w12, w21 }.eigenvalues()
+}
+
+/// As [`hamiltonian_squared_eigenvalues`] for the Hamiltonian of a strictly proper system,
+/// H = [[A, BBᵀ/γ], [−CᵀC/γ, −Aᵀ]] (`a` n×n, `b` n×m, `c` p×n, column-major), with W = H²
+/// formed from the low-rank factors: W₁₁ = A² − B(CB)ᵀC/γ², W₁₂ = (AB)Bᵀ/γ − its transpose,
+/// W₂₁ = −Cᵀ(CA)/γ − its transpose. With m, p ≪ n that is n³ (A², fewer for a Hessenberg A)
+/// plus O(n²(m + p)) instead of four n×n products.
+pub fn hamiltonian_squared_eigenvalues_low_rank(
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    (n, m, p): (usize, usize, usize),
+    gamma: f64,
+) -> Option<(Vec<Complex64>, f64)> {
+    debug_assert!(a.len() == n * n && b.len() == n * m && c.len() == p * n);
+    if n == 0 {
+        return Some((Vec::new(), 0.0));
     }
     let mut w11 = vec![0.0; n * n];
+    let (mut w12, mut w21) = (vec![0.0; n * n], vec![0.0; n * n]);
+    // A², skipping the zeros of a Hessenberg (or sparse) A.
     for j in 0..n {
-        w11[j * n..(j + 1) * n].copy_from_slice(&w[j * nn..j * nn + n]);
+        for l in 0..n {
+            let alj = a[l + j * n];
+            if alj != 0.0 {
+                for i in 0..n {
+                    w11[i + j * n] += a[i + l * n] * alj;
+                }
+            }
+        }
     }
-    eigenvalues_hqr(&mut w11, n).map(|mu| (mu, w_norm))
+    let g2 = 1.0 / (gamma * gamma);
+    // M = (CB)ᵀ (m×p), N = M·C (m×n); W₁₁ −= B·N/γ².
+    let mut nm = vec![0.0; m * n];
+    for r in 0..p {
+        for k in 0..m {
+            let cb: f64 = (0..n).map(|i| c[r + i * p] * b[i + k * n]).sum();
+            for j in 0..n {
+                nm[k + j * m] += cb * c[r + j * p];
+            }
+        }
+    }
+    // AB (n×m) and CA (p×n).
+    let mut ab = vec![0.0; n * m];
+    for k in 0..m {
+        for l in 0..n {
+            let blk = b[l + k * n];
+            if blk != 0.0 {
+                for i in 0..n {
+                    ab[i + k * n] += a[i + l * n] * blk;
+                }
+            }
+        }
+    }
+    let mut ca = vec![0.0; p * n];
+    for j in 0..n {
+        for l in 0..n {
+            let alj = a[l + j * n];
+            if alj != 0.0 {
+                for r in 0..p {
+                    ca[r + j * p] += c[r + l * p] * alj;
+                }
+            }
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let mut bn = 0.0;
+            let mut agij = 0.0;
+            let mut agji = 0.0;
+            for k in 0..m {
+                bn += b[i + k * n] * nm[k + j * m];
+                agij += ab[i + k * n] * b[j + k * n];
+                agji += ab[j + k * n] * b[i + k * n];
+            }
+            let mut kaij = 0.0;
+            let mut kaji = 0.0;
+            for r in 0..p {
+                kaij += c[r + i * p] * ca[r + j * p];
+                kaji += c[r + j * p] * ca[r + i * p];
+            }
+            w11[i + j * n] -= bn * g2;
+            w12[i + j * n] = (agij - agji) / gamma;
+            w21[i + j * n] = -(kaij - kaji) / gamma;
+        }
+    }
+    SkewHamiltonian { n, w11, w12, w21 }.eigenvalues()
 }
 
 /// Eigenvalues of a real 2×2 block [[a, b], [c, d]].
@@ -579,6 +725,52 @@ mod tests {
                         .map(|m| (m - w).norm())
                         .fold(f64::INFINITY, f64::min);
                     assert!(d <= 1e-10 * scale, "n={n} seed={seed}: {w} missing ({d:e})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_low_rank_square_equals_the_square_of_h() {
+        // W = H² formed from (A, B, C, γ) gives the spectrum of W formed from H itself, for
+        // dense and Hessenberg A and several input/output counts.
+        for (n, m, p) in [(1, 1, 1), (3, 1, 2), (6, 2, 2), (16, 2, 4)] {
+            for seed in 0..4u64 {
+                let mut a = DMatrix::from_fn(n, n, |i, j| entry(seed, i, j));
+                if seed % 2 == 1 {
+                    for j in 0..n {
+                        for i in j + 2..n {
+                            a[(i, j)] = 0.0;
+                        }
+                    }
+                }
+                let b = DMatrix::from_fn(n, m, |i, j| entry(seed + 7, i, j));
+                let c = DMatrix::from_fn(p, n, |i, j| entry(seed + 9, i, j));
+                let gamma = 0.7 + seed as f64;
+                let mut h = DMatrix::zeros(2 * n, 2 * n);
+                h.view_mut((0, 0), (n, n)).copy_from(&a);
+                h.view_mut((0, n), (n, n))
+                    .copy_from(&(&b * b.transpose() / gamma));
+                h.view_mut((n, 0), (n, n))
+                    .copy_from(&(-(c.transpose() * &c) / gamma));
+                h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+                let (want, wn) = hamiltonian_squared_eigenvalues(h.as_slice(), n).unwrap();
+                let (got, gn) = hamiltonian_squared_eigenvalues_low_rank(
+                    a.as_slice(),
+                    b.as_slice(),
+                    c.as_slice(),
+                    (n, m, p),
+                    gamma,
+                )
+                .unwrap();
+                assert!((gn - wn).abs() <= 1e-12 * wn, "n={n}: ‖W‖ {gn} vs {wn}");
+                assert_eq!(got.len(), n);
+                for w in &want {
+                    let d = got
+                        .iter()
+                        .map(|g| (g - w).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(d <= 1e-10 * wn, "n={n} seed={seed}: {w} missing ({d:e})");
                 }
             }
         }
