@@ -298,16 +298,21 @@ pub async fn control_idle(c: &Client) {
 }
 
 /// Scrolls the panel whose heading has id `title_id` into view, as a person does before
-/// reading it (panels recompute only while on screen).
+/// reading it (panels recompute only while on screen); waits for the page to have mounted it
+/// (the wasm may still be starting when the page's load event has fired).
 pub async fn look_at(c: &Client, title_id: &str) {
-    c.execute(
-        &format!(
-            "document.querySelector(\"section[aria-labelledby='{title_id}']\").scrollIntoView();"
-        ),
-        vec![],
+    let js = format!(
+        "const s = document.querySelector(\"section[aria-labelledby='{title_id}']\");
+         if (!s) return false;
+         s.scrollIntoView();
+         return true;"
+    );
+    wait_for(
+        &format!("the panel {title_id}"),
+        Duration::from_secs(60),
+        || async { c.execute(&js, vec![]).await.ok()?.as_bool()?.then_some(()) },
     )
-    .await
-    .expect("scroll to the panel");
+    .await;
 }
 
 /// The numeric `data-value` of the element with `data-testid`.
