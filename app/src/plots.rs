@@ -55,6 +55,10 @@ fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     out
 }
 
+/// Light grid lines between two labelled ones (plotters draws up to ten, each a canvas stroke:
+/// on a page of ten plots they cost more than the data).
+const LIGHT_LINES: usize = 4;
+
 /// Most points a line plot draws.
 const MAX_LINE_POINTS: usize = 1200;
 
@@ -175,6 +179,7 @@ pub fn draw_time_response<DB: DrawingBackend>(
         .x_desc("time (s)")
         .y_desc(y_desc)
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
     if let (Some(yf), Some(band)) = (marks.y_final, marks.band) {
@@ -236,6 +241,7 @@ pub fn draw_mode_shape<DB: DrawingBackend>(
         .x_desc("deflection (normalised)")
         .y_desc("position along the string (mm)")
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
     chart
@@ -304,6 +310,7 @@ pub fn draw_fit<DB: DrawingBackend>(
         .configure_mesh()
         .y_desc(&desc.0)
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
     chart
@@ -322,6 +329,7 @@ pub fn draw_fit<DB: DrawingBackend>(
         .x_desc("time (s)")
         .y_desc(&desc.1)
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
     rc.draw_series(LineSeries::new(pr, RGBColor(200, 60, 60).stroke_width(1)))
@@ -419,7 +427,8 @@ fn freq_chart<'a, DB: DrawingBackend>(
         .map_err(err)?;
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_desc)
-        .light_line_style(RGBColor(235, 235, 235));
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES);
     if let Some(x) = x_desc {
         mesh.x_desc(x);
     }
@@ -455,6 +464,7 @@ fn plane_chart<'a, DB: DrawingBackend>(
         .x_desc(x_desc)
         .y_desc(y_desc)
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
     Ok(chart)
@@ -881,6 +891,7 @@ pub fn draw_two_series<DB: DrawingBackend>(
         .x_desc(x_desc)
         .y_desc(y_desc)
         .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
     let grey = RGBColor(140, 140, 140);
