@@ -641,6 +641,34 @@ mod tests {
     }
 
     #[test]
+    fn every_field_at_either_end_of_its_range_gives_numbers_or_messages() {
+        // A user may push any number to its limit: the summary, the loop, its evaluation and
+        // the instrument either work or say why, and nothing they return is NaN.
+        for plant in [PlantKind::Printed, PlantKind::Physical] {
+            for f in fields() {
+                for end in [f.min_si(), f.max_si()] {
+                    let mut m = ModelParams::thesis();
+                    m.plant = plant;
+                    m.set(f.key, end);
+                    if m.validate().is_err() {
+                        continue; // e.g. a bias above the driver's limit: refused as typed
+                    }
+                    if let Ok(s) = m.summary() {
+                        assert!(!s.implied_stiffness_n_per_m.is_nan(), "{}", f.label);
+                    }
+                    let key = crate::LoopKey {
+                        model: m.clone(),
+                        ..crate::LoopKey::thesis("iae", "none", &crate::panels::control::START)
+                    };
+                    if let Ok(l) = crate::LoopEval::compute(&key) {
+                        assert!(!l.evaluation.cost.is_nan(), "{} = {end}", f.label);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn edits_reach_the_loop() {
         let (mut m, dec) = ModelParams::preset("thesis").unwrap();
         m.channels[0].stiffness_per_s2 = 300.0;
