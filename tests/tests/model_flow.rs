@@ -113,6 +113,18 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
         ..LoopKey::thesis("iae", dec, &start)
     };
     loop_cost_is(&c, &key).await;
+    // Eq 5.13 with the uncoupled string is allowed, and the panel says what it does.
+    assert!(foa_tests::testid_text(&c, "model-decoupler-note")
+        .await
+        .is_none());
+    set_value(&c, "ctl-decoupler", "printed").await;
+    wait_for("the decoupler note", T, || async {
+        foa_tests::testid_text(&c, "model-decoupler-note")
+            .await
+            .filter(|t| t.contains("eq 5.13"))
+    })
+    .await;
+    set_value(&c, "ctl-decoupler", dec).await;
     // Its string can now be edited: a longer string is softer.
     set_value(&c, "model-length", "150").await;
     let mut longer = fp.clone();

@@ -160,6 +160,13 @@ pub fn ModelPanel() -> impl IntoView {
                 <p class="error" role="alert" data-testid="model-error">{move || error.get().unwrap_or_default()}</p>
             </Show>
             <p role="status" data-testid="model-status">{move || status.get()}</p>
+            <Show when=move || physical() && shared.decoupler.get() == "printed">
+                <p class="note" data-testid="model-decoupler-note">
+                    "The control panel's decoupler is eq 5.13, made for the printed plant's cross "
+                    "channels; the string from its properties has none, so eq 5.13 couples its axes. "
+                    "Pick “none” or “eq 2.10 from the plant” there for the string alone."
+                </p>
+            </Show>
             <dl class="readouts">
                 <dt>"X plant's first mode"</dt>
                 <dd data-testid="model-first-mode-hz" data-value=move || exact(s().and_then(|s| s.first_mode_hz))>
