@@ -110,49 +110,62 @@ fn house(x: &[f64], v: &mut [f64]) -> f64 {
     }
 }
 
-/// Applies P = I − β v vᵀ (acting on indices `k..n`) from the left to the columns `cols` of
-/// the column-major n×n block `x`.
-fn reflect_left(
-    x: &mut [f64],
-    n: usize,
-    k: usize,
-    cols: std::ops::Range<usize>,
-    v: &[f64],
-    beta: f64,
-) {
-    for c in cols {
-        let seg = &mut x[c * n + k..c * n + n];
-        let s = beta * seg.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
-        for (a, b) in seg.iter_mut().zip(v) {
-            *a -= s * b;
+/// out = X·Y for column-major X (r×k) and Y (k×c), in axpy form (contiguous inner loops),
+/// skipping the zero entries of Y (half of a Hessenberg matrix).
+fn matmul(x: &[f64], y: &[f64], (r, k, c): (usize, usize, usize), out: &mut [f64]) {
+    out[..r * c].fill(0.0);
+    for j in 0..c {
+        let oj = &mut out[j * r..(j + 1) * r];
+        for l in 0..k {
+            let ylj = y[l + j * k];
+            if ylj != 0.0 {
+                for (o, xv) in oj.iter_mut().zip(&x[l * r..(l + 1) * r]) {
+                    *o += xv * ylj;
+                }
+            }
         }
     }
 }
 
-/// Applies P from the right to the rows `rows` of the block `x`; `t` is scratch of n.
-#[allow(clippy::too_many_arguments)]
-fn reflect_right(
-    x: &mut [f64],
+/// A Householder reflector P = I − β v vᵀ acting on indices `k..k + v.len()` of an n×n
+/// column-major block.
+struct Reflector<'a> {
     n: usize,
     k: usize,
-    rows: std::ops::Range<usize>,
-    v: &[f64],
+    v: &'a [f64],
     beta: f64,
-    t: &mut [f64],
-) {
-    let t = &mut t[rows.clone()];
-    t.fill(0.0);
-    for (jj, vj) in v.iter().enumerate() {
-        let col = &x[(k + jj) * n + rows.start..(k + jj) * n + rows.end];
-        for (ti, a) in t.iter_mut().zip(col) {
-            *ti += a * vj;
+}
+
+impl Reflector<'_> {
+    /// x ← P·x on the columns `cols`.
+    fn left(&self, x: &mut [f64], cols: std::ops::Range<usize>) {
+        let (n, k) = (self.n, self.k);
+        for c in cols {
+            let seg = &mut x[c * n + k..c * n + k + self.v.len()];
+            let s = self.beta * seg.iter().zip(self.v).map(|(a, b)| a * b).sum::<f64>();
+            for (a, b) in seg.iter_mut().zip(self.v) {
+                *a -= s * b;
+            }
         }
     }
-    for (jj, vj) in v.iter().enumerate() {
-        let s = beta * vj;
-        let col = &mut x[(k + jj) * n + rows.start..(k + jj) * n + rows.end];
-        for (a, ti) in col.iter_mut().zip(t.iter()) {
-            *a -= s * ti;
+
+    /// x ← x·P on the rows `rows`; `t` is scratch of n.
+    fn right(&self, x: &mut [f64], rows: std::ops::Range<usize>, t: &mut [f64]) {
+        let (n, k) = (self.n, self.k);
+        let t = &mut t[rows.clone()];
+        t.fill(0.0);
+        for (jj, vj) in self.v.iter().enumerate() {
+            let col = &x[(k + jj) * n + rows.start..(k + jj) * n + rows.end];
+            for (ti, a) in t.iter_mut().zip(col) {
+                *ti += a * vj;
+            }
+        }
+        for (jj, vj) in self.v.iter().enumerate() {
+            let s = self.beta * vj;
+            let col = &mut x[(k + jj) * n + rows.start..(k + jj) * n + rows.end];
+            for (a, ti) in col.iter_mut().zip(t.iter()) {
+                *a -= s * ti;
+            }
         }
     }
 }
@@ -179,12 +192,13 @@ impl SkewHamiltonian {
     /// are already zero in the rows touched, and rows < k of W₂₁ never feed back).
     fn pair_reflector(&mut self, k: usize, v: &[f64], beta: f64, t: &mut [f64]) {
         let (n, j) = (self.n, k - 1);
-        reflect_left(&mut self.w11, n, k, j..n, v, beta);
-        reflect_left(&mut self.w21, n, k, j..n, v, beta);
-        reflect_left(&mut self.w12, n, k, k..n, v, beta);
-        reflect_right(&mut self.w11, n, k, 0..n, v, beta, t);
-        reflect_right(&mut self.w12, n, k, 0..n, v, beta, t);
-        reflect_right(&mut self.w21, n, k, k..n, v, beta, t);
+        let p = Reflector { n, k, v, beta };
+        p.left(&mut self.w11, j..n);
+        p.left(&mut self.w21, j..n);
+        p.left(&mut self.w12, k..n);
+        p.right(&mut self.w11, 0..n, t);
+        p.right(&mut self.w12, 0..n, t);
+        p.right(&mut self.w21, k..n, t);
     }
 
     /// The symplectic Givens rotation M = [[C, S], [−S, C]] in the plane (r, n + r)
@@ -301,20 +315,7 @@ pub fn hamiltonian_squared_eigenvalues(h: &[f64], n: usize) -> Option<(Vec<Compl
     };
     let (a, g, k) = (blk(0, 0), blk(0, n), blk(n, 0));
     // C = X·Y for column-major n×n (axpy form, contiguous inner loops).
-    let mul = |x: &[f64], y: &[f64], out: &mut [f64]| {
-        out.fill(0.0);
-        for j in 0..n {
-            let oj = &mut out[j * n..(j + 1) * n];
-            for l in 0..n {
-                let ylj = y[l + j * n];
-                if ylj != 0.0 {
-                    for (o, xv) in oj.iter_mut().zip(&x[l * n..(l + 1) * n]) {
-                        *o += xv * ylj;
-                    }
-                }
-            }
-        }
-    };
+    let mul = |x: &[f64], y: &[f64], out: &mut [f64]| matmul(x, y, (n, n, n), out);
     let mut p1 = vec![0.0; n * n];
     let mut p2 = vec![0.0; n * n];
     let mut w11 = vec![0.0; n * n];
@@ -353,17 +354,11 @@ pub fn hamiltonian_squared_eigenvalues_low_rank(
     }
     let mut w11 = vec![0.0; n * n];
     let (mut w12, mut w21) = (vec![0.0; n * n], vec![0.0; n * n]);
-    // A², skipping the zeros of a Hessenberg (or sparse) A.
-    for j in 0..n {
-        for l in 0..n {
-            let alj = a[l + j * n];
-            if alj != 0.0 {
-                for i in 0..n {
-                    w11[i + j * n] += a[i + l * n] * alj;
-                }
-            }
-        }
-    }
+    // A² (the zeros of a Hessenberg A skipped), AB (n×m) and CA (p×n).
+    matmul(a, a, (n, n, n), &mut w11);
+    let (mut ab, mut ca) = (vec![0.0; n * m], vec![0.0; p * n]);
+    matmul(a, b, (n, n, m), &mut ab);
+    matmul(c, a, (p, n, n), &mut ca);
     let g2 = 1.0 / (gamma * gamma);
     // M = (CB)ᵀ (m×p), N = M·C (m×n); W₁₁ −= B·N/γ².
     let mut nm = vec![0.0; m * n];
@@ -372,29 +367,6 @@ pub fn hamiltonian_squared_eigenvalues_low_rank(
             let cb: f64 = (0..n).map(|i| c[r + i * p] * b[i + k * n]).sum();
             for j in 0..n {
                 nm[k + j * m] += cb * c[r + j * p];
-            }
-        }
-    }
-    // AB (n×m) and CA (p×n).
-    let mut ab = vec![0.0; n * m];
-    for k in 0..m {
-        for l in 0..n {
-            let blk = b[l + k * n];
-            if blk != 0.0 {
-                for i in 0..n {
-                    ab[i + k * n] += a[i + l * n] * blk;
-                }
-            }
-        }
-    }
-    let mut ca = vec![0.0; p * n];
-    for j in 0..n {
-        for l in 0..n {
-            let alj = a[l + j * n];
-            if alj != 0.0 {
-                for r in 0..p {
-                    ca[r + j * p] += c[r + l * p] * alj;
-                }
             }
         }
     }
