@@ -168,6 +168,18 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
         .await
         .expect("pick the file");
     shows(&c, &ModelParams::thesis(), "the loaded model").await;
+    // The same file picked again (after an edit) loads again.
+    set_value(&c, "model-gxx-w2", "250").await;
+    let mut edited = ModelParams::thesis();
+    edited.channels[0].stiffness_per_s2 = 250.0;
+    shows(&c, &edited, "the edit after loading").await;
+    c.find(Locator::Css("[data-testid='model-import']"))
+        .await
+        .expect("file input")
+        .send_keys(&good.to_string_lossy())
+        .await
+        .expect("pick the same file");
+    shows(&c, &ModelParams::thesis(), "the same file loaded again").await;
 
     look_at(&c, "model-title").await;
     let panel = c

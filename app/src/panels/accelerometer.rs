@@ -198,9 +198,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
                 <label for="acc-profile-file">"Profile (CSV: time_s, acceleration_m_s2)"</label>
                 <input id="acc-profile-file" data-testid="acc-profile-file" type="file" accept=".csv,.txt,text/csv"
                     on:change=move |ev: leptos::ev::Event| {
-                        use wasm_bindgen::JsCast;
-                        let input: Option<web_sys::HtmlInputElement> = ev.target().and_then(|t| t.dyn_into().ok());
-                        if let Some(file) = input.and_then(|i| i.files()).and_then(|f| f.get(0)) {
+                        if let Some(file) = crate::panels::identify::picked_file(&ev) {
                             let name = file.name();
                             leptos::task::spawn_local(async move {
                                 match crate::panels::identify::read_file(file).await.and_then(|t| Profile::parse_csv(&t).map_err(|e| e.to_string())) {

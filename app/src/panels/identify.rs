@@ -55,6 +55,15 @@ async fn fetch_text(url: &str) -> Result<String, String> {
         .ok_or_else(|| format!("{url}: the body is not text"))
 }
 
+/// The file a file input's `change` event carries, with the input cleared so that picking the
+/// same file again (e.g. after fixing it) fires `change` again.
+pub(crate) fn picked_file(ev: &leptos::ev::Event) -> Option<web_sys::File> {
+    let input: web_sys::HtmlInputElement = ev.target()?.dyn_into().ok()?;
+    let file = input.files()?.get(0)?;
+    input.set_value("");
+    Some(file)
+}
+
 /// The text of a file the user picked (files over 10 MB are refused).
 pub(crate) async fn read_file(file: web_sys::File) -> Result<String, String> {
     if file.size() > sim_core::identify::data::MAX_FILE_BYTES as f64 {
@@ -262,8 +271,7 @@ pub fn IdentifyPanel() -> impl IntoView {
         });
     };
     let on_file = move |ev: leptos::ev::Event| {
-        let input: Option<web_sys::HtmlInputElement> = ev.target().and_then(|t| t.dyn_into().ok());
-        if let Some(file) = input.and_then(|i| i.files()).and_then(|f| f.get(0)) {
+        if let Some(file) = picked_file(&ev) {
             load_file(file);
         }
     };

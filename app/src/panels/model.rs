@@ -95,13 +95,7 @@ pub fn ModelPanel() -> impl IntoView {
         });
     };
     let import = move |ev: leptos::ev::Event| {
-        use wasm_bindgen::JsCast;
-        let Some(file) = ev
-            .target()
-            .and_then(|t| t.dyn_into::<web_sys::HtmlInputElement>().ok())
-            .and_then(|i| i.files())
-            .and_then(|f| f.get(0))
-        else {
+        let Some(file) = crate::panels::identify::picked_file(&ev) else {
             return;
         };
         let name = file.name();
