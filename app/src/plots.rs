@@ -436,22 +436,22 @@ fn freq_chart<'a, DB: DrawingBackend>(
     Ok(chart)
 }
 
+/// A chart with linear x and y axes.
+type PlaneChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 /// A linear x–y chart with a caption, both axes described and light grid lines: the common
-/// frame of the pole-zero map, the Nyquist plot and the phase portrait.
+/// frame of the pole-zero map, the Nyquist plot and the phase portrait; with its [`ChartMap`].
 fn plane_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     (x_desc, y_desc): (&str, &str),
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
-) -> Result<
-    ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    PlotError,
-> {
+) -> Result<(PlaneChart<'a, DB>, ChartMap), PlotError> {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
         .caption(caption, ("sans-serif", 15))
@@ -467,7 +467,8 @@ fn plane_chart<'a, DB: DrawingBackend>(
         .max_light_lines(LIGHT_LINES)
         .draw()
         .map_err(err)?;
-    Ok(chart)
+    let map = chart_map(&chart, false, (x_desc, y_desc));
+    Ok((chart, map))
 }
 
 /// Draws a Bode plot: magnitude (dB) in the upper half, unwrapped phase (deg) in the lower,
@@ -748,7 +749,7 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
     } else {
         "Poles × and zeros ○".to_string()
     };
-    let mut chart = plane_chart(
+    let (mut chart, map) = plane_chart(
         root,
         &caption,
         ("Re s (1/s)", "Im s (rad/s)"),
@@ -775,7 +776,6 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
                 .map(|q| Circle::new(q, 5, BLUE.stroke_width(2))),
         )
         .map_err(err)?;
-    let map = chart_map(&chart, false, ("Re s (1/s)", "Im s (rad/s)"));
     root.present().map_err(err)?;
     Ok(vec![map])
 }
@@ -806,7 +806,7 @@ pub fn draw_nyquist<DB: DrawingBackend>(
     } else {
         "Nyquist: L(jω), −1 marked"
     };
-    let mut chart = plane_chart(root, caption, ("Re L", "Im L"), (x0, x1), (y0, y1))?;
+    let (mut chart, map) = plane_chart(root, caption, ("Re L", "Im L"), (x0, x1), (y0, y1))?;
     let inside = |p: &(f64, f64)| p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1;
     let mirror: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, -p.1)).filter(inside).collect();
     chart
@@ -822,7 +822,6 @@ pub fn draw_nyquist<DB: DrawingBackend>(
     chart
         .draw_series([Cross::new((-1.0, 0.0), 6, RED.stroke_width(2))])
         .map_err(err)?;
-    let map = chart_map(&chart, false, ("Re L", "Im L"));
     root.present().map_err(err)?;
     Ok(vec![map])
 }
@@ -840,7 +839,7 @@ pub fn draw_phase_portrait<DB: DrawingBackend>(
     let pts = thin(finite_points(x, v), MAX_LINE_POINTS);
     let (x0, x1) = padded_range(pts.iter().map(|p| p.0), 0.05);
     let (y0, y1) = padded_range(pts.iter().map(|p| p.1), 0.05);
-    let mut chart = plane_chart(
+    let (mut chart, map) = plane_chart(
         root,
         "Phase portrait of the tip (X)",
         (&desc.0, &desc.1),
@@ -858,7 +857,6 @@ pub fn draw_phase_portrait<DB: DrawingBackend>(
             ])
             .map_err(err)?;
     }
-    let map = chart_map(&chart, false, (&desc.0, &desc.1));
     root.present().map_err(err)?;
     Ok(vec![map])
 }

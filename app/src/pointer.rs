@@ -119,6 +119,26 @@ impl Pointer {
     pub fn left(&self) {
         self.at.set(None);
     }
+
+    /// The plot's canvas, reporting the pointer to this read-out: `data-draws` counts its
+    /// redraws, `data-charts` holds its chart maps.
+    pub fn canvas(
+        self,
+        node: NodeRef<leptos::html::Canvas>,
+        testid: &'static str,
+        (width, height): (u32, u32),
+        label: &'static str,
+        draws: ReadSignal<u32>,
+    ) -> impl IntoView {
+        view! {
+            <canvas node_ref=node data-testid=testid
+                data-draws=move || draws.get().to_string()
+                data-charts=move || self.charts_json()
+                on:pointermove=move |ev| self.moved(ev)
+                on:pointerleave=move |_| self.left()
+                width=width.to_string() height=height.to_string() aria-label=label></canvas>
+        }
+    }
 }
 
 #[cfg(test)]

@@ -388,3 +388,13 @@ pub async fn click(c: &Client, testid: &str) {
         .await
         .unwrap_or_else(|e| panic!("cannot click {testid}: {e}"));
 }
+
+/// Picks the file at `path` in the file input with `data-testid`, as a person would.
+pub async fn pick_file(c: &Client, testid: &str, path: &Path) {
+    c.find(Locator::Css(&format!("[data-testid='{testid}']")))
+        .await
+        .unwrap_or_else(|e| panic!("no {testid}: {e}"))
+        .send_keys(&path.to_string_lossy())
+        .await
+        .unwrap_or_else(|e| panic!("cannot pick {} in {testid}: {e}", path.display()));
+}

@@ -67,12 +67,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
         ..m.clone()
     };
     let (_, want) = simulate(&fp, "none", &START, &profile_input).expect("native run");
-    c.find(Locator::Css("[data-testid='acc-profile-file']"))
-        .await
-        .expect("file input")
-        .send_keys(sample.to_str().expect("path"))
-        .await
-        .expect("pick the file");
+    foa_tests::pick_file(&c, "acc-profile-file", &sample).await;
     wait_for("the profile's run", T, || async {
         let e = testid_value(&c, "acc-rms-error").await?;
         same(e, want.rms_error_m_s2).then_some(())
@@ -85,12 +80,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     // A damaged profile: a message naming the line, and the loaded one stays.
     let bad = std::env::temp_dir().join("foa-bad-profile.csv");
     std::fs::write(&bad, "time_s,acceleration_m_s2\n0,0\n0.1,zero\n").expect("write");
-    c.find(Locator::Css("[data-testid='acc-profile-file']"))
-        .await
-        .expect("file input")
-        .send_keys(bad.to_str().expect("path"))
-        .await
-        .expect("pick the bad file");
+    foa_tests::pick_file(&c, "acc-profile-file", &bad).await;
     let msg = wait_for("the profile error", T, || async {
         foa_tests::testid_text(&c, "acc-error")
             .await

@@ -68,12 +68,7 @@ async fn optimise_ise_then_cancel_a_search() {
         .select_by_value("ise")
         .await
         .expect("pick ISE");
-    c.find(Locator::Css("[data-testid='ctl-run']"))
-        .await
-        .expect("optimise button")
-        .click()
-        .await
-        .expect("optimise");
+    foa_tests::click(&c, "ctl-run").await;
     wait_for("the search to finish", T, || async {
         (testid_attr(&c, "ctl-state", "data-value").await? == "done").then_some(())
     })
@@ -128,12 +123,7 @@ async fn optimise_ise_then_cancel_a_search() {
     for (k, v) in START.iter().enumerate() {
         set_value(&c, &format!("ctl-a{}", k + 1), &v.to_string()).await;
     }
-    c.find(Locator::Css("[data-testid='ctl-run']"))
-        .await
-        .expect("optimise button")
-        .click()
-        .await
-        .expect("optimise");
+    foa_tests::click(&c, "ctl-run").await;
     wait_for("the second search to finish", T, || async {
         let done = testid_attr(&c, "ctl-state", "data-value").await? == "done";
         let ms = attr_f64(&c, "ctl-time-ms", "data-value").await?;
@@ -317,7 +307,8 @@ async fn coefficient_slider_re_evaluates_live() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn five_cost_comparison_table() {
-    let template = app::panels::control::template(&app::model::ModelParams::thesis(), "printed")
+    let template = app::model::ModelParams::thesis()
+        .loop_template("printed")
         .expect("template");
     let native = sim_core::tune::table_5_6(&template, &START, sim_core::tune::TuneSpec::default())
         .expect("native table");

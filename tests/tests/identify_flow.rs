@@ -159,12 +159,7 @@ async fn sample_data_identify_and_a_bad_file() {
     let dir = tempfile::tempdir().expect("temp dir");
     let bad = dir.path().join("broken.csv");
     std::fs::write(&bad, "time_s,x_mm,i_x_a\n0,0,0.2\n0.01,oops,0.2\n").expect("write");
-    c.find(Locator::Css("[data-testid='ident-file']"))
-        .await
-        .expect("file input")
-        .send_keys(bad.to_str().expect("path"))
-        .await
-        .expect("choose the file");
+    foa_tests::pick_file(&c, "ident-file", &bad).await;
     let msg = wait_for("the error message", T, || testid_text(&c, "ident-error")).await;
     assert!(
         msg.contains("line 3") && msg.contains("x_mm"),

@@ -136,12 +136,7 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     let dir = tmp.path();
     let bad = dir.join("not-a-model.json");
     std::fs::write(&bad, "{\"plant\": \"printed\"}").expect("write");
-    c.find(Locator::Css("[data-testid='model-import']"))
-        .await
-        .expect("file input")
-        .send_keys(&bad.to_string_lossy())
-        .await
-        .expect("pick the file");
+    foa_tests::pick_file(&c, "model-import", &bad).await;
     wait_for("the file's error", T, || async {
         let t = c
             .find(Locator::Css("[data-testid='model-error']"))
@@ -161,24 +156,14 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
         serde_json::to_string(&ModelParams::thesis()).expect("json"),
     )
     .expect("write");
-    c.find(Locator::Css("[data-testid='model-import']"))
-        .await
-        .expect("file input")
-        .send_keys(&good.to_string_lossy())
-        .await
-        .expect("pick the file");
+    foa_tests::pick_file(&c, "model-import", &good).await;
     shows(&c, &ModelParams::thesis(), "the loaded model").await;
     // The same file picked again (after an edit) loads again.
     set_value(&c, "model-gxx-w2", "250").await;
     let mut edited = ModelParams::thesis();
     edited.channels[0].stiffness_per_s2 = 250.0;
     shows(&c, &edited, "the edit after loading").await;
-    c.find(Locator::Css("[data-testid='model-import']"))
-        .await
-        .expect("file input")
-        .send_keys(&good.to_string_lossy())
-        .await
-        .expect("pick the same file");
+    foa_tests::pick_file(&c, "model-import", &good).await;
     shows(&c, &ModelParams::thesis(), "the same file loaded again").await;
 
     look_at(&c, "model-title").await;

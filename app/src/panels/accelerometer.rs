@@ -250,10 +250,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
                 <dd>{move || ok().map(|(_, r)| format!("{} mm", sig(1e3 * r.x_m.iter().fold(0.0f64, |a, v| a.max(v.abs())), 4))).unwrap_or_else(|| "—".into())}</dd>
             </dl>
             <div class="plots">
-                <canvas node_ref=canvas data-testid="acc-plot" data-draws=move || draws.get().to_string()
-                    data-charts=move || pointer.charts_json()
-                    on:pointermove=move |ev| pointer.moved(ev) on:pointerleave=move |_| pointer.left()
-                    width="760" height="360" aria-label="True and estimated frame acceleration"></canvas>
+                {pointer.canvas(canvas, "acc-plot", (760, 360), "True and estimated frame acceleration", draws)}
             </div>
             {readout.view("acc-pointer")}
         </section>

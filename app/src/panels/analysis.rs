@@ -378,30 +378,14 @@ pub fn AnalysisPanel() -> impl IntoView {
                 </dd>
             </dl>
             <div class="plots">
-                <canvas node_ref=bode_canvas data-testid="ana-bode" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_bode.charts_json() on:pointermove=move |ev| p_bode.moved(ev) on:pointerleave=move |_| p_bode.left()
-                    width="640" height="420" aria-label="Bode plot of the loop gain and the closed loop, with margins"></canvas>
-                <canvas node_ref=pz_canvas data-testid="ana-pz" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_pz.charts_json() on:pointermove=move |ev| p_pz.moved(ev) on:pointerleave=move |_| p_pz.left()
-                    width="420" height="420" aria-label="Pole-zero map"></canvas>
-                <canvas node_ref=xy_canvas data-testid="ana-xy" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_xy.charts_json() on:pointermove=move |ev| p_xy.moved(ev) on:pointerleave=move |_| p_xy.left()
-                    width="520" height="300" aria-label="Tip deflections X and Y after the disturbance"></canvas>
-                <canvas node_ref=ic_canvas data-testid="ana-currents" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_ic.charts_json() on:pointermove=move |ev| p_ic.moved(ev) on:pointerleave=move |_| p_ic.left()
-                    width="520" height="300" aria-label="Control currents of the X and Y coil pairs after the disturbance"></canvas>
-                <canvas node_ref=fc_canvas data-testid="ana-forces" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_fc.charts_json() on:pointermove=move |ev| p_fc.moved(ev) on:pointerleave=move |_| p_fc.left()
-                    width="520" height="300" aria-label="Control forces of the X and Y coil pairs after the disturbance"></canvas>
-                <canvas node_ref=ny_canvas data-testid="ana-nyquist" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_ny.charts_json() on:pointermove=move |ev| p_ny.moved(ev) on:pointerleave=move |_| p_ny.left()
-                    width="420" height="420" aria-label="Nyquist plot of the loop gain with the critical point −1"></canvas>
-                <canvas node_ref=pp_canvas data-testid="ana-portrait" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_pp.charts_json() on:pointermove=move |ev| p_pp.moved(ev) on:pointerleave=move |_| p_pp.left()
-                    width="420" height="420" aria-label="Phase portrait of the tip"></canvas>
-                <canvas node_ref=sp_canvas data-testid="ana-spectrum" data-draws=move || draws.get().to_string()
-                    data-charts=move || p_sp.charts_json() on:pointermove=move |ev| p_sp.moved(ev) on:pointerleave=move |_| p_sp.left()
-                    width="520" height="300" aria-label="Amplitude spectra of the X and Y responses"></canvas>
+                {p_bode.canvas(bode_canvas, "ana-bode", (640, 420), "Bode plot of the loop gain and the closed loop, with margins", draws)}
+                {p_pz.canvas(pz_canvas, "ana-pz", (420, 420), "Pole-zero map", draws)}
+                {p_xy.canvas(xy_canvas, "ana-xy", (520, 300), "Tip deflections X and Y after the disturbance", draws)}
+                {p_ic.canvas(ic_canvas, "ana-currents", (520, 300), "Control currents of the X and Y coil pairs after the disturbance", draws)}
+                {p_fc.canvas(fc_canvas, "ana-forces", (520, 300), "Control forces of the X and Y coil pairs after the disturbance", draws)}
+                {p_ny.canvas(ny_canvas, "ana-nyquist", (420, 420), "Nyquist plot of the loop gain with the critical point −1", draws)}
+                {p_pp.canvas(pp_canvas, "ana-portrait", (420, 420), "Phase portrait of the tip", draws)}
+                {p_sp.canvas(sp_canvas, "ana-spectrum", (520, 300), "Amplitude spectra of the X and Y responses", draws)}
             </div>
             {readout.view("ana-pointer")}
         </section>

@@ -14,7 +14,6 @@ use leptos::prelude::LocalStorage;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::closed_loop::ThesisLoop;
 use sim_core::control::CostKind;
 use sim_core::identify::solve::RunState;
 use sim_core::tune::{ComparisonRow, Evaluation, TuneRun, TuneSpec, Tuner};
@@ -23,11 +22,6 @@ use sim_core::tune::{ComparisonRow, Evaluation, TuneRun, TuneSpec, Tuner};
 pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 /// Time budget of one chunk of iterations, ms.
 const CHUNK_MS: f64 = 12.0;
-
-/// The loop the panel tunes: the model panel's jig with the chosen decoupler.
-pub fn template(model: &ModelParams, decoupler: &str) -> Result<ThesisLoop, String> {
-    model.loop_template(decoupler)
-}
 
 /// The cost named by the picker.
 pub fn cost_kind(name: &str) -> CostKind {
@@ -43,7 +37,7 @@ pub fn cost_kind(name: &str) -> CostKind {
 /// The panel's tuner for a cost and decoupler (10 s horizon, 1 ms step, 0.03 N on X).
 pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, String> {
     Tuner::new(
-        template(model, decoupler)?,
+        model.loop_template(decoupler)?,
         TuneSpec {
             cost: cost_kind(cost),
             bias_a: model.bias_current_a,
@@ -546,17 +540,7 @@ pub fn ControlPanel() -> impl IntoView {
                 <span data-testid="ctl-export-status" role="status">{move || export_status.get().unwrap_or_default()}</span>
             </div>
             <div class="plots">
-                <canvas
-                    node_ref=canvas
-                    data-testid="ctl-plot"
-                    data-draws=move || draws.get().to_string()
-                    data-charts=move || pointer.charts_json()
-                    on:pointermove=move |ev| pointer.moved(ev)
-                    on:pointerleave=move |_| pointer.left()
-                    width="560"
-                    height="360"
-                    aria-label="Closed-loop response of X to the disturbance"
-                ></canvas>
+                {pointer.canvas(canvas, "ctl-plot", (560, 360), "Closed-loop response of X to the disturbance", draws)}
             </div>
             {readout.view("ctl-pointer")}
         </section>

@@ -11,7 +11,7 @@ use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
 use sim_core::decouple::{relative_gain_array, residual_coupling, static_decoupler, StaticForm};
 use sim_core::freq::logspace;
-use sim_core::Lti;
+use sim_core::{Continuous, Lti, StateSpace};
 
 /// Points of the coupling plot's frequency grid (0.1 to 1000 rad/s).
 pub const COUPLING_POINTS: usize = 300;
@@ -33,26 +33,24 @@ pub struct DecoupleView {
     pub dc_after: (f64, f64),
 }
 
-/// The decoupler named by the picker, for the model's plant.
-pub fn decoupler_for(model: &ModelParams, form: &str) -> Result<[[f64; 2]; 2], String> {
-    let lp = model.loop_template("printed")?;
-    let g = lp.plant_ss().map_err(|e| e.to_string())?;
+/// The decoupler named by the picker, for the plant `g`.
+pub fn decoupler_for(g: &StateSpace<Continuous>, form: &str) -> Result<[[f64; 2]; 2], String> {
     let f = match form {
-        "printed" => return Ok(lp.decoupler),
+        "printed" => return Ok(sim_core::presets::PRINTED_DECOUPLER),
         "none" => return Ok([[1.0, 0.0], [0.0, 1.0]]),
         "variant-a" => StaticForm::VariantA,
         "variant-b" => StaticForm::VariantB,
         "inverse" => StaticForm::Inverse,
         _ => StaticForm::Simple,
     };
-    static_decoupler(f, &g).map_err(|e| e.to_string())
+    static_decoupler(f, g).map_err(|e| e.to_string())
 }
 
 /// The analysis of the model's plant with the decoupler `form`.
 pub fn analyse(model: &ModelParams, form: &str) -> Result<DecoupleView, String> {
     let lp = model.loop_template("none")?;
     let g = lp.plant_ss().map_err(|e| e.to_string())?;
-    let d = decoupler_for(model, form)?;
+    let d = decoupler_for(&g, form)?;
     let g0 = g.dc_gain().map_err(|e| e.to_string())?;
     let rga = relative_gain_array(&g).map_err(|e| e.to_string())?;
     let omega = logspace(-1.0, 3.0, COUPLING_POINTS);
@@ -182,17 +180,7 @@ pub fn DecouplePanel() -> impl IntoView {
                 </dd>
             </dl>
             <div class="plots">
-                <canvas
-                    node_ref=canvas
-                    data-testid="dec-plot"
-                    data-draws=move || draws.get().to_string()
-                    data-charts=move || pointer.charts_json()
-                    on:pointermove=move |ev| pointer.moved(ev)
-                    on:pointerleave=move |_| pointer.left()
-                    width="640"
-                    height="360"
-                    aria-label="Coupling left before and after decoupling, against frequency"
-                ></canvas>
+                {pointer.canvas(canvas, "dec-plot", (640, 360), "Coupling left before and after decoupling, against frequency", draws)}
             </div>
             {readout.view("dec-pointer")}
         </section>

@@ -580,17 +580,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <span data-testid="ident-export-status" role="status">{move || export_status.get().unwrap_or_default()}</span>
             </div>
             <div class="plots">
-                <canvas
-                    node_ref=canvas
-                    data-testid="ident-plot"
-                    data-draws=move || draws.get().to_string()
-                    data-charts=move || pointer.charts_json()
-                    on:pointermove=move |ev| pointer.moved(ev)
-                    on:pointerleave=move |_| pointer.left()
-                    width="760"
-                    height="420"
-                    aria-label="Measured and fitted response with residuals"
-                ></canvas>
+                {pointer.canvas(canvas, "ident-plot", (760, 420), "Measured and fitted response with residuals", draws)}
             </div>
             {readout.view("ident-pointer")}
         </section>

@@ -225,17 +225,7 @@ pub fn PlantPanel() -> impl IntoView {
                     height="400"
                     aria-label="Step response plot"
                 ></canvas>
-                <canvas
-                    node_ref=bode_canvas
-                    data-testid="bode-plot"
-                    data-draws=move || draws.get().to_string()
-                    data-charts=move || bode_pointer.charts_json()
-                    on:pointermove=move |ev| bode_pointer.moved(ev)
-                    on:pointerleave=move |_| bode_pointer.left()
-                    width="560"
-                    height="400"
-                    aria-label="Bode plot"
-                ></canvas>
+                {bode_pointer.canvas(bode_canvas, "bode-plot", (560, 400), "Bode plot", draws)}
             </div>
             {readout.view("plant-pointer")}
             <p class="timing" data-testid="redraw-timing"
