@@ -1,20 +1,25 @@
 //! FOA Lab front end: Leptos components by panel, domain state in plain structs, derived
 //! values as memos, plots drawn by the generic functions in [`plots`].
 
+pub mod crash;
 pub mod export;
 pub mod format;
+pub mod header;
+pub mod lab;
 pub mod model;
 pub mod panels;
 pub mod plots;
 pub mod pointer;
 pub mod share;
 pub mod state;
+pub mod storage;
 pub mod timing;
 pub mod worker;
+pub mod worker_client;
 
 use leptos::prelude::*;
 use plots::FreqUnit;
-use share::{SharedModel, SharedState};
+use share::{Edit, SharedModel, SharedState};
 
 /// Placeholder "error" of a panel whose computation waits for the first paint.
 pub const PENDING: &str = "computing…";
@@ -93,9 +98,6 @@ where
     key
 }
 
-/// localStorage key of the saved work (the same text as a share link's fragment).
-pub const STORAGE_KEY: &str = "foa-lab-state";
-
 /// The state the panels share and a link or a reload restores, as signals provided to every
 /// panel through the context.
 #[derive(Clone, Copy)]
@@ -145,6 +147,46 @@ impl Shared {
         use_context::<Shared>().unwrap_or_else(|| Self::new(&SharedState::default()))
     }
 
+    /// Applies a user's change if it passes the same checks a link's state must pass
+    /// ([`SharedState::apply`]); otherwise nothing changes and the message says why.
+    pub fn apply(&self, edit: Edit) -> Result<(), String> {
+        let mut next = untrack(|| self.snapshot());
+        next.apply(edit)?;
+        self.set_all(&next);
+        Ok(())
+    }
+
+    /// Sets every signal whose value differs from `s` (an unchanged one wakes nothing).
+    fn set_all(&self, s: &SharedState) {
+        fn put<T: PartialEq + Send + Sync + 'static>(sig: RwSignal<T>, v: T) {
+            if sig.with_untracked(|old| *old != v) {
+                sig.set(v);
+            }
+        }
+        put(self.damping, s.damping_coeff_per_s);
+        put(
+            self.freq_unit,
+            if s.freq_unit == "rad" {
+                FreqUnit::RadPerS
+            } else {
+                FreqUnit::Hz
+            },
+        );
+        put(
+            self.length_unit,
+            if s.length_unit == "m" {
+                plots::LengthUnit::M
+            } else {
+                plots::LengthUnit::Mm
+            },
+        );
+        put(self.cost, s.cost.clone());
+        put(self.decoupler, s.decoupler.clone());
+        put(self.coeffs, s.coeffs);
+        put(self.model, s.model.clone());
+        put(self.loop_model, s.loop_model.clone());
+    }
+
     /// The current values as a plain struct (tracked: an effect calling this re-runs on change).
     pub fn snapshot(&self) -> SharedState {
         SharedState {
@@ -181,7 +223,7 @@ pub struct LoopEval {
 impl LoopEval {
     /// Evaluates the loop of a model, cost, decoupler and coefficients.
     pub fn compute(key: &LoopKey) -> Result<Self, String> {
-        let tuner = panels::control::tuner(&key.model, &key.cost, &key.decoupler)?;
+        let tuner = lab::tuner(&key.model, &key.cost, &key.decoupler)?;
         let (evaluation, trajectory) = tuner
             .evaluate_with_trajectory(&key.coeffs)
             .map_err(|e| e.to_string())?;
@@ -249,125 +291,11 @@ impl SharedLoop {
     }
 }
 
-fn storage() -> Option<web_sys::Storage> {
-    web_sys::window().and_then(|w| w.local_storage().ok().flatten())
-}
-
-/// The state to start from: a link's fragment first (then removed from the address bar, so a
-/// reload shows the latest work), else the saved work, else the defaults; with a message when
-/// something could not be read.
-fn initial_state() -> (SharedState, Option<String>) {
-    let window = web_sys::window();
-    let hash = window
-        .as_ref()
-        .and_then(|w| w.location().hash().ok())
-        .unwrap_or_default();
-    if hash.len() > 1 {
-        if let Some(w) = &window {
-            if let Ok(h) = w.history() {
-                let path = w.location().pathname().unwrap_or_default();
-                let search = w.location().search().unwrap_or_default();
-                let _ = h.replace_state_with_url(
-                    &wasm_bindgen::JsValue::NULL,
-                    "",
-                    Some(&format!("{path}{search}")),
-                );
-            }
-        }
-        return match share::decode(&hash) {
-            Ok(s) => (s, Some("Opened the shared state from the link.".into())),
-            Err(e) => (
-                SharedState::default(),
-                Some(format!(
-                    "This link could not be opened: {e}. Showing the defaults."
-                )),
-            ),
-        };
-    }
-    match storage().and_then(|s| s.get_item(STORAGE_KEY).ok().flatten()) {
-        Some(saved) => match share::decode(&saved) {
-            Ok(s) => (s, None),
-            Err(e) => (
-                SharedState::default(),
-                Some(format!(
-                    "Your saved work could not be read ({e}); starting from the defaults."
-                )),
-            ),
-        },
-        None => (SharedState::default(), None),
-    }
-}
-
-/// The header bar: copy a link to the current state; messages about opened links.
-#[component]
-fn ShareBar(shared: Shared, message: Option<String>) -> impl IntoView {
-    let fragment = Memo::new(move |_| share::encode(&shared.snapshot()));
-    // Keep the work: every change is saved as the same text a link carries, a quarter second
-    // after the last change (a slider drag writes once, not on every move).
-    let pending = StoredValue::new_local(None::<gloo::timers::callback::Timeout>);
-    Effect::new(move |_| {
-        let f = fragment.get();
-        let save = gloo::timers::callback::Timeout::new(250, move || {
-            if let Some(s) = storage() {
-                let _ = s.set_item(STORAGE_KEY, &f);
-            }
-        });
-        // Replacing the pending timeout cancels it.
-        pending.set_value(Some(save));
-    });
-    // Leaving the page writes at once whatever is still pending.
-    if let Some(w) = web_sys::window() {
-        let flush = wasm_bindgen::closure::Closure::<dyn FnMut()>::new(move || {
-            if let Some(s) = storage() {
-                let _ = s.set_item(STORAGE_KEY, &fragment.get_untracked());
-            }
-        });
-        use wasm_bindgen::JsCast;
-        let _ = w.add_event_listener_with_callback("pagehide", flush.as_ref().unchecked_ref());
-        flush.forget();
-    }
-    let url = RwSignal::new(String::new());
-    let copied = RwSignal::new(None::<String>);
-    let copy = move |_| {
-        let Some(w) = web_sys::window() else { return };
-        let loc = w.location();
-        let base = format!(
-            "{}{}",
-            loc.origin().unwrap_or_default(),
-            loc.pathname().unwrap_or_default()
-        );
-        let link = format!("{base}#{}", fragment.get_untracked());
-        url.set(link.clone());
-        let _ = w.navigator().clipboard().write_text(&link);
-        copied.set(Some(format!(
-            "Link copied ({} characters); it is also in the box to copy by hand.",
-            link.len()
-        )));
-    };
-    let is_error = message.as_deref().is_some_and(|m| m.contains("could not"));
-    view! {
-        <div class="share">
-            <button data-testid="share-copy" on:click=copy>"Copy link"</button>
-            <input
-                data-testid="share-url"
-                aria-label="Link to the current state"
-                readonly=true
-                prop:value=move || url.get()
-            />
-            <span data-testid="share-status" role="status">{move || copied.get().unwrap_or_default()}</span>
-            {message.map(|m| {
-                let class = if is_error { "error" } else { "note" };
-                view! { <p class=class role="alert" data-testid="link-message">{m}</p> }
-            })}
-        </div>
-    }
-}
-
 /// The whole page.
 #[component]
 pub fn App() -> impl IntoView {
-    let (initial, message) = initial_state();
-    let shared = Shared::new(&initial);
+    let start = header::start_from_address();
+    let shared = Shared::new(&start.state);
     provide_context(shared);
     provide_context(SharedLoop::new(shared));
     view! {
@@ -376,7 +304,7 @@ pub fn App() -> impl IntoView {
             <p class="tagline">
                 "Model, identify and control a two-axis fibre-optic accelerometer analogue."
             </p>
-            <ShareBar shared=shared message=message />
+            <header::ShareBar shared=shared start=start />
         </header>
         <main>
             <panels::plant::PlantPanel />
@@ -400,6 +328,6 @@ pub fn App() -> impl IntoView {
 
 /// Entry point for the browser build.
 pub fn run() {
-    console_error_panic_hook::set_once();
+    crash::install();
     leptos::mount::mount_to_body(App);
 }

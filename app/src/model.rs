@@ -658,7 +658,7 @@ mod tests {
                     }
                     let key = crate::LoopKey {
                         model: m.clone(),
-                        ..crate::LoopKey::thesis("iae", "none", &crate::panels::control::START)
+                        ..crate::LoopKey::thesis("iae", "none", &crate::lab::START)
                     };
                     if let Ok(l) = crate::LoopEval::compute(&key) {
                         assert!(!l.evaluation.cost.is_nan(), "{} = {end}", f.label);

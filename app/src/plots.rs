@@ -292,9 +292,9 @@ pub fn draw_fit<DB: DrawingBackend>(
     let mm = |v: &[f64]| v.iter().map(|x| x * unit.per_m()).collect::<Vec<f64>>();
     let (meas, fit) = (mm(measured_m), mm(fitted_m));
     let res: Vec<f64> = meas.iter().zip(&fit).map(|(a, b)| a - b).collect();
-    let pm = finite_points(t_s, &meas);
-    let pf = finite_points(t_s, &fit);
-    let pr = finite_points(t_s, &res);
+    let pm = thin(finite_points(t_s, &meas), MAX_LINE_POINTS);
+    let pf = thin(finite_points(t_s, &fit), MAX_LINE_POINTS);
+    let pr = thin(finite_points(t_s, &res), MAX_LINE_POINTS);
     let (t0, t1) = padded_range(pm.iter().map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(pm.iter().chain(&pf).map(|p| p.1), 0.05);
     let (r0, r1) = padded_range(pr.iter().map(|p| p.1), 0.1);
@@ -1199,7 +1199,7 @@ mod tests {
         let v = crate::panels::analysis::analyse(&crate::LoopKey::thesis(
             "iae",
             "printed",
-            &crate::panels::control::START,
+            &crate::lab::START,
         ))
         .unwrap();
         let (root, stats) = recorder();

@@ -1,14 +1,23 @@
-//! Tuning and identification in a Web Worker (gloo-worker), so the page never waits on the
-//! optimiser or a fit. The worker
-//! runs a resumable Nelder–Mead search ([`sim_core::tune::TuneRun`]) in chunks of about
-//! [`CHUNK_MS`], reporting progress after each and yielding to its event loop between chunks
-//! (a `MessageChannel` round trip), so a `Cancel` that arrives mid-search is seen within one
-//! chunk.
+//! Tuning, parsing and identification in a Web Worker, so the page never waits on the
+//! optimiser, a fit or a big file. This module holds the messages both sides speak and the
+//! worker's side; the page's side (spawn, watchdog, restart) is [`crate::worker_client`].
+//!
+//! The worker runs a resumable Nelder–Mead search ([`sim_core::tune::TuneRun`]) or a model
+//! comparison in chunks of about [`CHUNK_MS`] (one model per chunk), reporting progress after
+//! each and yielding to its event loop between chunks (a `MessageChannel` round trip), so a
+//! `Cancel` that arrives mid-search is seen within one chunk. A single fit or a parse runs in
+//! one go and reports progress as it goes; the page cancels those by restarting the worker.
+//!
+//! Every reply carries the build id ([`BUILD_ID`]), so the page can tell a worker script left
+//! in a cache by an older build from its own. The messages are bincode (fixed-width integers,
+//! a size limit on decoding). gloo-worker's bridge is not used: it gives no way to terminate a
+//! worker that hangs or to hear that it died, which the page needs to restart it.
 //!
 //! plotters draws on the main thread only: the worker sends numbers, the page draws them.
 
-use gloo::worker::{HandlerId, Worker, WorkerScope};
+use bincode::Options;
 use serde::{Deserialize, Serialize};
+use sim_core::identify::models::ModelKind;
 use sim_core::identify::solve::RunState;
 use sim_core::tune::TuneRun;
 
@@ -18,39 +27,51 @@ pub const CHUNK_MS: f64 = 25.0;
 /// Least time between two progress reports of a fit, ms.
 pub const PROGRESS_MS: f64 = 40.0;
 
-/// Sends a fit's progress to the page, at most every [`PROGRESS_MS`]. A worker's
-/// `postMessage` is delivered while the fit goes on, so the page sees it live.
-struct FitReporter<'a> {
-    scope: &'a WorkerScope<TuneWorker>,
-    id: HandlerId,
-    last_ms: Option<f64>,
-}
-
-impl sim_core::identify::solve::Observer for FitReporter<'_> {
-    fn observe(
-        &mut self,
-        iteration: usize,
-        cost: f64,
-        theta: &[f64],
-    ) -> sim_core::identify::solve::Flow {
-        let now = now_ms();
-        if self.last_ms.is_none_or(|t| now - t >= PROGRESS_MS) {
-            self.last_ms = Some(now);
-            self.scope.respond(
-                self.id,
-                FromWorker::FitProgress(crate::panels::identify::FitProgress {
-                    iteration,
-                    ssr_m2: cost,
-                    theta: theta.to_vec(),
-                }),
-            );
-        }
-        sim_core::identify::solve::Flow::Continue
-    }
-}
-
 /// The worker's script, as trunk names it (`data-bin="worker"`).
 pub const SCRIPT: &str = "./worker.js";
+
+/// Identifies the sources this build was made from (a hash computed by `build.rs`); the page
+/// and the worker must agree.
+pub const BUILD_ID: &str = env!("FOA_BUILD_ID");
+
+/// Largest message decoded, bytes (a 32 MiB file and its framing).
+const MAX_MESSAGE_BYTES: u64 = 40 << 20;
+
+fn codec() -> impl Options {
+    bincode::DefaultOptions::new()
+        .with_fixint_encoding()
+        .with_limit(MAX_MESSAGE_BYTES)
+}
+
+/// Encodes a message.
+pub fn encode<T: Serialize>(v: &T) -> Result<Vec<u8>, String> {
+    codec().serialize(v).map_err(|e| e.to_string())
+}
+
+/// Decodes a message (hostile bytes give an error, never a huge allocation).
+pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
+    codec().deserialize(bytes).map_err(|e| e.to_string())
+}
+
+/// A request from the page: a job number (replies carry it) and what to do.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// The page's number for this job.
+    pub job: u64,
+    /// What to do.
+    pub msg: ToWorker,
+}
+
+/// A reply from the worker.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reply {
+    /// The worker's [`BUILD_ID`].
+    pub build: String,
+    /// The job it answers (0 for `Hello`).
+    pub job: u64,
+    /// The answer.
+    pub msg: FromWorker,
+}
 
 /// A request to the worker.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,7 +87,7 @@ pub enum ToWorker {
         /// Start point.
         theta: [f64; 4],
     },
-    /// Stop the running search and report its best point.
+    /// Stop the running search or comparison and report its best point.
     Cancel,
     /// Table 5.6 recomputed: each cost tuned from `theta`, and the printed controllers
     /// evaluated, in the loop with this decoupler (answered when all five are done).
@@ -78,14 +99,14 @@ pub enum ToWorker {
         /// Start point of every search.
         theta: [f64; 4],
     },
-    /// Fit every input-driven model and rank them (answered when all are done).
+    /// Fit every input-driven model and rank them, one model per chunk.
     CompareModels {
         /// The data.
         experiment: Box<sim_core::identify::data::Experiment>,
         /// Estimator name (lm or nm).
         method: String,
     },
-    /// Fit a model to an experiment (identification; answered at once).
+    /// Fit a model to an experiment (identification).
     Fit {
         /// The data.
         experiment: Box<sim_core::identify::data::Experiment>,
@@ -94,11 +115,24 @@ pub enum ToWorker {
         /// Estimator name (lm or nm).
         method: String,
     },
+    /// Read an experiment file (the page only reads the bytes).
+    Parse {
+        /// The file's text.
+        text: String,
+        /// Its name.
+        name: String,
+    },
+    /// Panic (tests of the page's recovery).
+    DebugPanic,
+    /// Never answer again (tests of the watchdog).
+    DebugHang,
 }
 
 /// What the worker reports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum FromWorker {
+    /// The worker started (its build id is in the [`Reply`]).
+    Hello,
     /// After each chunk.
     Progress {
         /// Iterations so far.
@@ -122,197 +156,209 @@ pub enum FromWorker {
     /// The fit failed.
     FitFailed(String),
     /// A fit's progress: at its first iteration, then every [`PROGRESS_MS`], and at its end.
-    FitProgress(crate::panels::identify::FitProgress),
+    FitProgress(crate::lab::FitProgress),
     /// A model comparison's progress, after every fit.
-    CompareProgress(crate::panels::identify::CompareProgress),
+    CompareProgress(crate::lab::CompareProgress),
     /// The model comparison, with its time inside the worker (ms).
     ModelsCompared(Box<sim_core::identify::fit::Comparison>, f64),
+    /// The model comparison stopped by `Cancel` (after `done` fits).
+    ModelsCancelled {
+        /// Fits done.
+        done: usize,
+    },
     /// The five-cost comparison, with its time inside the worker (ms).
     Compared(Vec<sim_core::tune::ComparisonRow>, f64),
+    /// A file read, with its import notes and the time inside the worker (ms).
+    Parsed(Box<crate::lab::LoadedFile>, f64),
+    /// A file that could not be read.
+    ParseFailed(String),
 }
 
-/// The five-cost comparison (Table 5.6) for a decoupler and start point.
-pub fn compare(
-    model: &crate::model::ModelParams,
-    decoupler: &str,
-    theta: &[f64; 4],
-) -> Result<Vec<sim_core::tune::ComparisonRow>, String> {
-    let tuner = crate::panels::control::tuner(model, "iae", decoupler)?;
-    sim_core::tune::table_5_6(&tuner.template, theta, tuner.spec).map_err(|e| e.to_string())
-}
-
-/// The worker for a panel, spawned once into `slot` with `on_message` as its callback; false
-/// (and nothing spawned) when the browser has no Web Workers, so the caller works on the page.
-pub fn ensure_spawned(
-    slot: leptos::prelude::StoredValue<
-        Option<gloo::worker::WorkerBridge<TuneWorker>>,
-        leptos::prelude::LocalStorage,
-    >,
-    on_message: impl Fn(FromWorker) + 'static,
-) -> bool {
-    use gloo::worker::Spawnable;
-    use leptos::prelude::{SetValue, WithValue};
-    if slot.with_value(Option::is_some) {
-        return true;
+impl FromWorker {
+    /// True for a message that ends the job it answers.
+    pub fn ends_job(&self) -> bool {
+        !matches!(
+            self,
+            FromWorker::Hello
+                | FromWorker::Progress { .. }
+                | FromWorker::FitProgress(_)
+                | FromWorker::CompareProgress(_)
+        )
     }
-    let has_workers = web_sys::window()
-        .map(|w| js_sys::Reflect::has(&w, &"Worker".into()).unwrap_or(false))
-        .unwrap_or(false);
-    if has_workers {
-        let b = TuneWorker::spawner()
-            .as_module(false)
-            .callback(on_message)
-            .spawn(SCRIPT);
-        slot.set_value(Some(b));
-    }
-    has_workers
 }
 
 fn now_ms() -> f64 {
     js_sys::Date::now()
 }
 
-/// The tuning worker.
+/// Sends a fit's progress to the page, at most every [`PROGRESS_MS`]. A worker's
+/// `postMessage` is delivered while the fit goes on, so the page sees it live (and its
+/// watchdog hears the worker is alive).
+struct FitReporter {
+    job: u64,
+    last_ms: Option<f64>,
+}
+
+impl sim_core::identify::solve::Observer for FitReporter {
+    fn observe(
+        &mut self,
+        iteration: usize,
+        cost: f64,
+        theta: &[f64],
+    ) -> sim_core::identify::solve::Flow {
+        let now = now_ms();
+        if self.last_ms.is_none_or(|t| now - t >= PROGRESS_MS) {
+            self.last_ms = Some(now);
+            post(
+                self.job,
+                FromWorker::FitProgress(crate::lab::FitProgress {
+                    iteration,
+                    ssr_m2: cost,
+                    theta: theta.to_vec(),
+                }),
+            );
+        }
+        sim_core::identify::solve::Flow::Continue
+    }
+}
+
+/// A model comparison in progress: one model fitted per chunk.
+struct ModelsRun {
+    experiment: sim_core::identify::data::Experiment,
+    method: String,
+    models: Vec<ModelKind>,
+    rows: Vec<sim_core::identify::fit::ModelSummary>,
+    started_ms: f64,
+}
+
+enum Active {
+    Tune(Box<TuneRun>),
+    Models(Box<ModelsRun>),
+}
+
+/// The worker's state between messages.
 pub struct TuneWorker {
-    run: Option<(TuneRun, HandlerId)>,
+    active: Option<(Active, u64)>,
     per_chunk: usize,
     longest_ms: f64,
-    cancel: bool,
-    /// Bumped for each new search, so a stale scheduled chunk does nothing.
+    /// Bumped for each new run, so a stale scheduled chunk does nothing.
     generation: u64,
-    /// The zero-delay yield between chunks (`None` until first used, or where the worker has
-    /// no `MessageChannel`: then a zero timeout).
-    yielder: Option<Yielder>,
 }
 
-/// Yields to the worker's event loop and comes back with a `Step`, through a `MessageChannel`
-/// round trip: a task like a zero timeout, without the 4 ms clamp browsers put on chained
-/// timeouts (a search of a few hundred ms has a dozen chunks). Generations queue in order, so
-/// a stale step still carries its own.
-struct Yielder {
-    channel: web_sys::MessageChannel,
-    pending: std::rc::Rc<std::cell::RefCell<std::collections::VecDeque<u64>>>,
-    _on_message: wasm_bindgen::closure::Closure<dyn FnMut()>,
-}
-
-impl Yielder {
-    fn new(scope: WorkerScope<TuneWorker>) -> Option<Self> {
-        use wasm_bindgen::JsCast;
-        let channel = web_sys::MessageChannel::new().ok()?;
-        let pending = std::rc::Rc::new(std::cell::RefCell::new(std::collections::VecDeque::new()));
-        let queue = pending.clone();
-        let on_message = wasm_bindgen::closure::Closure::<dyn FnMut()>::new(move || {
-            if let Some(g) = queue.borrow_mut().pop_front() {
-                scope.send_message(Step(g));
-            }
-        });
-        channel
-            .port1()
-            .set_onmessage(Some(on_message.as_ref().unchecked_ref()));
-        Some(Self {
-            channel,
-            pending,
-            _on_message: on_message,
-        })
-    }
-
-    fn post(&self, generation: u64) -> bool {
-        self.pending.borrow_mut().push_back(generation);
-        let ok = self
-            .channel
-            .port2()
-            .post_message(&wasm_bindgen::JsValue::NULL)
-            .is_ok();
-        if !ok {
-            self.pending.borrow_mut().pop_back();
-        }
-        ok
-    }
-}
-
-/// The worker's internal message: run the next chunk of search `generation`.
-pub struct Step(u64);
-
-impl TuneWorker {
-    fn finish(&mut self, scope: &WorkerScope<Self>, cancelled: bool) {
-        if let Some((run, id)) = self.run.take() {
-            let out = match run.finish(cancelled) {
-                Ok(r) => FromWorker::Done {
-                    theta: r.best.theta,
-                    cancelled,
-                    longest_chunk_ms: self.longest_ms,
-                },
-                Err(e) => FromWorker::Failed(e.to_string()),
-            };
-            scope.respond(id, out);
-        }
-    }
-
-    fn schedule(&mut self, scope: &WorkerScope<Self>, generation: u64) {
-        if self.yielder.is_none() {
-            self.yielder = Yielder::new(scope.clone());
-        }
-        if self.yielder.as_ref().is_some_and(|y| y.post(generation)) {
-            return;
-        }
-        let scope = scope.clone();
-        gloo::timers::callback::Timeout::new(0, move || scope.send_message(Step(generation)))
-            .forget();
-    }
-}
-
-impl Worker for TuneWorker {
-    type Message = Step;
-    type Input = ToWorker;
-    type Output = FromWorker;
-
-    fn create(_scope: &WorkerScope<Self>) -> Self {
+impl Default for TuneWorker {
+    fn default() -> Self {
         Self {
-            run: None,
+            active: None,
             per_chunk: 2,
             longest_ms: 0.0,
-            cancel: false,
             generation: 0,
-            yielder: None,
         }
     }
+}
 
-    fn update(&mut self, scope: &WorkerScope<Self>, Step(generation): Self::Message) {
+impl TuneWorker {
+    fn finish_tune(&mut self, run: TuneRun, job: u64, cancelled: bool) {
+        let out = match run.finish(cancelled) {
+            Ok(r) => FromWorker::Done {
+                theta: r.best.theta,
+                cancelled,
+                longest_chunk_ms: self.longest_ms,
+            },
+            Err(e) => FromWorker::Failed(e.to_string()),
+        };
+        post(job, out);
+    }
+
+    fn start(&mut self, active: Active, job: u64) {
+        self.generation += 1;
+        self.active = Some((active, job));
+        self.per_chunk = 2;
+        self.longest_ms = 0.0;
+        schedule(self.generation);
+    }
+
+    /// Runs the next chunk of run `generation`.
+    pub fn step(&mut self, generation: u64) {
         if generation != self.generation {
             return;
         }
-        if self.cancel {
-            self.finish(scope, true);
-            return;
-        }
-        let Some((run, id)) = self.run.as_mut() else {
+        let Some((active, job)) = self.active.take() else {
             return;
         };
-        let t0 = now_ms();
-        let state = run.advance(self.per_chunk);
-        let dt = now_ms() - t0;
-        self.longest_ms = self.longest_ms.max(dt);
-        self.per_chunk = if dt > 0.0 {
-            ((self.per_chunk as f64) * CHUNK_MS / dt).clamp(1.0, 400.0) as usize
-        } else {
-            self.per_chunk * 2
-        };
-        let p = run.progress();
-        scope.respond(
-            *id,
-            FromWorker::Progress {
-                iteration: p.iteration,
-                best_cost: p.best_cost,
-            },
-        );
-        if state == RunState::Running {
-            self.schedule(scope, generation);
-        } else {
-            self.finish(scope, false);
+        match active {
+            Active::Tune(mut run) => {
+                let t0 = now_ms();
+                let state = run.advance(self.per_chunk);
+                let dt = now_ms() - t0;
+                self.longest_ms = self.longest_ms.max(dt);
+                self.per_chunk = if dt > 0.0 {
+                    ((self.per_chunk as f64) * CHUNK_MS / dt).clamp(1.0, 400.0) as usize
+                } else {
+                    self.per_chunk * 2
+                };
+                let p = run.progress();
+                post(
+                    job,
+                    FromWorker::Progress {
+                        iteration: p.iteration,
+                        best_cost: p.best_cost,
+                    },
+                );
+                if state == RunState::Running {
+                    self.active = Some((Active::Tune(run), job));
+                    schedule(generation);
+                } else {
+                    self.finish_tune(*run, job, false);
+                }
+            }
+            Active::Models(mut run) => {
+                let k = run.rows.len();
+                let Some(&model) = run.models.get(k) else {
+                    return;
+                };
+                let mut reporter = FitReporter { job, last_ms: None };
+                let fitted = crate::lab::fit_kind_watched(
+                    &run.experiment,
+                    model,
+                    &run.method,
+                    &mut reporter,
+                );
+                match fitted {
+                    Ok(r) => {
+                        post(
+                            job,
+                            FromWorker::CompareProgress(crate::lab::CompareProgress {
+                                done: k + 1,
+                                total: run.models.len(),
+                                model: r.model.clone(),
+                                fit_percent: r.fit_percent,
+                            }),
+                        );
+                        run.rows
+                            .push(sim_core::identify::fit::model_summary(model, vec![r]));
+                    }
+                    Err(e) => {
+                        post(job, FromWorker::FitFailed(e));
+                        return;
+                    }
+                }
+                if run.rows.len() < run.models.len() {
+                    self.active = Some((Active::Models(run), job));
+                    schedule(generation);
+                } else {
+                    let ms = now_ms() - run.started_ms;
+                    let out = match sim_core::identify::fit::rank(run.rows) {
+                        Ok(c) => FromWorker::ModelsCompared(Box::new(c), ms),
+                        Err(e) => FromWorker::FitFailed(e.to_string()),
+                    };
+                    post(job, out);
+                }
+            }
         }
     }
 
-    fn received(&mut self, scope: &WorkerScope<Self>, msg: Self::Input, id: HandlerId) {
+    /// Handles one request.
+    pub fn received(&mut self, Request { job, msg }: Request) {
         match msg {
             ToWorker::Tune {
                 model,
@@ -320,32 +366,27 @@ impl Worker for TuneWorker {
                 decoupler,
                 theta,
             } => {
-                let started = crate::panels::control::tuner(&model, &cost, &decoupler)
+                let started = crate::lab::tuner(&model, &cost, &decoupler)
                     .and_then(|t| t.start(&theta).map_err(|e| e.to_string()));
                 match started {
-                    Ok(run) => {
-                        self.generation += 1;
-                        self.run = Some((run, id));
-                        self.cancel = false;
-                        self.per_chunk = 2;
-                        self.longest_ms = 0.0;
-                        self.schedule(scope, self.generation);
-                    }
-                    Err(e) => scope.respond(id, FromWorker::Failed(e)),
+                    Ok(run) => self.start(Active::Tune(Box::new(run)), job),
+                    Err(e) => post(job, FromWorker::Failed(e)),
                 }
             }
             ToWorker::CompareModels { experiment, method } => {
-                let t0 = now_ms();
-                let mut report = |p| scope.respond(id, FromWorker::CompareProgress(p));
-                let out = match crate::panels::identify::compare_models_reporting(
-                    &experiment,
-                    &method,
-                    &mut report,
-                ) {
-                    Ok(c) => FromWorker::ModelsCompared(Box::new(c), now_ms() - t0),
-                    Err(e) => FromWorker::FitFailed(e),
-                };
-                scope.respond(id, out);
+                match crate::lab::comparison_models() {
+                    Ok(models) => self.start(
+                        Active::Models(Box::new(ModelsRun {
+                            experiment: *experiment,
+                            method,
+                            models,
+                            rows: Vec::new(),
+                            started_ms: now_ms(),
+                        })),
+                        job,
+                    ),
+                    Err(e) => post(job, FromWorker::FitFailed(e)),
+                }
             }
             ToWorker::Compare {
                 model,
@@ -353,11 +394,11 @@ impl Worker for TuneWorker {
                 theta,
             } => {
                 let t0 = now_ms();
-                let out = match compare(&model, &decoupler, &theta) {
+                let out = match crate::lab::compare(&model, &decoupler, &theta) {
                     Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
                     Err(e) => FromWorker::Failed(e),
                 };
-                scope.respond(id, out);
+                post(job, out);
             }
             ToWorker::Fit {
                 experiment,
@@ -365,36 +406,198 @@ impl Worker for TuneWorker {
                 method,
             } => {
                 let t0 = now_ms();
-                let mut reporter = FitReporter {
-                    scope,
-                    id,
-                    last_ms: None,
-                };
-                let out = match crate::panels::identify::fit_watched(
-                    &experiment,
-                    &model,
-                    &method,
-                    &mut reporter,
-                ) {
+                let mut reporter = FitReporter { job, last_ms: None };
+                let out = match crate::lab::fit_watched(&experiment, &model, &method, &mut reporter)
+                {
                     Ok(r) => {
-                        scope.respond(
-                            id,
-                            FromWorker::FitProgress(crate::panels::identify::final_progress(&r)),
+                        post(
+                            job,
+                            FromWorker::FitProgress(crate::lab::final_progress(&r)),
                         );
                         FromWorker::Fitted(Box::new(r), now_ms() - t0)
                     }
                     Err(e) => FromWorker::FitFailed(e),
                 };
-                scope.respond(id, out);
+                post(job, out);
+            }
+            ToWorker::Parse { text, name } => {
+                let t0 = now_ms();
+                let out = match crate::lab::load_file(&text, &name) {
+                    Ok(f) => FromWorker::Parsed(Box::new(f), now_ms() - t0),
+                    Err(e) => FromWorker::ParseFailed(e),
+                };
+                post(job, out);
             }
             ToWorker::Cancel => {
-                self.cancel = true;
-                if self.run.is_some() {
-                    // Finish now rather than at the next chunk: the answer is prompt.
-                    self.finish(scope, true);
+                if let Some((active, job)) = self.active.take() {
                     self.generation += 1;
+                    match active {
+                        Active::Tune(run) => self.finish_tune(*run, job, true),
+                        Active::Models(run) => post(
+                            job,
+                            FromWorker::ModelsCancelled {
+                                done: run.rows.len(),
+                            },
+                        ),
+                    }
                 }
             }
+            ToWorker::DebugPanic => panic!("a worker panic asked for by a test"),
+            #[allow(clippy::empty_loop)]
+            ToWorker::DebugHang => loop {},
         }
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+mod runtime {
+    use super::*;
+    use std::cell::RefCell;
+    use wasm_bindgen::closure::Closure;
+    use wasm_bindgen::JsCast;
+
+    thread_local! {
+        static WORKER: RefCell<TuneWorker> = RefCell::new(TuneWorker::default());
+        static YIELDER: RefCell<Option<Yielder>> = const { RefCell::new(None) };
+    }
+
+    fn global() -> web_sys::DedicatedWorkerGlobalScope {
+        js_sys::global().unchecked_into()
+    }
+
+    /// Posts a reply to the page.
+    pub fn post(job: u64, msg: FromWorker) {
+        let reply = Reply {
+            build: BUILD_ID.to_string(),
+            job,
+            msg,
+        };
+        let bytes = match encode(&reply) {
+            Ok(b) => b,
+            Err(e) => match encode(&Reply {
+                build: BUILD_ID.to_string(),
+                job,
+                msg: FromWorker::Failed(format!("the worker could not encode its answer: {e}")),
+            }) {
+                Ok(b) => b,
+                Err(_) => return,
+            },
+        };
+        let array = js_sys::Uint8Array::from(&bytes[..]);
+        let _ = global().post_message(&array);
+    }
+
+    /// Yields to the worker's event loop and comes back with a step, through a
+    /// `MessageChannel` round trip: a task like a zero timeout, without the 4 ms clamp browsers
+    /// put on chained timeouts. Generations queue in order, so a stale step carries its own.
+    struct Yielder {
+        channel: web_sys::MessageChannel,
+        pending: std::rc::Rc<RefCell<std::collections::VecDeque<u64>>>,
+        _on_message: Closure<dyn FnMut()>,
+    }
+
+    impl Yielder {
+        fn new() -> Option<Self> {
+            let channel = web_sys::MessageChannel::new().ok()?;
+            let pending = std::rc::Rc::new(RefCell::new(std::collections::VecDeque::new()));
+            let queue = pending.clone();
+            let on_message = Closure::<dyn FnMut()>::new(move || {
+                let g = queue.borrow_mut().pop_front();
+                if let Some(g) = g {
+                    WORKER.with(|w| w.borrow_mut().step(g));
+                }
+            });
+            channel
+                .port1()
+                .set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+            Some(Self {
+                channel,
+                pending,
+                _on_message: on_message,
+            })
+        }
+
+        fn post(&self, generation: u64) -> bool {
+            self.pending.borrow_mut().push_back(generation);
+            let ok = self
+                .channel
+                .port2()
+                .post_message(&wasm_bindgen::JsValue::NULL)
+                .is_ok();
+            if !ok {
+                self.pending.borrow_mut().pop_back();
+            }
+            ok
+        }
+    }
+
+    /// Runs step `generation` after the worker's event loop has had a turn.
+    pub fn schedule(generation: u64) {
+        let posted = YIELDER.with(|y| {
+            let mut y = y.borrow_mut();
+            if y.is_none() {
+                *y = Yielder::new();
+            }
+            y.as_ref().is_some_and(|y| y.post(generation))
+        });
+        if !posted {
+            gloo::timers::callback::Timeout::new(0, move || {
+                WORKER.with(|w| w.borrow_mut().step(generation))
+            })
+            .forget();
+        }
+    }
+
+    /// The worker's entry point: listen for requests, then say hello.
+    pub fn start() {
+        let on_message = Closure::<dyn FnMut(web_sys::MessageEvent)>::new(
+            move |e: web_sys::MessageEvent| {
+                let bytes = js_sys::Uint8Array::new(&e.data()).to_vec();
+                match decode::<Request>(&bytes) {
+                    Ok(req) => WORKER.with(|w| w.borrow_mut().received(req)),
+                    Err(e) => post(
+                        0,
+                        FromWorker::Failed(format!("the worker could not read a request: {e}")),
+                    ),
+                }
+            },
+        );
+        global().set_onmessage(Some(on_message.as_ref().unchecked_ref()));
+        on_message.forget();
+        post(0, FromWorker::Hello);
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+pub use runtime::start;
+#[cfg(target_arch = "wasm32")]
+use runtime::{post, schedule};
+
+// Natively (unit tests of the app crate) there is no worker to post to.
+#[cfg(not(target_arch = "wasm32"))]
+fn post(_job: u64, _msg: FromWorker) {}
+#[cfg(not(target_arch = "wasm32"))]
+fn schedule(_generation: u64) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_round_trip_and_hostile_bytes_are_errors() {
+        let r = Request {
+            job: 7,
+            msg: ToWorker::Parse {
+                text: "time_s,x_mm\n0,1\n".into(),
+                name: "a.csv".into(),
+            },
+        };
+        assert_eq!(decode::<Request>(&encode(&r).unwrap()).unwrap(), r);
+        // A length prefix claiming 2^60 bytes must not allocate.
+        let mut bad = vec![0u8; 8];
+        bad[..4].copy_from_slice(&[7, 0, 0, 0]);
+        bad.extend_from_slice(&[0xff; 16]);
+        assert!(decode::<Request>(&bad).is_err());
+        assert!(decode::<Reply>(&[]).is_err());
     }
 }

@@ -2,7 +2,7 @@
 //! as sim-core computes them, for the default sine and for a step a user sets up.
 
 use app::panels::accelerometer::{simulate, MotionInput};
-use app::panels::control::START;
+use app::lab::START;
 use fantoccini::Locator;
 use foa_tests::{
     artifacts_dir, dist_dir, look_at, set_value, testid_attr, testid_value, wait_for, Driver,

@@ -2,7 +2,7 @@
 //! panel's controller as sim-core computes them, updated when a coefficient is typed.
 
 use app::panels::analysis::analyse;
-use app::panels::control::START;
+use app::lab::START;
 use fantoccini::Locator;
 use foa_tests::{
     artifacts_dir, chart_maps, dist_dir, look_at, point_at, set_value, testid_attr, testid_value,

@@ -74,7 +74,7 @@ async fn compare_all_models_recommends_as_sim_core_does() {
         &sim_core::identify::data::ImportOptions::default(),
     )
     .expect("native parse");
-    let native = app::panels::identify::compare_models(&exp, "lm").expect("native comparison");
+    let native = app::lab::compare_models(&exp, "lm").expect("native comparison");
     let server = StaticServer::start(dist_dir());
     let driver = Driver::start();
     let c = driver.browser(1280, 1000).await;

@@ -120,9 +120,9 @@ async fn exports_carry_sim_core_numbers() {
     let (name, json) = last_download(&c).await;
     assert_eq!(name, "foa-controller.json");
     let v: serde_json::Value = serde_json::from_str(&json).expect("JSON");
-    let want = app::panels::control::tuner(&app::model::ModelParams::thesis(), "iae", "printed")
+    let want = app::lab::tuner(&app::model::ModelParams::thesis(), "iae", "printed")
         .expect("tuner")
-        .evaluate(&app::panels::control::START)
+        .evaluate(&app::lab::START)
         .expect("evaluate");
     let cost = v["evaluation"]["cost"].as_f64().expect("cost");
     assert!(

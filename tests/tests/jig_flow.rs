@@ -1,7 +1,7 @@
 //! Real-browser test of the jig panel: play animates the tip, pause holds it, and the tip shown
 //! at the paused time is sim-core's sampled-data run at that time.
 
-use app::panels::control::START;
+use app::lab::START;
 use app::panels::jig::{frame_at, jig_run};
 use fantoccini::{Client, Locator};
 use foa_tests::{artifacts_dir, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer};

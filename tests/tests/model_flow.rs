@@ -65,7 +65,7 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     look_at(&c, "model-title").await;
     let mut m = ModelParams::thesis();
     shows(&c, &m, "the thesis model's read-outs").await;
-    let start = app::panels::control::START;
+    let start = app::lab::START;
     loop_cost_is(&c, &LoopKey::thesis("iae", "printed", &start)).await;
 
     // Edit G_XX's ωn² and coil E₁'s inductance (typed in mH): the model and the loop follow.

@@ -263,7 +263,7 @@ mod tests {
 
     #[test]
     fn runs_and_reports_bad_input() {
-        let theta = crate::panels::control::START;
+        let theta = crate::lab::START;
         let (fp, none) = crate::model::ModelParams::preset("first-principles").unwrap();
         let (ins, r) = simulate(&fp, none, &theta, &MotionInput::default()).unwrap();
         assert!(ins.scale_factor.is_finite());

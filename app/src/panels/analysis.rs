@@ -401,7 +401,7 @@ mod tests {
         let v = analyse(&crate::LoopKey::thesis(
             "iae",
             "printed",
-            &crate::panels::control::START,
+            &crate::lab::START,
         ))
         .unwrap();
         assert_eq!(v.open.omega_rad_s.len(), BODE_POINTS);
@@ -434,7 +434,7 @@ mod tests {
         let le = crate::LoopEval::compute(&crate::LoopKey::thesis(
             "iae",
             "printed",
-            &crate::panels::control::START,
+            &crate::lab::START,
         ))
         .unwrap();
         let tr = le.trajectory.as_ref().unwrap();
@@ -448,13 +448,13 @@ mod tests {
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
         // The Nyquist points are L(jω) on the Bode grid.
         let tuner =
-            crate::panels::control::tuner(&crate::model::ModelParams::thesis(), "iae", "printed")
+            crate::lab::tuner(&crate::model::ModelParams::thesis(), "iae", "printed")
                 .unwrap();
         let mut lp = tuner.template.clone();
         let c = tuner
             .spec
             .structure
-            .controller(&crate::panels::control::START)
+            .controller(&crate::lab::START)
             .unwrap();
         lp.controllers = [c, c];
         let l = lp.axis_loop_gain(0).unwrap();

@@ -4,11 +4,12 @@
 //! cancel. The search runs in short chunks between frames, so the page keeps responding.
 
 use crate::format::sig;
-use crate::model::ModelParams;
 use crate::plots::{draw_time_response, StepMarks};
 use crate::timing::now_ms;
-use crate::worker::{FromWorker, ToWorker, TuneWorker};
-use gloo::worker::WorkerBridge;
+use crate::lab::tuner;
+use crate::share::Edit;
+use crate::worker::{FromWorker, ToWorker};
+use crate::worker_client::{Lost, WorkerClient};
 use leptos::html;
 use leptos::prelude::LocalStorage;
 use leptos::prelude::*;
@@ -16,37 +17,10 @@ use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
 use sim_core::control::CostKind;
 use sim_core::identify::solve::RunState;
-use sim_core::tune::{ComparisonRow, Evaluation, TuneRun, TuneSpec, Tuner};
+use sim_core::tune::{ComparisonRow, Evaluation, TuneRun};
 
-/// The benign, stabilising lead-lag the panel starts from.
-pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 /// Time budget of one chunk of iterations, ms.
 const CHUNK_MS: f64 = 12.0;
-
-/// The cost named by the picker.
-pub fn cost_kind(name: &str) -> CostKind {
-    match name {
-        "ise" => CostKind::Ise,
-        "itse" => CostKind::Itse,
-        "itae" => CostKind::Itae,
-        "hinf" => CostKind::Hinf,
-        _ => CostKind::Iae,
-    }
-}
-
-/// The panel's tuner for a cost and decoupler (10 s horizon, 1 ms step, 0.03 N on X).
-pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, String> {
-    Tuner::new(
-        model.loop_template(decoupler)?,
-        TuneSpec {
-            cost: cost_kind(cost),
-            bias_a: model.bias_current_a,
-            max_current_a: model.driver_max_current_a,
-            ..TuneSpec::default()
-        },
-    )
-    .map_err(|e| e.to_string())
-}
 
 #[derive(Clone, Copy)]
 struct Live {
@@ -66,7 +40,17 @@ struct Live {
     engine: RwSignal<&'static str>,
     /// The last five-cost comparison and its time, ms.
     comparison: RwSignal<Option<(Vec<ComparisonRow>, f64)>>,
-    bridge: StoredValue<Option<WorkerBridge<TuneWorker>>, LocalStorage>,
+    bridge: StoredValue<Option<WorkerClient>, LocalStorage>,
+    shared: crate::Shared,
+}
+
+/// Takes an optimiser's coefficients through the same checks as a typed value.
+fn set_coeffs(live: Live, theta: &[f64]) {
+    if let [a, b, c, d] = theta[..] {
+        if let Err(e) = live.shared.apply(Edit::Coeffs([a, b, c, d])) {
+            live.error.set(Some(format!("the search's result was not kept: {e}")));
+        }
+    }
 }
 
 /// Reacts to the worker's reports.
@@ -84,9 +68,7 @@ fn on_worker(live: Live, msg: FromWorker) {
             cancelled,
             longest_chunk_ms,
         } => {
-            if let [a, b, c, d] = theta[..] {
-                live.coeffs.set([a, b, c, d]);
-            }
+            set_coeffs(live, &theta);
             live.longest_chunk_ms.set(longest_chunk_ms);
             live.total_ms
                 .set(Some(now_ms() - live.started_ms.get_untracked()));
@@ -101,18 +83,32 @@ fn on_worker(live: Live, msg: FromWorker) {
             live.comparison.set(Some((rows, ms)));
             live.state.set("idle".into());
         }
-        // Fits are the identification panel's (its own worker).
-        FromWorker::Fitted(..)
+        // Fits and files are the identification panel's (its own worker).
+        FromWorker::Hello
+        | FromWorker::Fitted(..)
         | FromWorker::FitFailed(_)
         | FromWorker::ModelsCompared(..)
+        | FromWorker::ModelsCancelled { .. }
         | FromWorker::FitProgress(_)
-        | FromWorker::CompareProgress(_) => {}
+        | FromWorker::CompareProgress(_)
+        | FromWorker::Parsed(..)
+        | FromWorker::ParseFailed(_) => {}
     }
+}
+
+/// The worker lost the running job (it crashed, hung or was stale, and was restarted).
+fn on_lost(live: Live, why: Lost) {
+    live.error.set(Some(why.message()));
+    live.state.set(if why == Lost::Cancelled { "cancelled" } else { "failed" }.into());
 }
 
 /// The worker bridge, spawned on first use; `None` when the browser has no Web Workers.
 fn bridge(live: Live) -> bool {
-    let spawned = crate::worker::ensure_spawned(live.bridge, move |m| on_worker(live, m));
+    if live.bridge.with_value(Option::is_none) {
+        let client = WorkerClient::spawn(move |m| on_worker(live, m), move |why| on_lost(live, why));
+        live.bridge.set_value(client);
+    }
+    let spawned = live.bridge.with_value(Option::is_some);
     live.engine
         .set(if spawned { "worker" } else { "main-thread" });
     spawned
@@ -159,9 +155,7 @@ fn finish(live: Live, cancelled: bool) {
         .set(Some(now_ms() - live.started_ms.get_untracked()));
     match result {
         Some(Ok(r)) => {
-            if let [a, b, c, d] = r.best.theta[..] {
-                live.coeffs.set([a, b, c, d]);
-            }
+            set_coeffs(live, &r.best.theta);
             live.state
                 .set(if cancelled { "cancelled" } else { "done" }.into());
         }
@@ -194,6 +188,7 @@ pub fn ControlPanel() -> impl IntoView {
         engine: RwSignal::new("worker"),
         comparison: RwSignal::new(None),
         bridge: StoredValue::new_local(None),
+        shared,
     };
     let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
@@ -309,12 +304,31 @@ pub fn ControlPanel() -> impl IntoView {
             Err(e) => live.error.set(Some(e)),
         }
     };
-    let set_coeff = move |k: usize, text: String| match text.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() => {
-            live.coeffs.update(|c| c[k] = v);
-            live.error.set(None);
+    // A typed value enters the state only if a link could carry it; otherwise the box shows
+    // the kept value again and the message says what was refused.
+    let set_coeff = move |k: usize, ev: leptos::ev::Event| {
+        let text = event_target_value(&ev);
+        let refused = match text.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => shared.apply(Edit::Coeff(k, v)).err(),
+            _ => Some(format!("α{} must be a number", k + 1)),
+        };
+        match refused {
+            None => live.error.set(None),
+            Some(e) => {
+                let kept = live.coeffs.get_untracked()[k];
+                if let Some(input) = ev
+                    .target()
+                    .and_then(|t| wasm_bindgen::JsCast::dyn_into::<web_sys::HtmlInputElement>(t).ok())
+                {
+                    input.set_value(&kept.to_string());
+                }
+                live.error.set(Some(format!(
+                    "“{}” was not taken: {e}. α{} stays {kept}.",
+                    text.trim(),
+                    k + 1
+                )));
+            }
         }
-        _ => live.error.set(Some(format!("α{} must be a number", k + 1))),
     };
     let ev = move || evaluation.get().ok();
     let eval_error = move || evaluation.get().err();
@@ -330,7 +344,7 @@ pub fn ControlPanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="ctl-cost">"Cost"</label>
-                <select id="ctl-cost" data-testid="ctl-cost" on:change=move |ev| cost.set(event_target_value(&ev))>
+                <select id="ctl-cost" data-testid="ctl-cost" on:change=move |ev| if let Err(e) = shared.apply(Edit::Cost(event_target_value(&ev))) { live.error.set(Some(e)) }>
                     <option value="iae" selected=move || cost.get() == "iae">"IAE"</option>
                     <option value="ise" selected=move || cost.get() == "ise">"ISE"</option>
                     <option value="itse" selected=move || cost.get() == "itse">"ITSE"</option>
@@ -338,7 +352,7 @@ pub fn ControlPanel() -> impl IntoView {
                     <option value="hinf" selected=move || cost.get() == "hinf">"H∞"</option>
                 </select>
                 <label for="ctl-decoupler">"Decoupler"</label>
-                <select id="ctl-decoupler" data-testid="ctl-decoupler" on:change=move |ev| decoupler.set(event_target_value(&ev))>
+                <select id="ctl-decoupler" data-testid="ctl-decoupler" on:change=move |ev| if let Err(e) = shared.apply(Edit::Decoupler(event_target_value(&ev))) { live.error.set(Some(e)) }>
                     <option value="printed" selected=move || decoupler.get() == "printed">"eq 5.13 as printed"</option>
                     <option value="simple" selected=move || decoupler.get() == "simple">"eq 2.10 from the plant"</option>
                     <option value="none" selected=move || decoupler.get() == "none">"none"</option>
@@ -363,7 +377,9 @@ pub fn ControlPanel() -> impl IntoView {
                                         // (the browser's paint of the frame follows).
                                         let t0 = now_ms();
                                         crate::timing::take_breakdown();
-                                        live.coeffs.update(|c| c[k] = 10f64.powf(v));
+                                        if let Err(e) = shared.apply(Edit::Coeff(k, 10f64.powf(v))) {
+                                            live.error.set(Some(e));
+                                        }
                                         wasm_bindgen_futures::spawn_local(async move {
                                             crate::timing::after_effects().await;
                                             stats.update(|s| s.push(now_ms() - t0));
@@ -379,7 +395,7 @@ pub fn ControlPanel() -> impl IntoView {
                                 type="number"
                                 step="any"
                                 prop:value=move || live.coeffs.get()[k].to_string()
-                                on:change=move |ev| set_coeff(k, event_target_value(&ev))
+                                on:change=move |ev| set_coeff(k, ev)
                             />
                         }
                     })
@@ -460,7 +476,7 @@ pub fn ControlPanel() -> impl IntoView {
                         });
                     } else {
                         let t0 = now_ms();
-                        let out = match crate::worker::compare(&model, &d, &th) {
+                        let out = match crate::lab::compare(&model, &d, &th) {
                             Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
                             Err(e) => FromWorker::Failed(e),
                         };

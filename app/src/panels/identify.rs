@@ -4,18 +4,20 @@
 
 use crate::format::sig;
 use crate::plots::draw_fit;
-use crate::worker::{FromWorker, ToWorker, TuneWorker};
-use gloo::worker::WorkerBridge;
+use crate::lab::{
+    compare_models, final_progress, fit, load_file, CompareProgress, FitProgress, LoadedFile,
+    MODELS,
+};
+use crate::share::Edit;
+use crate::worker::{FromWorker, ToWorker};
+use crate::worker_client::{Lost, WorkerClient};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::identify::data::{parse_experiment, Experiment, ImportOptions};
-use sim_core::identify::fit::{
-    fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
-};
+use sim_core::identify::data::Experiment;
+use sim_core::identify::fit::{Comparison, FitReport};
 use sim_core::identify::models::ModelKind;
-use sim_core::identify::solve::{Observer, Silent};
 use wasm_bindgen::JsCast;
 
 /// The synthetic sample files shipped in `public/data/`.
@@ -23,19 +25,6 @@ pub const SAMPLES: [(&str, &str); 3] = [
     ("x-step-0.2A.csv", "X step, 0.2 A held 30 s (synthetic)"),
     ("y-step-0.2A.csv", "Y step, 0.2 A held 30 s (synthetic)"),
     ("x-pulse-0.5A.csv", "X pulse, 0.5 A for 0.1 s (synthetic)"),
-];
-
-/// Models offered, by their `ModelKind::parse` labels.
-const MODELS: [(&str, &str); 6] = [
-    (
-        "second-order",
-        "second order, k/(s² + cs + ω²) (eq 5.5 form)",
-    ),
-    ("nlink-2", "N-link pendulum, 2 links"),
-    ("asm-poly-2", "assumed modes, 2 polynomial modes"),
-    ("asm-eigen-2", "assumed modes, 2 eigenfunctions"),
-    ("kelvin-voigt-2", "Kelvin–Voigt beam, 2 terms"),
-    ("free-decay", "free decay (eq 5.2; no input needed)"),
 ];
 
 async fn fetch_text(url: &str) -> Result<String, String> {
@@ -64,13 +53,16 @@ pub(crate) fn picked_file(ev: &leptos::ev::Event) -> Option<web_sys::File> {
     Some(file)
 }
 
-/// The text of a file the user picked (files over 10 MB are refused).
+/// The text of a file the user picked (files over the reader's limit are refused before
+/// they are read).
 pub(crate) async fn read_file(file: web_sys::File) -> Result<String, String> {
-    if file.size() > sim_core::identify::data::MAX_FILE_BYTES as f64 {
+    let limit = sim_core::identify::data::MAX_FILE_BYTES as f64;
+    if file.size() > limit {
         return Err(format!(
-            "{} is {:.1} MB; files over 10 MB are refused",
+            "{} is {:.1} MB; files over {:.0} MB are refused",
             file.name(),
-            file.size() / 1e6
+            file.size() / 1e6,
+            limit / 1e6
         ));
     }
     wasm_bindgen_futures::JsFuture::from(file.text())
@@ -78,106 +70,6 @@ pub(crate) async fn read_file(file: web_sys::File) -> Result<String, String> {
         .ok()
         .and_then(|v| v.as_string())
         .ok_or_else(|| format!("{} could not be read as text", file.name()))
-}
-
-/// One fit of `model` by `method` to the experiment's input/output pair (the panel's and the
-/// worker's entry point).
-pub fn fit(exp: &Experiment, model: &str, method: &str) -> Result<FitReport, String> {
-    fit_watched(exp, model, method, &mut Silent)
-}
-
-/// As [`fit`], with an observer that sees every iteration (the worker's live progress).
-pub fn fit_watched(
-    exp: &Experiment,
-    model: &str,
-    method: &str,
-    observer: &mut impl Observer,
-) -> Result<FitReport, String> {
-    let model = ModelKind::parse(model).map_err(|e| e.to_string())?;
-    fit_observed(exp, model, &options(exp, method)?, observer).map_err(|e| e.to_string())
-}
-
-/// A fit's progress as the panel shows it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct FitProgress {
-    /// Iterations so far.
-    pub iteration: usize,
-    /// Sum of squared residuals at the best point so far, m².
-    pub ssr_m2: f64,
-    /// The best point so far (the model's parameters, in the order of its names).
-    pub theta: Vec<f64>,
-}
-
-/// The progress line of a finished fit (its last iteration, cost and parameters).
-pub fn final_progress(r: &FitReport) -> FitProgress {
-    FitProgress {
-        iteration: r.iterations,
-        ssr_m2: r.error_norm_m * r.error_norm_m,
-        theta: r.params.iter().map(|p| p.value).collect(),
-    }
-}
-
-/// A comparison's progress: fits done of all, and the last one's model and fit.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct CompareProgress {
-    /// Fits done.
-    pub done: usize,
-    /// Fits in all.
-    pub total: usize,
-    /// The model just fitted.
-    pub model: String,
-    /// Its fit, %.
-    pub fit_percent: f64,
-}
-
-/// The fit options for an experiment: the axis with an input drives the axis with data.
-fn options(exp: &Experiment, method: &str) -> Result<FitOptions, String> {
-    let method = Method::parse(method).map_err(|e| e.to_string())?;
-    let input_x = exp.input_x.is_some() || exp.input_y.is_none();
-    let output_x = if input_x {
-        exp.x_m.is_some()
-    } else {
-        exp.y_m.is_none()
-    };
-    Ok(FitOptions {
-        method,
-        output_x,
-        input_x,
-        ..FitOptions::default()
-    })
-}
-
-/// Every input-driven model fitted to the experiment and ranked by AIC (the panel's model
-/// comparison; the worker's entry point).
-pub fn compare_models(exp: &Experiment, method: &str) -> Result<Comparison, String> {
-    compare_models_reporting(exp, method, &mut |_| {})
-}
-
-/// As [`compare_models`], calling `done` after every fit.
-pub fn compare_models_reporting(
-    exp: &Experiment,
-    method: &str,
-    done: &mut dyn FnMut(CompareProgress),
-) -> Result<Comparison, String> {
-    let models = MODELS
-        .iter()
-        .filter(|(m, _)| *m != "free-decay")
-        .map(|(m, _)| ModelKind::parse(m).map_err(|e| e.to_string()))
-        .collect::<Result<Vec<_>, _>>()?;
-    fit_models_reporting(
-        std::slice::from_ref(exp),
-        &models,
-        &options(exp, method)?,
-        &mut |k, n, r| {
-            done(CompareProgress {
-                done: k,
-                total: n,
-                model: r.model.clone(),
-                fit_percent: r.fit_percent,
-            })
-        },
-    )
-    .map_err(|e| e.to_string())
 }
 
 /// Load, fit, inspect.
@@ -197,6 +89,11 @@ pub fn IdentifyPanel() -> impl IntoView {
     let fit_progress = RwSignal::new(None::<FitProgress>);
     let progress_updates = RwSignal::new(0usize);
     let compare_progress = RwSignal::new(None::<CompareProgress>);
+    let (notes, set_notes) = signal(Vec::<String>::new());
+    // The file being read in the worker, if any.
+    let (loading, set_loading) = signal(None::<String>);
+    // True while the job is a model comparison (it stops between fits when cancelled).
+    let comparing = RwSignal::new(false);
     let on_result = move |msg: FromWorker| {
         match msg {
             FromWorker::FitProgress(p) => {
@@ -211,10 +108,12 @@ pub fn IdentifyPanel() -> impl IntoView {
             _ => {}
         }
         set_fitting.set(false);
+        set_loading.set(None);
+        comparing.set(false);
         match msg {
             FromWorker::Fitted(r, ms) => {
                 set_elapsed_ms.set(Some(ms));
-                shared.model.set(Some(crate::share::SharedModel {
+                let kept = shared.apply(Edit::IdentifiedModel(Some(crate::share::SharedModel {
                     model: r.model.clone(),
                     experiment: r.experiment.clone(),
                     params: r
@@ -223,32 +122,63 @@ pub fn IdentifyPanel() -> impl IntoView {
                         .map(|p| (p.name.clone(), p.value, String::new()))
                         .collect(),
                     fit_percent: r.fit_percent,
-                }));
+                })));
                 set_report.set(Some(*r));
-                set_error.set(None);
+                set_error.set(kept.err().map(|e| format!("the fit is shown but not kept: {e}")));
             }
             FromWorker::ModelsCompared(c, ms) => {
                 set_comparison.set(Some((*c, ms)));
                 set_error.set(None);
             }
-            FromWorker::FitFailed(e) | FromWorker::Failed(e) => set_error.set(Some(e)),
-            _ => {}
-        }
-    };
-    let worker = StoredValue::new_local(None::<WorkerBridge<TuneWorker>>);
-    let ensure_worker = move || crate::worker::ensure_spawned(worker, on_result);
-    let canvas = NodeRef::<html::Canvas>::new();
-
-    let load_text = move |text: String, name: String| {
-        match parse_experiment(&text, &name, &ImportOptions::default()) {
-            Ok(e) => {
+            FromWorker::ModelsCancelled { done } => {
+                set_error.set(Some(format!("Comparison cancelled after {done} fits.")));
+            }
+            FromWorker::Parsed(f, _ms) => {
+                let LoadedFile { experiment: e, notes } = *f;
                 set_experiment.set(Some(e));
+                set_notes.set(notes);
                 set_report.set(None);
                 set_error.set(None);
             }
             // Keep what was loaded before: a bad file loses no work.
-            Err(e) => set_error.set(Some(format!("{name}: {e}"))),
+            FromWorker::ParseFailed(e) | FromWorker::FitFailed(e) | FromWorker::Failed(e) => {
+                set_error.set(Some(e))
+            }
+            _ => {}
         }
+    };
+    let on_lost = move |why: Lost| {
+        comparing.set(false);
+        set_fitting.set(false);
+        set_loading.set(None);
+        set_error.set(Some(why.message()));
+    };
+    let worker = StoredValue::new_local(None::<WorkerClient>);
+    let ensure_worker = move || {
+        if worker.with_value(Option::is_none) {
+            worker.set_value(WorkerClient::spawn(on_result, on_lost));
+        }
+        worker.with_value(Option::is_some)
+    };
+    let canvas = NodeRef::<html::Canvas>::new();
+
+    // A file is read in the worker (a big one would hold the page); where there are no
+    // workers, here.
+    let load_text = move |text: String, name: String| {
+        set_error.set(None);
+        if ensure_worker() {
+            set_loading.set(Some(name.clone()));
+            worker.with_value(|w| {
+                if let Some(w) = w {
+                    w.send(ToWorker::Parse { text, name });
+                }
+            });
+            return;
+        }
+        on_result(match load_file(&text, &name) {
+            Ok(f) => FromWorker::Parsed(Box::new(f), 0.0),
+            Err(e) => FromWorker::ParseFailed(e),
+        });
     };
     let load_sample = move |file: String| {
         if file.is_empty() {
@@ -404,6 +334,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                     set_error.set(None);
                     set_fitting.set(true);
                     compare_progress.set(None);
+                    comparing.set(true);
                     let me = method.get_untracked();
                     if ensure_worker() {
                         worker.with_value(|w| {
@@ -420,8 +351,24 @@ pub fn IdentifyPanel() -> impl IntoView {
                         on_result(out);
                     }
                 }>"Compare all models"</button>
-                <span data-testid="ident-state" data-value=move || if fitting.get() { "fitting" } else { "idle" } role="status">
-                    {move || if fitting.get() { "fitting in the worker…" } else { "" }}
+                <button data-testid="ident-cancel" disabled=move || !fitting.get() && loading.get().is_none() on:click=move |_| {
+                    worker.with_value(|w| {
+                        if let Some(w) = w {
+                            if comparing.get_untracked() && fitting.get_untracked() {
+                                // A comparison stops between two fits; a long fit is cut short.
+                                w.cancel(1500);
+                            } else {
+                                w.cancel_hard();
+                            }
+                        }
+                    });
+                }>"Cancel"</button>
+                <span data-testid="ident-state" data-value=move || if loading.get().is_some() { "reading" } else if fitting.get() { "fitting" } else { "idle" } role="status">
+                    {move || match loading.get() {
+                        Some(name) => format!("reading {name} in the worker…"),
+                        None if fitting.get() => "fitting in the worker…".into(),
+                        None => String::new(),
+                    }}
                 </span>
             </div>
             <p class="timing" data-testid="ident-progress"
@@ -460,6 +407,11 @@ pub fn IdentifyPanel() -> impl IntoView {
                     None => "No dataset loaded.".to_string(),
                 }}
             </p>
+            <Show when=move || !notes.get().is_empty()>
+                <ul class="notes" data-testid="ident-notes">
+                    {move || notes.get().into_iter().map(|n| view! { <li>{n}</li> }).collect_view()}
+                </ul>
+            </Show>
             <Show when=move || experiment.get().is_some()>
                 <table class="repro" data-testid="ident-preview">
                     <caption>"First rows, as read (SI units shown in mm)"</caption>

@@ -246,7 +246,7 @@ mod tests {
     #[test]
     fn frames_follow_the_run() {
         let m = crate::model::ModelParams::thesis();
-        let r = jig_run(&m, "printed", &crate::panels::control::START, "both").unwrap();
+        let r = jig_run(&m, "printed", &crate::lab::START, "both").unwrap();
         assert!(r.run.t_s.len() > 100);
         let f = frame_at(&r, 1.0).unwrap();
         assert!(f.t_s <= 1.0 && f.t_s > 0.98, "{}", f.t_s);
@@ -260,7 +260,7 @@ mod tests {
         // The coils are drawn within the model's driver limit.
         let mut low = m.clone();
         low.driver_max_current_a = 0.3;
-        let r = jig_run(&low, "printed", &crate::panels::control::START, "both").unwrap();
+        let r = jig_run(&low, "printed", &crate::lab::START, "both").unwrap();
         let f = frame_at(&r, 0.05).unwrap();
         assert!(
             f.coil_a.iter().all(|i| (0.0..=0.3).contains(i)),

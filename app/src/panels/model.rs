@@ -6,11 +6,13 @@
 
 use crate::format::sig;
 use crate::model::{fields, Field, Group, ModelParams, PlantKind, PRESETS};
+use crate::share::Edit;
 use leptos::prelude::*;
+use wasm_bindgen::JsCast;
 
 /// The inputs of one group of fields.
 fn field_inputs(
-    model: RwSignal<ModelParams>,
+    shared: crate::Shared,
     group: Group,
     on_error: impl Fn(Option<String>) + Copy + Send + Sync + 'static,
 ) -> impl IntoView {
@@ -32,20 +34,20 @@ fn field_inputs(
                         step="any"
                         min=f.min.to_string()
                         max=f.max.to_string()
-                        prop:value=move || display(model.with(|m| m.get(key)) / scale)
-                        on:change=move |ev| match fc.parse(&event_target_value(&ev)) {
-                            Ok(v) => {
-                                let mut next = model.get_untracked();
+                        prop:value=move || display(shared.loop_model.with(|m| m.get(key)) / scale)
+                        on:change=move |ev| {
+                            let taken = fc.parse(&event_target_value(&ev)).and_then(|v| {
+                                let mut next = shared.loop_model.get_untracked();
                                 next.set(fc.key, v);
-                                match next.validate() {
-                                    Ok(()) => {
-                                        model.set(next);
-                                        on_error(None);
-                                    }
-                                    Err(e) => on_error(Some(e)),
+                                shared.apply(Edit::LoopModel(Box::new(next)))
+                            });
+                            if taken.is_err() {
+                                // The box shows the kept value again; the message says why.
+                                if let Some(input) = ev.target().and_then(|t| t.dyn_into::<web_sys::HtmlInputElement>().ok()) {
+                                    input.set_value(&display(shared.loop_model.with_untracked(|m| m.get(key)) / scale));
                                 }
                             }
-                            Err(e) => on_error(Some(e)),
+                            on_error(taken.err());
                         }
                     />
                 </label>
@@ -76,8 +78,10 @@ pub fn ModelPanel() -> impl IntoView {
     let physical = move || model.with(|m| m.plant == PlantKind::Physical);
     let pick = move |id: String| match ModelParams::preset(&id) {
         Ok((m, decoupler)) => {
-            model.set(m);
-            shared.decoupler.set(decoupler.to_string());
+            if let Err(e) = shared.apply(Edit::Preset(Box::new(m), decoupler.to_string())) {
+                set_error.set(Some(e));
+                return;
+            }
             set_error.set(None);
             set_status.set(format!(
                 "Preset loaded; the control panel's decoupler is now “{decoupler}”."
@@ -103,9 +107,8 @@ pub fn ModelPanel() -> impl IntoView {
             let parsed = crate::panels::identify::read_file(file)
                 .await
                 .and_then(|text| parse_model_json(&text));
-            match parsed {
-                Ok(m) => {
-                    model.set(m);
+            match parsed.and_then(|m| shared.apply(Edit::LoopModel(Box::new(m)))) {
+                Ok(()) => {
                     set_error.set(None);
                     set_status.set(format!("model loaded from {name}"));
                 }
@@ -141,7 +144,9 @@ pub fn ModelPanel() -> impl IntoView {
                 <label for="model-plant">"Plant"</label>
                 <select id="model-plant" data-testid="model-plant" on:change=move |ev| {
                     let kind = if event_target_value(&ev) == "physical" { PlantKind::Physical } else { PlantKind::Printed };
-                    model.update(|m| m.plant = kind);
+                    let mut next = model.get_untracked();
+                    next.plant = kind;
+                    set_error.set(shared.apply(Edit::LoopModel(Box::new(next))).err());
                 }>
                     <option value="printed" selected=move || !physical()>"printed channels (eqs 5.5–5.8)"</option>
                     <option value="physical" selected=physical>"the string from its properties"</option>
@@ -184,15 +189,15 @@ pub fn ModelPanel() -> impl IntoView {
             <div class="model-groups">
                 <fieldset class="model-group" disabled=physical>
                     <legend>"Printed plant (eqs 5.5–5.8)"</legend>
-                    {field_inputs(model, Group::Channels, on_error)}
+                    {field_inputs(shared, Group::Channels, on_error)}
                 </fieldset>
                 <fieldset class="model-group" disabled=move || !physical()>
                     <legend>"String (Table 5.1)"</legend>
-                    {field_inputs(model, Group::String, on_error)}
+                    {field_inputs(shared, Group::String, on_error)}
                 </fieldset>
                 <fieldset class="model-group">
                     <legend>"Coils (Table 3.1), drivers, force law (eq 5.12)"</legend>
-                    {field_inputs(model, Group::Actuators, on_error)}
+                    {field_inputs(shared, Group::Actuators, on_error)}
                 </fieldset>
             </div>
         </section>

@@ -127,8 +127,7 @@ pub fn PlantPanel() -> impl IntoView {
     let apply = move |text: String| match parse_damping(&text) {
         Ok(v) => {
             pending_since.set_value(Some(now_ms()));
-            shared.damping.set(v);
-            set_input_error.set(None);
+            set_input_error.set(shared.apply(crate::share::Edit::Damping(v)).err());
         }
         Err(e) => set_input_error.set(Some(e)),
     };

@@ -262,27 +262,45 @@ pub fn fit_models_reporting(
                 Ok(r)
             })
             .collect::<Result<_>>()?;
-        let names = model.param_names();
-        let (mean, std): (Vec<f64>, Vec<f64>) = (0..names.len())
-            .map(|k| mean_std(&fits.iter().map(|f| f.params[k].value).collect::<Vec<_>>()))
-            .unzip();
-        let opt_stats = |get: &dyn Fn(&FitReport) -> Option<f64>| {
-            let v: Option<Vec<f64>> = fits.iter().map(get).collect();
-            v.map(|v| mean_std(&v))
-        };
-        rows.push(ModelSummary {
-            model: model.label(),
-            names: names.iter().map(|s| s.to_string()).collect(),
-            mean,
-            std,
-            natural_freq_hz: opt_stats(&|f| f.natural_freq_hz),
-            damping_ratio: opt_stats(&|f| f.damping_ratio),
-            mean_error_m: mean_std(&fits.iter().map(|f| f.error_norm_m).collect::<Vec<_>>()).0,
-            mean_fit_percent: mean_std(&fits.iter().map(|f| f.fit_percent).collect::<Vec<_>>()).0,
-            aic: fits.iter().map(|f| f.aic).sum(),
-            fits,
-        });
+        rows.push(model_summary(model, fits));
     }
+    rank(rows)
+}
+
+/// One model's row of a comparison: its fits to every experiment, the mean and spread of
+/// each parameter, fₙ, ζ, the error and fit, and the total AIC.
+pub fn model_summary(model: ModelKind, fits: Vec<FitReport>) -> ModelSummary {
+    let names = model.param_names();
+    let (mean, std): (Vec<f64>, Vec<f64>) = (0..names.len())
+        .map(|k| {
+            mean_std(
+                &fits
+                    .iter()
+                    .filter_map(|f| f.params.get(k).map(|p| p.value))
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .unzip();
+    let opt_stats = |get: &dyn Fn(&FitReport) -> Option<f64>| {
+        let v: Option<Vec<f64>> = fits.iter().map(get).collect();
+        v.map(|v| mean_std(&v))
+    };
+    ModelSummary {
+        model: model.label(),
+        names: names.iter().map(|s| s.to_string()).collect(),
+        mean,
+        std,
+        natural_freq_hz: opt_stats(&|f| f.natural_freq_hz),
+        damping_ratio: opt_stats(&|f| f.damping_ratio),
+        mean_error_m: mean_std(&fits.iter().map(|f| f.error_norm_m).collect::<Vec<_>>()).0,
+        mean_fit_percent: mean_std(&fits.iter().map(|f| f.fit_percent).collect::<Vec<_>>()).0,
+        aic: fits.iter().map(|f| f.aic).sum(),
+        fits,
+    }
+}
+
+/// Ranks model rows by total AIC and recommends the lowest, saying why.
+pub fn rank(rows: Vec<ModelSummary>) -> Result<Comparison> {
     let best = rows
         .iter()
         .min_by(|a, b| a.aic.total_cmp(&b.aic))

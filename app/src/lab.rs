@@ -1,0 +1,205 @@
+//! What the panels and the worker share, with no DOM: the control loop's set-up (start point,
+//! cost, tuner, the Table 5.6 comparison) and identification (models offered, fit options,
+//! fits with progress, the model comparison). Panels draw and hold UI state; the worker runs
+//! these; neither imports the other.
+
+use crate::model::ModelParams;
+use sim_core::control::CostKind;
+use sim_core::identify::data::Experiment;
+use sim_core::identify::fit::{
+    fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
+};
+use sim_core::identify::models::ModelKind;
+use sim_core::identify::solve::{Observer, Silent};
+use sim_core::tune::{TuneSpec, Tuner};
+
+/// The benign, stabilising lead-lag the panel starts from.
+pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
+
+/// The cost named by the picker.
+pub fn cost_kind(name: &str) -> CostKind {
+    match name {
+        "ise" => CostKind::Ise,
+        "itse" => CostKind::Itse,
+        "itae" => CostKind::Itae,
+        "hinf" => CostKind::Hinf,
+        _ => CostKind::Iae,
+    }
+}
+
+/// The panel's tuner for a cost and decoupler (10 s horizon, 1 ms step, 0.03 N on X).
+pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, String> {
+    Tuner::new(
+        model.loop_template(decoupler)?,
+        TuneSpec {
+            cost: cost_kind(cost),
+            bias_a: model.bias_current_a,
+            max_current_a: model.driver_max_current_a,
+            ..TuneSpec::default()
+        },
+    )
+    .map_err(|e| e.to_string())
+}
+
+
+/// The five-cost comparison (Table 5.6) for a decoupler and start point.
+pub fn compare(
+    model: &ModelParams,
+    decoupler: &str,
+    theta: &[f64; 4],
+) -> Result<Vec<sim_core::tune::ComparisonRow>, String> {
+    let tuner = tuner(model, "iae", decoupler)?;
+    sim_core::tune::table_5_6(&tuner.template, theta, tuner.spec).map_err(|e| e.to_string())
+}
+
+/// Models offered, by their `ModelKind::parse` labels.
+pub const MODELS: [(&str, &str); 6] = [
+    (
+        "second-order",
+        "second order, k/(s² + cs + ω²) (eq 5.5 form)",
+    ),
+    ("nlink-2", "N-link pendulum, 2 links"),
+    ("asm-poly-2", "assumed modes, 2 polynomial modes"),
+    ("asm-eigen-2", "assumed modes, 2 eigenfunctions"),
+    ("kelvin-voigt-2", "Kelvin–Voigt beam, 2 terms"),
+    ("free-decay", "free decay (eq 5.2; no input needed)"),
+];
+
+/// One fit of `model` by `method` to the experiment's input/output pair (the panel's and the
+/// worker's entry point).
+pub fn fit(exp: &Experiment, model: &str, method: &str) -> Result<FitReport, String> {
+    fit_watched(exp, model, method, &mut Silent)
+}
+
+/// As [`fit`], with an observer that sees every iteration (the worker's live progress).
+pub fn fit_watched(
+    exp: &Experiment,
+    model: &str,
+    method: &str,
+    observer: &mut impl Observer,
+) -> Result<FitReport, String> {
+    let model = ModelKind::parse(model).map_err(|e| e.to_string())?;
+    fit_kind_watched(exp, model, method, observer)
+}
+
+/// As [`fit_watched`], for a model already parsed.
+pub fn fit_kind_watched(
+    exp: &Experiment,
+    model: ModelKind,
+    method: &str,
+    observer: &mut impl Observer,
+) -> Result<FitReport, String> {
+    fit_observed(exp, model, &options(exp, method)?, observer).map_err(|e| e.to_string())
+}
+
+/// An experiment file as read: the data and what the reader noticed or changed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LoadedFile {
+    /// The experiment.
+    pub experiment: Experiment,
+    /// Sentences about what was read and changed (separator, time shift, resampling, …).
+    pub notes: Vec<String>,
+}
+
+/// Reads an experiment file (the worker's entry point; on the page where workers are missing).
+pub fn load_file(text: &str, name: &str) -> Result<LoadedFile, String> {
+    let experiment = sim_core::identify::data::parse_experiment(
+        text,
+        name,
+        &sim_core::identify::data::ImportOptions::default(),
+    )
+    .map_err(|e| format!("{name}: {e}"))?;
+    Ok(LoadedFile {
+        experiment,
+        notes: Vec::new(),
+    })
+}
+
+/// The models a comparison fits: every input-driven one of [`MODELS`].
+pub fn comparison_models() -> Result<Vec<ModelKind>, String> {
+    MODELS
+        .iter()
+        .filter(|(m, _)| *m != "free-decay")
+        .map(|(m, _)| ModelKind::parse(m).map_err(|e| e.to_string()))
+        .collect()
+}
+
+/// A fit's progress as the panel shows it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FitProgress {
+    /// Iterations so far.
+    pub iteration: usize,
+    /// Sum of squared residuals at the best point so far, m².
+    pub ssr_m2: f64,
+    /// The best point so far (the model's parameters, in the order of its names).
+    pub theta: Vec<f64>,
+}
+
+/// The progress line of a finished fit (its last iteration, cost and parameters).
+pub fn final_progress(r: &FitReport) -> FitProgress {
+    FitProgress {
+        iteration: r.iterations,
+        ssr_m2: r.error_norm_m * r.error_norm_m,
+        theta: r.params.iter().map(|p| p.value).collect(),
+    }
+}
+
+/// A comparison's progress: fits done of all, and the last one's model and fit.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CompareProgress {
+    /// Fits done.
+    pub done: usize,
+    /// Fits in all.
+    pub total: usize,
+    /// The model just fitted.
+    pub model: String,
+    /// Its fit, %.
+    pub fit_percent: f64,
+}
+
+/// The fit options for an experiment: the axis with an input drives the axis with data.
+pub fn options(exp: &Experiment, method: &str) -> Result<FitOptions, String> {
+    let method = Method::parse(method).map_err(|e| e.to_string())?;
+    let input_x = exp.input_x.is_some() || exp.input_y.is_none();
+    let output_x = if input_x {
+        exp.x_m.is_some()
+    } else {
+        exp.y_m.is_none()
+    };
+    Ok(FitOptions {
+        method,
+        output_x,
+        input_x,
+        ..FitOptions::default()
+    })
+}
+
+/// Every input-driven model fitted to the experiment and ranked by AIC (the panel's model
+/// comparison; the worker's entry point).
+pub fn compare_models(exp: &Experiment, method: &str) -> Result<Comparison, String> {
+    compare_models_reporting(exp, method, &mut |_| {})
+}
+
+/// As [`compare_models`], calling `done` after every fit.
+pub fn compare_models_reporting(
+    exp: &Experiment,
+    method: &str,
+    done: &mut dyn FnMut(CompareProgress),
+) -> Result<Comparison, String> {
+    let models = comparison_models()?;
+    fit_models_reporting(
+        std::slice::from_ref(exp),
+        &models,
+        &options(exp, method)?,
+        &mut |k, n, r| {
+            done(CompareProgress {
+                done: k,
+                total: n,
+                model: r.model.clone(),
+                fit_percent: r.fit_percent,
+            })
+        },
+    )
+    .map_err(|e| e.to_string())
+}
+
