@@ -402,75 +402,37 @@ fn hinf_norm_with(
             peak_omega_rad_s: Some(0.0),
         });
     }
-    let mut h = vec![0.0; 4 * n * n];
-    let strictly_proper = d.iter().all(|v| *v == 0.0);
+    let mut ham = Hamiltonian {
+        a: ham_a,
+        b: ham_b,
+        c: ham_c,
+        d,
+        dims: (n, m, p),
+        sd,
+        strictly_proper: d.iter().all(|v| *v == 0.0),
+        h: vec![0.0; 4 * n * n],
+    };
     for _ in 0..60 {
         let gamma = (1.0 + 2.0 * rel_tol) * best.0;
-        // D = 0 (the usual case): H² straight from the low-rank factors; H itself is built
-        // only if the full QR has to step in.
-        let squares = if strictly_proper {
-            crate::hqr::hamiltonian_squared_eigenvalues_low_rank(
-                &ham_a,
-                &ham_b,
-                &ham_c,
-                (n, m, p),
-                gamma,
-            )
-        } else {
-            hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
-            let well_conditioned = gamma > sd * (1.0 + 1e-3);
-            if well_conditioned {
-                crate::hqr::hamiltonian_squared_eigenvalues(&h, n)
-            } else {
-                None
-            }
+        let Ok(omegas) = ham.crossings(gamma) else {
+            // Neither the square-reduced method, nor the full QR of H, nor nalgebra's Schur
+            // form could find H(γ)'s eigenvalues: bracket the peak on σ itself.
+            return Ok(scan_fallback(
+                &mut sigma,
+                &poles,
+                best,
+                rel_tol,
+                &mut |g| ham.crossings(g),
+            ));
         };
-        if squares.is_none() && strictly_proper {
-            hamiltonian(&ham_a, &ham_b, &ham_c, d, (n, m, p), gamma, &mut h)?;
-        }
-        let omegas = imaginary_eigen_frequencies(squares, &h, n)?;
         if omegas.is_empty() {
             return Ok(HinfNorm {
                 norm: best.0,
                 peak_omega_rad_s: Some(best.1),
             });
         }
-        // σ exceeds γ between some consecutive crossings: probe each interval's midpoint
-        // (Bruinsma–Steinbuch), then polish the best interval by Brent.
         let before = best.0;
-        let mut best_interval = None;
-        for pair in omegas.windows(2) {
-            let mid = 0.5 * (pair[0] + pair[1]);
-            let s = sigma.at(mid);
-            if s > best.0 {
-                best = (s, mid);
-                best_interval = Some((pair[0], pair[1]));
-            }
-        }
-        let intervals: Vec<(f64, f64)> = match best_interval {
-            Some(iv) => vec![iv],
-            // Crossings reported but no midpoint beats γ: the crossings of a sharp peak were
-            // merged, or are spurious near-double eigenvalues at the peak. Polish every
-            // interval (and a window around each lone crossing) before deciding.
-            None => {
-                let mut v: Vec<(f64, f64)> = omegas.windows(2).map(|w| (w[0], w[1])).collect();
-                v.extend(omegas.iter().map(|&w| (w / 1.05, w * 1.05)));
-                v
-            }
-        };
-        for (lo, hi) in intervals {
-            let mid = 0.5 * (lo + hi);
-            let (s, w) = brent_max(
-                &mut sigma,
-                (lo.ln(), hi.ln(), mid.ln()),
-                BRENT_TOL,
-                80,
-                None,
-            );
-            if s > best.0 {
-                best = (s, w);
-            }
-        }
+        best = raise_between_crossings(&mut sigma, &omegas, best);
         if best.0 <= before * (1.0 + rel_tol) {
             return Ok(HinfNorm {
                 norm: best.0,
@@ -478,7 +440,190 @@ fn hinf_norm_with(
             });
         }
     }
-    Err(SimError::Numerical("H∞ iteration did not converge".into()))
+    // Still rising after 60 rounds (quadratic convergence makes that a numerical stall):
+    // the same last resort.
+    Ok(scan_fallback(
+        &mut sigma,
+        &poles,
+        best,
+        rel_tol,
+        &mut |g| ham.crossings(g),
+    ))
+}
+
+/// The data of H(γ) for every γ of one norm computation, and H's scratch.
+struct Hamiltonian<'a> {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: &'a DMatrix<f64>,
+    dims: (usize, usize, usize),
+    sd: f64,
+    strictly_proper: bool,
+    h: Vec<f64>,
+}
+
+impl Hamiltonian<'_> {
+    /// The frequencies ω > 0 where σ_max(G(jω)) = γ: H(γ)'s imaginary eigenvalues, by the
+    /// square-reduced method when it applies and converges, else by the full 2n×2n QR (then
+    /// nalgebra's Schur form); an error when none of them converges.
+    fn crossings(&mut self, gamma: f64) -> Result<Vec<f64>> {
+        let (n, m, p) = self.dims;
+        // D = 0 (the usual case): H² straight from the low-rank factors; H itself is built
+        // only if the full QR has to step in.
+        let squares = if self.strictly_proper {
+            crate::hqr::hamiltonian_squared_eigenvalues_low_rank(
+                &self.a,
+                &self.b,
+                &self.c,
+                (n, m, p),
+                gamma,
+            )
+        } else {
+            hamiltonian(
+                &self.a,
+                &self.b,
+                &self.c,
+                self.d,
+                (n, m, p),
+                gamma,
+                &mut self.h,
+            )?;
+            let well_conditioned = gamma > self.sd * (1.0 + 1e-3);
+            if well_conditioned {
+                crate::hqr::hamiltonian_squared_eigenvalues(&self.h, n)
+            } else {
+                None
+            }
+        };
+        if squares.is_none() && self.strictly_proper {
+            hamiltonian(
+                &self.a,
+                &self.b,
+                &self.c,
+                self.d,
+                (n, m, p),
+                gamma,
+                &mut self.h,
+            )?;
+        }
+        imaginary_eigen_frequencies(squares, &self.h, n)
+    }
+}
+
+/// One Bruinsma–Steinbuch step: σ exceeds γ between some consecutive crossings, so probe each
+/// interval's midpoint, then polish the best interval by Brent. Returns the new best (σ, ω).
+fn raise_between_crossings(sigma: &mut Sigma, omegas: &[f64], mut best: (f64, f64)) -> (f64, f64) {
+    let mut best_interval = None;
+    for pair in omegas.windows(2) {
+        let mid = 0.5 * (pair[0] + pair[1]);
+        let s = sigma.at(mid);
+        if s > best.0 {
+            best = (s, mid);
+            best_interval = Some((pair[0], pair[1]));
+        }
+    }
+    let intervals: Vec<(f64, f64)> = match best_interval {
+        Some(iv) => vec![iv],
+        // Crossings reported but no midpoint beats γ: the crossings of a sharp peak were
+        // merged, or are spurious near-double eigenvalues at the peak. Polish every interval
+        // (and a window around each lone crossing) before deciding.
+        None => {
+            let mut v: Vec<(f64, f64)> = omegas.windows(2).map(|w| (w[0], w[1])).collect();
+            v.extend(omegas.iter().map(|&w| (w / 1.05, w * 1.05)));
+            v
+        }
+    };
+    for (lo, hi) in intervals {
+        let mid = 0.5 * (lo + hi);
+        let (s, w) = brent_max(
+            sigma,
+            (lo.ln(), hi.ln(), mid.ln()),
+            BRENT_TOL,
+            80,
+            None,
+        );
+        if s > best.0 {
+            best = (s, w);
+        }
+    }
+    best
+}
+
+/// The last resort of [`hinf_norm`], when the Hamiltonian's eigenvalues cannot be computed
+/// (or the iteration stalls): σ_max(G(jω)) on a dense log grid (40 points a decade from a
+/// hundredth of the slowest pole to a thousand times the fastest, plus a comb of points
+/// within a few damping widths of every resonance, so no peak of a lightly damped mode falls
+/// between grid points), every local maximum of the grid refined by Brent's method between
+/// its neighbours, and the result certified where possible: when H(γ(1 + 2·rel_tol)) can be
+/// computed and has no imaginary eigenvalue, the value is the norm to `rel_tol`; when it
+/// reports crossings, σ is polished between them (Bruinsma–Steinbuch steps); when it cannot
+/// be computed, the refined scan's maximum is returned — a lower bound attained at the
+/// reported frequency, exact to the scan's resolution.
+fn scan_fallback(
+    sigma: &mut Sigma,
+    poles: &[Complex64],
+    mut best: (f64, f64),
+    rel_tol: f64,
+    crossings: &mut dyn FnMut(f64) -> Result<Vec<f64>>,
+) -> HinfNorm {
+    let mags: Vec<f64> = poles.iter().map(|z| z.norm()).filter(|w| *w > 0.0).collect();
+    let lo = mags.iter().copied().fold(1.0, f64::min) / 100.0;
+    let hi = mags.iter().copied().fold(1.0, f64::max) * 1e3;
+    let per_decade = 40.0;
+    let count = ((hi / lo).log10() * per_decade).ceil().max(1.0) as usize;
+    let mut grid: Vec<f64> = (0..=count)
+        .map(|i| lo * (hi / lo).powf(i as f64 / count as f64))
+        .collect();
+    for z in poles.iter().filter(|z| z.im > 0.0) {
+        for t in [-4.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 2.0, 4.0] {
+            let w = z.im + t * z.re.abs();
+            if w > 0.0 && w.is_finite() {
+                grid.push(w);
+            }
+        }
+        grid.push(z.norm());
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    let vals: Vec<f64> = grid.iter().map(|&w| sigma.at(w)).collect();
+    for (&w, &s) in grid.iter().zip(&vals) {
+        if s > best.0 {
+            best = (s, w);
+        }
+    }
+    let mut peaks: Vec<usize> = (0..vals.len())
+        .filter(|&k| {
+            (k == 0 || vals[k] >= vals[k - 1]) && (k + 1 == vals.len() || vals[k] >= vals[k + 1])
+        })
+        .collect();
+    peaks.sort_by(|&x, &y| vals[y].total_cmp(&vals[x]));
+    peaks.truncate(12);
+    for k in peaks {
+        let a = grid[k.saturating_sub(1)];
+        let b = grid.get(k + 1).copied().unwrap_or(grid[k] * 2.0);
+        let (s, w) = brent_max(sigma, (a.ln(), b.ln(), grid[k].ln()), 1e-12, 200, Some(vals[k]));
+        if s > best.0 {
+            best = (s, w);
+        }
+    }
+    for _ in 0..8 {
+        match crossings((1.0 + 2.0 * rel_tol) * best.0) {
+            Ok(omegas) if !omegas.is_empty() => {
+                let before = best.0;
+                best = raise_between_crossings(sigma, &omegas, best);
+                if best.0 <= before * (1.0 + rel_tol) {
+                    break;
+                }
+            }
+            // Certified (no crossing above the value), or not computable (the scan bound).
+            _ => break,
+        }
+    }
+    HinfNorm {
+        norm: best.0,
+        peak_omega_rad_s: Some(best.1),
+    }
 }
 
 #[cfg(test)]
@@ -494,6 +639,39 @@ mod tests {
         let pk = g.peak_gain().unwrap();
         assert!((h.norm - pk.gain).abs() < 1e-9 * pk.gain, "{h:?} vs {pk:?}");
         assert!((h.peak_omega_rad_s.unwrap() - pk.omega_rad_s).abs() < 1e-4 * pk.omega_rad_s);
+    }
+
+    /// The last resort alone (as if no eigenvalue solver converged) on a lightly damped
+    /// two-mode MIMO system: the bracketing scan finds the certified norm.
+    #[test]
+    fn scan_fallback_alone_finds_the_norm() {
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                -1e-3, 3.0, 0.0, 0.0, -3.0, -1e-3, 0.0, 0.0, 0.0, 0.0, -0.2, 40.0, 0.0, 0.0,
+                -40.0, -0.2,
+            ],
+        );
+        let b = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, 0.5, 1.0, 0.0, 2.0, 1.0, -1.0]);
+        let c = DMatrix::from_row_slice(2, 4, &[1.0, 0.0, 0.3, 1.0, 0.0, 1.0, 2.0, 0.0]);
+        let d = DMatrix::from_row_slice(2, 2, &[0.0, 0.1, 0.0, 0.0]);
+        let sys = StateSpace::new(a, b, c, d).unwrap();
+        let exact = hinf_norm(&sys, 1e-10).unwrap();
+        let poles = sys.poles().unwrap();
+        let mut sigma = Sigma {
+            d: sys.d(),
+            modal: None,
+            hess: Some(HessForm::new(sys.a(), sys.b(), sys.c())),
+            scratch: DMatrix::zeros(2, 2),
+        };
+        let start = (sigma.at(0.0), 0.0);
+        let failing = &mut |_: f64| Err(SimError::Numerical("forced".into()));
+        let got = scan_fallback(&mut sigma, &poles, start, 1e-10, failing);
+        assert!(
+            (got.norm - exact.norm).abs() <= 1e-9 * exact.norm,
+            "{got:?} vs {exact:?}"
+        );
     }
 
     #[test]

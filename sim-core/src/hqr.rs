@@ -280,7 +280,10 @@ impl SkewHamiltonian {
                 }
             }
         }
-        eigenvalues_hqr(&mut self.w11, n).map(|mu| (mu, w_norm))
+        let mut work = self.w11.clone();
+        eigenvalues_hqr(&mut work, n)
+            .or_else(|| eigenvalues_hqr_normwise(&mut self.w11, n))
+            .map(|mu| (mu, w_norm))
     }
 }
 
@@ -430,6 +433,22 @@ fn house3(x: f64, y: f64, z: f64) -> ([f64; 3], f64) {
 /// Eigenvalues of the column-major `n×n` matrix `a` (destroyed), or `None` when the QR
 /// iteration does not converge within `30·n` steps per eigenvalue or meets non-finite values.
 pub fn eigenvalues_hqr(a: &mut [f64], n: usize) -> Option<Vec<Complex64>> {
+    francis(a, n, false)
+}
+
+/// [`eigenvalues_hqr`] with a norm-wise deflation test as well: a subdiagonal entry is also
+/// set to zero when it is below ε·max|hᵢⱼ| (a backward error of the same size as the whole
+/// iteration's), not only below ε times its two diagonal neighbours. The neighbour test alone
+/// can wait forever on a multiple eigenvalue with several eigenvectors (a triple real pole of
+/// a random similarity, as python-control's `rss` makes): exact arithmetic would give a zero
+/// subdiagonal there, rounding leaves one of size ε‖A‖ that is large against the diagonal,
+/// and the shifts — equal to the multiple eigenvalue — no longer shrink it. The fallback of
+/// callers when the plain iteration does not converge.
+pub fn eigenvalues_hqr_normwise(a: &mut [f64], n: usize) -> Option<Vec<Complex64>> {
+    francis(a, n, true)
+}
+
+fn francis(a: &mut [f64], n: usize, normwise: bool) -> Option<Vec<Complex64>> {
     debug_assert_eq!(a.len(), n * n);
     let mut out = Vec::with_capacity(n);
     if n == 0 {
@@ -457,7 +476,8 @@ pub fn eigenvalues_hqr(a: &mut [f64], n: usize) -> Option<Vec<Complex64>> {
         while l > 0 {
             let s = a[idx(l - 1, l - 1)].abs() + a[idx(l, l)].abs();
             let s = if s == 0.0 { norm } else { s };
-            if a[idx(l, l - 1)].abs() <= eps * s {
+            let sub = a[idx(l, l - 1)].abs();
+            if sub <= eps * s || (normwise && sub <= eps * norm) {
                 a[idx(l, l - 1)] = 0.0;
                 break;
             }

@@ -47,6 +47,17 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
         sort_complex(&mut ev);
         return Ok(ev);
     }
+    // A multiple eigenvalue with several eigenvectors (a repeated pole of a similarity
+    // transform, as python-control's `rss` makes) can stall the neighbour-wise deflation test
+    // of both solvers: the same iteration with a norm-wise test as well converges there.
+    let mut work = m.as_slice().to_vec();
+    if let Some(mut ev) = crate::hqr::eigenvalues_hqr_normwise(&mut work, n) {
+        for z in ev.iter_mut() {
+            *z *= up;
+        }
+        sort_complex(&mut ev);
+        return Ok(ev);
+    }
     let schur = match Schur::try_new(m.clone(), f64::EPSILON, 1000 * n) {
         Some(s) => s,
         None => {
