@@ -296,6 +296,17 @@ fn hinf_norm_with(
     } else {
         None
     };
+    // σ through a modal form is accurate to about condition·ε of the modes' own gains, and a
+    // mode's gain 1/(jω − λ) near a pole close to the axis carries the pole's own error,
+    // ε·condition·|λ|max, relative to |Re λ|, uncompensated: when that bound passes 10⁻⁹, σ
+    // comes from the (backward-stable) Hessenberg form instead, the poles still from the
+    // modal form.
+    let sigma_hess = modal.and_then(|mf| {
+        let fastest = mf.poles().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let closest = mf.poles().iter().map(|z| z.re.abs()).fold(f64::INFINITY, f64::min);
+        let err = f64::EPSILON * mf.condition() * fastest / closest;
+        (!(err <= 1e-9)).then(|| HessForm::new(sys.a(), sys.b(), sys.c()))
+    });
     let poles = match (modal, &hess) {
         (Some(mf), _) => mf.poles().to_vec(),
         (None, Some(hf)) => {
@@ -321,11 +332,19 @@ fn hinf_norm_with(
             sys.c().as_slice().to_vec(),
         ),
     };
-    let mut sigma = Sigma {
-        d,
-        modal,
-        hess,
-        scratch: DMatrix::zeros(p, m),
+    let mut sigma = match sigma_hess {
+        Some(hf) => Sigma {
+            d,
+            modal: None,
+            hess: Some(hf),
+            scratch: DMatrix::zeros(p, m),
+        },
+        None => Sigma {
+            d,
+            modal,
+            hess,
+            scratch: DMatrix::zeros(p, m),
+        },
     };
     // Initial lower bound: DC, infinity and every resonance (Im λ of each pole pair), then a
     // Brent polish around the best of them. The Hamiltonian test below certifies (or
@@ -496,6 +515,14 @@ impl Hamiltonian<'_> {
                 None
             }
         };
+        // The squared spectrum is accurate to ε‖H²‖ absolutely, so an eigenvalue λ of H with
+        // |λ|² within 10⁸·ε‖H²‖ (a crossing far below the system's fastest dynamics, e.g. the
+        // peak of poles near the origin) is not resolved by it: its sign, and whether it is
+        // real at all, are noise. The full QR of H resolves |λ| to ε‖H‖.
+        let squares = squares.filter(|(mu, w_norm)| {
+            let floor = 1e8 * f64::EPSILON * w_norm;
+            mu.iter().all(|z| z.norm() > floor)
+        });
         if squares.is_none() && self.strictly_proper {
             hamiltonian(
                 &self.a,
@@ -585,7 +612,9 @@ fn scan_fallback(
         grid.push(z.norm());
     }
     grid.sort_by(f64::total_cmp);
-    grid.dedup();
+    // Points a rounding apart (a comb point on a grid point) would leave a peak's bracket
+    // empty.
+    grid.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
     let vals: Vec<f64> = grid.iter().map(|&w| sigma.at(w)).collect();
     for (&w, &s) in grid.iter().zip(&vals) {
         if s > best.0 {
