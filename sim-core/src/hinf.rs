@@ -303,9 +303,13 @@ fn hinf_norm_with(
     // modal form.
     let sigma_hess = modal.and_then(|mf| {
         let fastest = mf.poles().iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let closest = mf.poles().iter().map(|z| z.re.abs()).fold(f64::INFINITY, f64::min);
+        let closest = mf
+            .poles()
+            .iter()
+            .map(|z| z.re.abs())
+            .fold(f64::INFINITY, f64::min);
         let err = f64::EPSILON * mf.condition() * fastest / closest;
-        (!(err <= 1e-9)).then(|| HessForm::new(sys.a(), sys.b(), sys.c()))
+        (err.is_nan() || err > 1e-9).then(|| HessForm::new(sys.a(), sys.b(), sys.c()))
     });
     let poles = match (modal, &hess) {
         (Some(mf), _) => mf.poles().to_vec(),
@@ -396,17 +400,31 @@ fn hinf_norm_with(
         let hi = mags.fold(0.0f64, f64::max).max(1.0) * 1e3;
         let step = 10f64.ln() / 8.0;
         let count = ((hi / lo).ln() / step).ceil() as usize;
-        let mut scan_best: Option<(f64, f64)> = None;
-        for i in 0..=count {
-            let w = lo * (step * i as f64).exp();
-            let s = sigma.at(w);
-            if scan_best.is_none_or(|(b, _)| s > b) {
-                scan_best = Some((s, w));
-            }
-        }
-        if let Some((_, w)) = scan_best {
-            let u = w.ln();
-            let (s, w) = brent_max(&mut sigma, (u - step, u + step, u), BRENT_TOL, 60, None);
+        let scan: Vec<(f64, f64)> = (0..=count)
+            .map(|i| {
+                let w = lo * (step * i as f64).exp();
+                (sigma.at(w), w)
+            })
+            .collect();
+        // Polish every local maximum of the scan, not only the highest point: σ can approach
+        // σ(D) from above at high frequency while a slightly higher bump sits lower down.
+        let mut peaks: Vec<usize> = (0..scan.len())
+            .filter(|&k| {
+                (k == 0 || scan[k].0 >= scan[k - 1].0)
+                    && (k + 1 == scan.len() || scan[k].0 >= scan[k + 1].0)
+            })
+            .collect();
+        peaks.sort_by(|&x, &y| scan[y].0.total_cmp(&scan[x].0));
+        peaks.truncate(6);
+        for k in peaks {
+            let u = scan[k].1.ln();
+            let (s, w) = brent_max(
+                &mut sigma,
+                (u - step, u + step, u),
+                BRENT_TOL,
+                60,
+                Some(scan[k].0),
+            );
             if s > best.0 {
                 best = (s, w);
             }
@@ -436,13 +454,9 @@ fn hinf_norm_with(
         let Ok(omegas) = ham.crossings(gamma) else {
             // Neither the square-reduced method, nor the full QR of H, nor nalgebra's Schur
             // form could find H(γ)'s eigenvalues: bracket the peak on σ itself.
-            return Ok(scan_fallback(
-                &mut sigma,
-                &poles,
-                best,
-                rel_tol,
-                &mut |g| ham.crossings(g),
-            ));
+            return Ok(scan_fallback(&mut sigma, &poles, best, rel_tol, &mut |g| {
+                ham.crossings(g)
+            }));
         };
         if omegas.is_empty() {
             return Ok(HinfNorm {
@@ -461,13 +475,9 @@ fn hinf_norm_with(
     }
     // Still rising after 60 rounds (quadratic convergence makes that a numerical stall):
     // the same last resort.
-    Ok(scan_fallback(
-        &mut sigma,
-        &poles,
-        best,
-        rel_tol,
-        &mut |g| ham.crossings(g),
-    ))
+    Ok(scan_fallback(&mut sigma, &poles, best, rel_tol, &mut |g| {
+        ham.crossings(g)
+    }))
 }
 
 /// The data of H(γ) for every γ of one norm computation, and H's scratch.
@@ -563,13 +573,7 @@ fn raise_between_crossings(sigma: &mut Sigma, omegas: &[f64], mut best: (f64, f6
     };
     for (lo, hi) in intervals {
         let mid = 0.5 * (lo + hi);
-        let (s, w) = brent_max(
-            sigma,
-            (lo.ln(), hi.ln(), mid.ln()),
-            BRENT_TOL,
-            80,
-            None,
-        );
+        let (s, w) = brent_max(sigma, (lo.ln(), hi.ln(), mid.ln()), BRENT_TOL, 80, None);
         if s > best.0 {
             best = (s, w);
         }
@@ -594,7 +598,11 @@ fn scan_fallback(
     rel_tol: f64,
     crossings: &mut dyn FnMut(f64) -> Result<Vec<f64>>,
 ) -> HinfNorm {
-    let mags: Vec<f64> = poles.iter().map(|z| z.norm()).filter(|w| *w > 0.0).collect();
+    let mags: Vec<f64> = poles
+        .iter()
+        .map(|z| z.norm())
+        .filter(|w| *w > 0.0)
+        .collect();
     let lo = mags.iter().copied().fold(1.0, f64::min) / 100.0;
     let hi = mags.iter().copied().fold(1.0, f64::max) * 1e3;
     let per_decade = 40.0;
@@ -631,7 +639,13 @@ fn scan_fallback(
     for k in peaks {
         let a = grid[k.saturating_sub(1)];
         let b = grid.get(k + 1).copied().unwrap_or(grid[k] * 2.0);
-        let (s, w) = brent_max(sigma, (a.ln(), b.ln(), grid[k].ln()), 1e-12, 200, Some(vals[k]));
+        let (s, w) = brent_max(
+            sigma,
+            (a.ln(), b.ln(), grid[k].ln()),
+            1e-12,
+            200,
+            Some(vals[k]),
+        );
         if s > best.0 {
             best = (s, w);
         }
@@ -678,8 +692,8 @@ mod tests {
             4,
             4,
             &[
-                -1e-3, 3.0, 0.0, 0.0, -3.0, -1e-3, 0.0, 0.0, 0.0, 0.0, -0.2, 40.0, 0.0, 0.0,
-                -40.0, -0.2,
+                -1e-3, 3.0, 0.0, 0.0, -3.0, -1e-3, 0.0, 0.0, 0.0, 0.0, -0.2, 40.0, 0.0, 0.0, -40.0,
+                -0.2,
             ],
         );
         let b = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, 0.5, 1.0, 0.0, 2.0, 1.0, -1.0]);

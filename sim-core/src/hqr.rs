@@ -437,7 +437,7 @@ pub fn eigenvalues_hqr(a: &mut [f64], n: usize) -> Option<Vec<Complex64>> {
 }
 
 /// [`eigenvalues_hqr`] with a norm-wise deflation test as well: a subdiagonal entry is also
-/// set to zero when it is below ε·max|hᵢⱼ| (a backward error of the same size as the whole
+/// set to zero when it is below n·ε·max|hᵢⱼ| (a backward error of the same size as the whole
 /// iteration's), not only below ε times its two diagonal neighbours. The neighbour test alone
 /// can wait forever on a multiple eigenvalue with several eigenvectors (a triple real pole of
 /// a random similarity, as python-control's `rss` makes): exact arithmetic would give a zero
@@ -466,6 +466,9 @@ fn francis(a: &mut [f64], n: usize, normwise: bool) -> Option<Vec<Complex64>> {
         return Some(vec![Complex64::new(0.0, 0.0); n]);
     }
     let eps = f64::EPSILON;
+    // The norm-wise test's scale: n·max|hᵢⱼ|, the size of the Householder reduction's own
+    // backward error.
+    let norm_tol = n as f64 * norm;
     let mut hi = n - 1;
     let mut its = 0usize;
     let max_its = 30 * n.max(10);
@@ -477,7 +480,7 @@ fn francis(a: &mut [f64], n: usize, normwise: bool) -> Option<Vec<Complex64>> {
             let s = a[idx(l - 1, l - 1)].abs() + a[idx(l, l)].abs();
             let s = if s == 0.0 { norm } else { s };
             let sub = a[idx(l, l - 1)].abs();
-            if sub <= eps * s || (normwise && sub <= eps * norm) {
+            if sub <= eps * s || (normwise && sub <= eps * norm_tol) {
                 a[idx(l, l - 1)] = 0.0;
                 break;
             }

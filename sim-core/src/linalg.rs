@@ -50,13 +50,17 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     // A multiple eigenvalue with several eigenvectors (a repeated pole of a similarity
     // transform, as python-control's `rss` makes) can stall the neighbour-wise deflation test
     // of both solvers: the same iteration with a norm-wise test as well converges there.
-    let mut work = m.as_slice().to_vec();
-    if let Some(mut ev) = crate::hqr::eigenvalues_hqr_normwise(&mut work, n) {
-        for z in ev.iter_mut() {
-            *z *= up;
+    // Balanced first, then as given (scaled only): balancing changes the rounding of the
+    // Hessenberg reduction, so the two are different attempts.
+    for attempt in [m.as_slice().to_vec(), (a * down).as_slice().to_vec()] {
+        let mut work = attempt;
+        if let Some(mut ev) = crate::hqr::eigenvalues_hqr_normwise(&mut work, n) {
+            for z in ev.iter_mut() {
+                *z *= up;
+            }
+            sort_complex(&mut ev);
+            return Ok(ev);
         }
-        sort_complex(&mut ev);
-        return Ok(ev);
     }
     let schur = match Schur::try_new(m.clone(), f64::EPSILON, 1000 * n) {
         Some(s) => s,

@@ -193,9 +193,11 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
     let (z_rhp, z_axis) = count_axis(&cl);
     if cl_poly.degree() < d.degree() {
         // 1 + L loses degree: a closed-loop pole at infinity (improper closed loop).
-        return Err(SimError::Numerical(
-            "the closed loop is not proper (1 + D(∞) = 0)".into(),
-        ));
+        // The closed loop L/(1 + L) = N/(D + N) then has a numerator of higher degree.
+        return Err(SimError::Improper {
+            num: n.degree(),
+            den: cl_poly.degree(),
+        });
     }
     Ok(Margins {
         gain_margin: best_gm.map(|p| p.gain_margin).unwrap_or(f64::INFINITY),
@@ -249,6 +251,16 @@ mod tests {
         assert!((m.gain_margin - 6.0).abs() < 1e-12);
         assert!((m.gain_margin_omega_rad_s.unwrap() - 11f64.sqrt()).abs() < 1e-12);
         assert!(m.closed_loop_stable);
+    }
+
+    #[test]
+    fn improper_closed_loop_is_a_typed_error() {
+        // L = −(s + 1)/(s + 2): 1 + L = 1/(s + 2), the closed loop −(s + 1) is improper.
+        let l = TransferFunction::from_coeffs(&[-1.0, -1.0], &[1.0, 2.0]).unwrap();
+        assert!(matches!(
+            margins(&l),
+            Err(SimError::Improper { num: 1, den: 0 })
+        ));
     }
 
     #[test]

@@ -75,7 +75,11 @@ fn env_count(name: &str, debug: usize, release: usize) -> usize {
     std::env::var(name)
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(if cfg!(debug_assertions) { debug } else { release })
+        .unwrap_or(if cfg!(debug_assertions) {
+            debug
+        } else {
+            release
+        })
 }
 
 fn start_index() -> u64 {
@@ -319,7 +323,7 @@ fn hermitian_max_eig(h: &[[Complex64; 3]; 3], k: usize) -> f64 {
                 }
                 let step = f(l) / d;
                 let next = l - step;
-                if !(next < l) {
+                if next.is_nan() || next >= l {
                     break;
                 }
                 l = next;
@@ -441,14 +445,19 @@ impl Random {
         // Golden section on ω between the neighbours of every local maximum of the grid.
         let mut peaks: Vec<usize> = (0..vals.len())
             .filter(|&k| {
-                (k == 0 || vals[k] >= vals[k - 1]) && (k + 1 == vals.len() || vals[k] >= vals[k + 1])
+                (k == 0 || vals[k] >= vals[k - 1])
+                    && (k + 1 == vals.len() || vals[k] >= vals[k + 1])
             })
             .collect();
         peaks.sort_by(|&a, &b| vals[b].total_cmp(&vals[a]));
         peaks.truncate(8);
         for k in peaks {
             let a0 = if k == 0 { grid[0] } else { grid[k - 1] };
-            let b0 = if k + 1 == grid.len() { grid[k] * 2.0 } else { grid[k + 1] };
+            let b0 = if k + 1 == grid.len() {
+                grid[k] * 2.0
+            } else {
+                grid[k + 1]
+            };
             let (s, w) = golden_max(|w| self.sigma(w), a0, b0);
             if s > best {
                 best = s;
@@ -462,7 +471,8 @@ impl Random {
 /// σ_max(G(jω)) of the system itself by a dense complex LU of jωI − A (ω = ∞: σ_max(D)).
 fn dense_sigma(sys: &StateSpace, w: f64) -> f64 {
     let g = if w.is_finite() {
-        sys.eval(Complex64::new(0.0, w)).expect("stable system, finite ω")
+        sys.eval(Complex64::new(0.0, w))
+            .expect("stable system, finite ω")
     } else {
         sys.d().map(|v| Complex64::new(v, 0.0))
     };
@@ -498,11 +508,6 @@ fn golden_max(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
     } else {
         (f2, x2)
     }
-}
-
-/// A well-posed problem's failure: non-convergence or any other `Numerical` error.
-fn is_numerical(e: &SimError) -> bool {
-    matches!(e, SimError::Numerical(_))
 }
 
 fn flavour_of(rng: &mut Rng) -> Flavour {
@@ -573,6 +578,12 @@ const HINF_REGRESSIONS: &[u64] = &[
     5964174404235454006,
     13099244986967507994,
     15879657797778918349,
+    // The same, where only the norm-wise test at n·ε·max|hᵢⱼ| on the unbalanced matrix
+    // converged.
+    9645031181636496294,
+    // σ(D) dominant with a bump 2·10⁻⁴ above it at 1.35 rad/s: the feed-through scan
+    // polished only its highest point (near ∞).
+    13442837437634381038,
 ];
 
 #[test]
@@ -612,5 +623,325 @@ fn hinf_of_random_stable_systems_matches_a_dense_scan() {
         t0.elapsed().as_secs_f64(),
         failures.len()
     );
-    assert!(failures.is_empty(), "{} failures: {:?}", failures.len(), &failures[..failures.len().min(5)]);
+    assert!(
+        failures.is_empty(),
+        "{} failures: {:?}",
+        failures.len(),
+        &failures[..failures.len().min(5)]
+    );
+}
+
+/// Runs `cases` cases of the check `salt` (plus the regression seeds), collecting failures.
+fn run_check(
+    name: &str,
+    salt: u64,
+    regressions: &[u64],
+    mut case: impl FnMut(u64) -> Result<&'static str, String>,
+) {
+    let cases = env_count("FOA_FUZZ_OTHER_CASES", 150, 10_000) as u64;
+    let start = start_index();
+    let t0 = Instant::now();
+    let mut failures = Vec::new();
+    let seeds = regressions
+        .iter()
+        .copied()
+        .chain((start..start + cases).map(|i| case_seed(salt, i)));
+    let mut outcomes: std::collections::BTreeMap<&str, usize> = Default::default();
+    for seed in seeds {
+        match case(seed) {
+            Ok(label) => *outcomes.entry(label).or_default() += 1,
+            Err(msg) => {
+                eprintln!("{name}: {msg}");
+                failures.push(msg);
+            }
+        }
+    }
+    eprintln!(
+        "{name}: {cases} cases from {start} in {:.1} s, {} failures; outcomes {outcomes:?}",
+        t0.elapsed().as_secs_f64(),
+        failures.len()
+    );
+    assert!(
+        failures.is_empty(),
+        "{name}: {} failures: {:?}",
+        failures.len(),
+        &failures[..failures.len().min(5)]
+    );
+}
+
+/// Any error of a well-posed problem that is a numerical failure is a bug; the others
+/// (unstable, improper, invalid argument, …) say why the problem has no answer.
+fn typed(seed: u64, what: &str, e: &SimError) -> Result<&'static str, String> {
+    match e {
+        SimError::Numerical(_) => Err(format!("seed {seed}: {what}: {e}")),
+        SimError::Unstable(_) => Ok("unstable"),
+        SimError::Improper { .. } => Ok("improper"),
+        SimError::InvalidArgument(_) => Ok("invalid argument"),
+        _ => Ok("other typed error"),
+    }
+}
+
+/// A random system of any stability, with its flavour and dimensions.
+fn any_system(rng: &mut Rng, max_n: usize) -> Random {
+    let n = rng.int(1, max_n);
+    let (p, m) = (rng.int(1, 3), rng.int(1, 3));
+    let flavour = flavour_of(rng);
+    let stable = rng.chance(0.5);
+    random_system(rng, (n, p, m), flavour, stable)
+}
+
+fn true_poles(blocks: &[Block]) -> Vec<Complex64> {
+    let mut v = Vec::new();
+    for b in blocks {
+        match *b {
+            Block::Real(r) => v.push(Complex64::new(r, 0.0)),
+            Block::Pair(re, im) => {
+                v.push(Complex64::new(re, im));
+                v.push(Complex64::new(re, -im));
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn poles_of_random_systems() {
+    run_check("poles", 2, &[], |seed| {
+        let mut rng = Rng::new(seed);
+        let r = any_system(&mut rng, 20);
+        let got = r
+            .sys
+            .poles()
+            .map_err(|e| format!("seed {seed}: poles: {e}"))?;
+        let want = true_poles(&r.blocks);
+        if got.len() != want.len() {
+            return Err(format!(
+                "seed {seed}: {} poles of {}",
+                got.len(),
+                want.len()
+            ));
+        }
+        // Each true pole has a computed one within its perturbation bound (a multiple pole
+        // of a non-normal A splits by up to √(ε‖A‖·cond)).
+        let scale = r.sys.a().norm();
+        let cond = r.sensitivity
+            * want
+                .iter()
+                .map(|z| z.re.abs())
+                .fold(f64::INFINITY, f64::min)
+            / (f64::EPSILON * scale.max(f64::MIN_POSITIVE));
+        let tol =
+            1e3 * f64::EPSILON * scale * cond + (f64::EPSILON * scale * cond).sqrt() * scale.sqrt();
+        for w in &want {
+            let d = got
+                .iter()
+                .map(|g| (g - w).norm())
+                .fold(f64::INFINITY, f64::min);
+            if d > tol {
+                return Err(format!(
+                    "seed {seed}: pole {w} missed by {d:.2e} (tol {tol:.2e})"
+                ));
+            }
+        }
+        // Polynomial roots: the characteristic polynomial of the same poles (n ≤ 10, where
+        // its coefficients still determine the roots).
+        if want.len() <= 10 {
+            let poly = Polynomial::from_roots(&want, 1.0).map_err(|e| format!("{e}"))?;
+            let roots = poly
+                .roots()
+                .map_err(|e| format!("seed {seed}: polynomial roots: {e}"))?;
+            if roots.len() != want.len() || roots.iter().any(|z| !z.re.is_finite()) {
+                return Err(format!(
+                    "seed {seed}: {} roots of {}",
+                    roots.len(),
+                    want.len()
+                ));
+            }
+        }
+        Ok("value")
+    });
+}
+
+#[test]
+fn zeros_of_random_systems() {
+    run_check("zeros", 3, &[], |seed| {
+        let mut rng = Rng::new(seed);
+        let r = any_system(&mut rng, 12);
+        let sys = &r.sys;
+        let o = rng.int(0, sys.outputs() - 1);
+        let i = rng.int(0, sys.inputs() - 1);
+        let siso = match sys.channel_zeros(o, i) {
+            Ok(z) if z.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => "value",
+            Ok(z) => return Err(format!("seed {seed}: channel zeros not finite: {z:?}")),
+            Err(e) => typed(seed, "channel zeros", &e)?,
+        };
+        let mimo = match sys.transmission_zeros() {
+            Ok(z) if z.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => "value",
+            Ok(z) => return Err(format!("seed {seed}: transmission zeros not finite: {z:?}")),
+            Err(e) => typed(seed, "transmission zeros", &e)?,
+        };
+        Ok(match (siso, mimo) {
+            ("value", "value") => "values",
+            ("value", _) => "SISO value, MIMO typed error",
+            _ => "SISO typed error",
+        })
+    });
+}
+
+/// A random SISO loop transfer function: poles as a random system's (either half-plane),
+/// numerator of random degree ≤ the denominator's with random coefficients.
+fn random_loop(rng: &mut Rng) -> TransferFunction {
+    let n = rng.int(1, 8);
+    let flavour = flavour_of(rng);
+    let stable = rng.chance(0.5);
+    let poles = true_poles(&random_poles(rng, n, flavour, stable));
+    let den = Polynomial::from_roots(&poles, 1.0).expect("finite roots");
+    let deg = rng.int(0, n);
+    let gain = 10f64.powf(rng.range(-2.0, 3.0));
+    let mut num: Vec<f64> = (0..=deg).map(|_| gain * rng.normal()).collect();
+    if num.iter().all(|v| *v == 0.0) {
+        num[0] = 1.0;
+    }
+    TransferFunction::new(Polynomial::new(num).expect("finite"), den).expect("valid loop")
+}
+
+#[test]
+fn margins_of_random_loops() {
+    run_check("margins", 4, &[], |seed| {
+        let mut rng = Rng::new(seed);
+        let l = random_loop(&mut rng);
+        let tf = match margins(&l) {
+            Ok(m) => {
+                if m.gain_margin.is_nan() || m.phase_margin_deg.is_nan() {
+                    return Err(format!("seed {seed}: NaN margin: {m:?}"));
+                }
+                "value"
+            }
+            Err(e) => typed(seed, "margins", &e)?,
+        };
+        // The same loop through a random SISO state-space realisation.
+        let n = rng.int(1, 10);
+        let flavour = flavour_of(&mut rng);
+        let stable = rng.chance(0.5);
+        let r = random_system(&mut rng, (n, 1, 1), flavour, stable);
+        let ss = match margins_ss(&r.sys) {
+            Ok(_) => "value",
+            Err(e) => typed(seed, "margins_ss", &e)?,
+        };
+        Ok(if tf == "value" && ss == "value" {
+            "values"
+        } else {
+            "a typed error"
+        })
+    });
+}
+
+#[test]
+fn stepinfo_of_random_systems() {
+    run_check("stepinfo", 5, &[], |seed| {
+        let mut rng = Rng::new(seed);
+        let n = rng.int(1, 10);
+        let flavour = match rng.int(0, 2) {
+            0 => Flavour::Rss,
+            1 => Flavour::LightlyDamped,
+            _ => Flavour::Wide,
+        };
+        let stable = rng.chance(0.9);
+        let r = random_system(&mut rng, (n, 1, 1), flavour, stable);
+        let horizon = match suggest_horizon_s(&r.sys) {
+            Ok(h) => h,
+            Err(e) => return typed(seed, "horizon", &e),
+        };
+        let samples = rng.int(100, 2000);
+        match step_info(&r.sys, 0, 0, horizon, samples, StepInfoOptions::default()) {
+            Ok(si) => {
+                if !(si.peak.is_finite() && si.y_final.is_finite()) {
+                    return Err(format!("seed {seed}: non-finite step metrics {si:?}"));
+                }
+                if !stable
+                    && r.blocks.iter().any(|b| match *b {
+                        Block::Real(x) => x > 0.0,
+                        Block::Pair(x, _) => x > 0.0,
+                    })
+                {
+                    return Err(format!("seed {seed}: step metrics of an unstable system"));
+                }
+                Ok("value")
+            }
+            Err(e) => typed(seed, "stepinfo", &e),
+        }
+    });
+}
+
+#[test]
+fn tuner_evaluates_random_coefficients() {
+    let template = |pid: bool| {
+        if pid {
+            ThesisLoop::thesis(Pid {
+                kp: 100.0,
+                ki: 10.0,
+                kd: 1.0,
+                filter_s: 0.01,
+            })
+        } else {
+            ThesisLoop::thesis(LeadLag {
+                a1: 2.0,
+                a2: 1.0,
+                a3: 2000.0,
+                a4: 1e6,
+            })
+        }
+        .expect("thesis loop")
+    };
+    let tuners: Vec<Tuner> = [CostKind::Iae, CostKind::Ise, CostKind::Itae, CostKind::Hinf]
+        .iter()
+        .flat_map(|&cost| {
+            [false, true].map(|pid| {
+                let spec = TuneSpec {
+                    cost,
+                    structure: if pid {
+                        Structure::Pid
+                    } else {
+                        Structure::LeadLag
+                    },
+                    horizon_s: 1.0,
+                    dt_s: 2e-3,
+                    ..TuneSpec::default()
+                };
+                Tuner::new(template(pid), spec).expect("tuner")
+            })
+        })
+        .collect();
+    run_check("tuner", 6, &[], |seed| {
+        let mut rng = Rng::new(seed);
+        let tuner = &tuners[rng.int(0, tuners.len() - 1)];
+        let theta: Vec<f64> = (0..4)
+            .map(|_| {
+                let v = 10f64.powf(rng.range(-3.0, 6.0));
+                if rng.chance(0.1) {
+                    -v
+                } else {
+                    v
+                }
+            })
+            .collect();
+        let label = match tuner.evaluate(&theta) {
+            Ok(ev) => {
+                if ev.stable && !ev.cost.is_finite() {
+                    return Err(format!("seed {seed}: stable loop with cost {}", ev.cost));
+                }
+                if ev.stable {
+                    "stable loop, finite cost"
+                } else {
+                    "unstable loop, infinite cost"
+                }
+            }
+            Err(e) => typed(seed, &format!("evaluate {theta:?}"), &e)?,
+        };
+        let c = tuner.cost(&theta);
+        if c.is_nan() {
+            return Err(format!("seed {seed}: cost NaN at {theta:?}"));
+        }
+        Ok(label)
+    });
 }
