@@ -4,6 +4,12 @@
 //! σ_max(G(jω)) = γ, evaluates σ_max between them, and raises γ until H(γ) has no imaginary
 //! eigenvalue. Convergence is quadratic.
 //!
+//! A stable system always gets a value: H(γ)'s eigenvalues come from the square-reduced
+//! method, else the full 2n×2n QR, else nalgebra's Schur form (each eigenvalue solver also
+//! retries with a norm-wise deflation test); if none converges, or the iteration stalls, a
+//! dense σ_max(jω) scan refined by Brent's method around every local maximum gives the value,
+//! certified by the Hamiltonian test when that can be computed.
+//!
 //! Written here rather than taken from a crate: no maintained Rust crate provides it.
 
 use crate::error::{Result, SimError};
