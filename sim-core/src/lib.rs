@@ -15,6 +15,7 @@ pub mod accelerometer;
 pub mod analysis;
 pub mod closed_loop;
 pub mod control;
+pub mod csv_text;
 pub mod decouple;
 pub mod discrete;
 pub mod error;

@@ -2,7 +2,7 @@
 //! per-experiment parameters, their mean and standard deviation, the error e = ‖W − Ŵ‖₂
 //! (eq 5.4), and more: fit % (NRMSE), residuals, 95% intervals, and a recommended model.
 
-use super::data::Experiment;
+use super::data::{Experiment, SampleGrid};
 use super::initial::{estimate, InitialEstimate};
 use super::models::{ExperimentFit, ModelKind};
 use super::solve::{
@@ -95,6 +95,8 @@ pub struct FitReport {
     pub evaluations: usize,
     /// True when the estimator met its tolerances.
     pub converged: bool,
+    /// The sample grid the fit used (the experiment's).
+    pub grid: SampleGrid,
 }
 
 impl FitReport {
@@ -117,6 +119,9 @@ pub fn fit_observed(
     observer: &mut impl Observer,
 ) -> Result<FitReport> {
     let initial = estimate(exp, opts.output_x, opts.input_x)?;
+    let grid = exp.grid().ok_or_else(|| {
+        SimError::InvalidArgument(format!("'{}' is not uniformly sampled", exp.name))
+    })?;
     let mut problem = ExperimentFit::new(model, opts.props, exp, opts.output_x, opts.input_x)?;
     let theta0 = model.start(&initial, &opts.props)?;
     let data_ss: f64 = problem.w_m.iter().map(|w| w * w).sum();
@@ -176,6 +181,7 @@ pub fn fit_observed(
         iterations,
         evaluations,
         converged,
+        grid,
     })
 }
 
