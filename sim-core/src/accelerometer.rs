@@ -92,45 +92,44 @@ impl Profile {
         Ok(Self { t_s, a_m_s2 })
     }
 
-    /// Reads a profile from CSV text: two columns, time (s) and acceleration (m/s²), comma
-    /// separated; an optional header line; lines starting with `#` are comments. Errors name
-    /// the line.
+    /// Reads a profile from CSV text: two columns, time (s) and acceleration (m/s²); an
+    /// optional header line; lines starting with `#` are comments. Read as experiment files
+    /// are ([`crate::csv_text`]): comma, semicolon or tab separators, decimal commas with
+    /// semicolons or tabs, a UTF-8 byte-order mark, CRLF line ends. Errors name the line.
     pub fn parse_csv(text: &str) -> Result<Self> {
+        use crate::csv_text::{lines, parse_number, split_fields, strip_bom, Separator};
         let data_error = |line: usize, column: Option<&str>, message: String| SimError::Data {
             line,
             column: column.map(str::to_string),
             message,
         };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .comment(Some(b'#'))
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
+        let (text, _) = strip_bom(text);
+        let mut separator: Option<Separator> = None;
+        let mut fields = Vec::new();
+        let mut decimal_comma = false;
+        let mut first = true;
         let (mut t, mut a) = (Vec::new(), Vec::new());
-        for (k, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| {
-                let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-                data_error(line, None, format!("not CSV: {e}"))
-            })?;
-            let line = rec.position().map(|p| p.line() as usize).unwrap_or(k + 1);
-            if rec.iter().all(|f| f.is_empty()) {
+        for (line, raw) in lines(text) {
+            let trimmed = raw.trim();
+            if trimmed.is_empty() || trimmed.starts_with('#') {
                 continue;
             }
-            if rec.len() < 2 {
+            let sep = *separator.get_or_insert_with(|| Separator::detect(trimmed));
+            split_fields(trimmed, sep, &mut fields)
+                .map_err(|m| data_error(line, None, format!("not CSV: {m}")))?;
+            let is_first = std::mem::replace(&mut first, false);
+            if fields.len() < 2 {
                 return Err(data_error(
                     line,
                     None,
                     "expected two columns: time (s), acceleration (m/s²)".into(),
                 ));
             }
-            let parse = |i: usize, name: &str| -> Result<f64> {
-                rec[i].parse::<f64>().map_err(|_| {
-                    data_error(line, Some(name), format!("“{}” is not a number", &rec[i]))
-                })
-            };
-            match (parse(0, "time_s"), parse(1, "acceleration_m_s2")) {
-                (Ok(tk), Ok(ak)) => {
+            let comma = sep.allows_decimal_comma();
+            let tk = parse_number(&fields[0], comma, &mut decimal_comma);
+            let ak = parse_number(&fields[1], comma, &mut decimal_comma);
+            match (tk, ak) {
+                (Some(tk), Some(ak)) => {
                     if t.len() == MAX_PROFILE_SAMPLES {
                         return Err(data_error(
                             line,
@@ -142,8 +141,21 @@ impl Profile {
                     a.push(ak);
                 }
                 // The first non-comment line may be a header.
-                (Err(_), Err(_)) if t.is_empty() && k == 0 => continue,
-                (Err(e), _) | (_, Err(e)) => return Err(e),
+                (None, None) if is_first => continue,
+                (None, _) => {
+                    return Err(data_error(
+                        line,
+                        Some("time_s"),
+                        format!("“{}” is not a number", fields[0]),
+                    ))
+                }
+                (_, None) => {
+                    return Err(data_error(
+                        line,
+                        Some("acceleration_m_s2"),
+                        format!("“{}” is not a number", fields[1]),
+                    ))
+                }
             }
         }
         Profile::new(t, a).map_err(|e| match e {
@@ -506,6 +518,21 @@ mod tests {
         assert!(err("0,1\n1,NaN\n").contains("finite") || err("0,1\n1,NaN\n").contains("NaN"));
         assert!(err("-1,0\n1,0\n").contains("t ≥ 0"));
         assert!(Profile::new(vec![0.0, 1.0], vec![1.0]).is_err());
+        assert!(err("t;a\n0;1\n0,1;x\n").contains("line 3"));
+        assert!(err("0,1\n\"0.5,2\n").contains("quote"));
+    }
+
+    #[test]
+    fn profiles_are_read_like_experiment_files() {
+        let want = Profile::parse_csv("time_s,acceleration_m_s2\n0,0\n0.5,2\n30,2\n").unwrap();
+        for text in [
+            "\u{feff}# logger\r\ntime_s;acceleration_m_s2\r\n0;0\r\n0,5;2\r\n30;2\r\n",
+            "time_s\tacceleration_m_s2\n0\t0\n0,5\t2,0\n30\t2\n",
+            "# no header\n0;0\n0,5;2\n\n30;2\n",
+            "\"t\",\"a\"\n0,0\n0.5,2\n30,2\n",
+        ] {
+            assert_eq!(Profile::parse_csv(text).unwrap(), want, "{text:?}");
+        }
     }
 
     #[test]
