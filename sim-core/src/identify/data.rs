@@ -33,8 +33,9 @@
 //! Identification needs uniform samples from t = 0; [`parse_experiment_report`] makes them so
 //! and says how in an [`ImportReport`] (its [`ImportReport::notes`] are sentences for people):
 //! - Absolute time stamps (t₀ ≠ 0) are shifted to start at 0.
-//! - Timestamps that jitter, every one within [`JITTER_TOLERANCE`] (5 %) of dt of the grid
-//!   t_k = k·dt with dt the mean interval, are moved onto that grid; the values are unchanged.
+//! - Timestamps that jitter, every one within [`JITTER_TOLERANCE`] (5 %) of dt of the
+//!   least-squares line a + k·dt through them, are moved onto the grid t_k = k·dt; the values
+//!   are unchanged.
 //! - More irregular times (missing samples, gaps) are resampled onto the grid of the median
 //!   interval: a grid point with a sample within 5 % of dt takes it, otherwise displacements
 //!   are interpolated linearly and inputs hold the level of the sample before (a driver holds
@@ -410,11 +411,11 @@ pub struct SampleGrid {
 /// Timestamps accepted as uniform although they jitter: each was moved onto the grid.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct JitterStats {
-    /// The grid's interval: the mean interval (last − first)/(n − 1), s.
+    /// The grid's interval: the slope of the least-squares line through the timestamps, s.
     pub dt_s: f64,
-    /// Largest distance of a timestamp from its grid point, s.
+    /// Largest distance of a timestamp from that line, s.
     pub max_deviation_s: f64,
-    /// RMS distance of the timestamps from their grid points, s.
+    /// RMS distance of the timestamps from that line, s.
     pub rms_deviation_s: f64,
 }
 
@@ -821,19 +822,31 @@ fn is_uniform(t: &[f64]) -> bool {
         .all(|w| ((w[1] - w[0]) - dt).abs() <= 1e-6 * dt)
 }
 
-/// Makes the time column (starting at 0) uniform: untouched when it is, snapped onto the grid
-/// of the mean interval when every timestamp is within [`JITTER_TOLERANCE`]·dt of it, else
-/// resampled onto the grid of the median interval.
+/// Makes the time column (starting at 0) uniform: untouched when it is; snapped onto the grid
+/// t_k = k·dt, dt the least-squares interval, when every timestamp is within
+/// [`JITTER_TOLERANCE`]·dt of the best line a + k·dt; else resampled onto the grid of the
+/// median interval.
 fn make_uniform(tab: &mut Table) -> Result<(Option<JitterStats>, Option<Resampling>)> {
     let t = &tab.cols[tab.time];
     let n = t.len();
     if is_uniform(t) {
         return Ok((None, None));
     }
-    let dt = t[n - 1] / (n - 1) as f64;
+    // The grid a + k·dt that fits the timestamps best (least squares): the jitter is what is
+    // left, free of the chance jitter of the first and last samples.
+    let k_mean = (n - 1) as f64 / 2.0;
+    let t_mean = t.iter().sum::<f64>() / n as f64;
+    let (mut sxy, mut sxx) = (0.0f64, 0.0f64);
+    for (k, &tk) in t.iter().enumerate() {
+        let dk = k as f64 - k_mean;
+        sxy += dk * (tk - t_mean);
+        sxx += dk * dk;
+    }
+    let dt = sxy / sxx;
+    let a = t_mean - dt * k_mean;
     let (mut max_dev, mut sum_sq) = (0.0f64, 0.0f64);
     for (k, &tk) in t.iter().enumerate() {
-        let d = (tk - k as f64 * dt).abs();
+        let d = (tk - a - k as f64 * dt).abs();
         max_dev = max_dev.max(d);
         sum_sq += d * d;
     }
