@@ -1,15 +1,51 @@
 //! `foa`: FOA Lab on the command line, over the same sim-core API as the browser app.
-//! Every failure is a message on standard error and exit status 2, never a panic.
+//!
+//! Every failure is a message on standard error and an exit status, never a panic:
+//! - 0: success, also when standard output is closed early (`foa … | head`);
+//! - 2: usage: an unknown option or a bad argument value (clap's status for its own errors);
+//! - 3: data: a file that cannot be used (not UTF-8, over 32 MiB, a CSV problem named by
+//!   line and column, or data a fit cannot use);
+//! - 4: I/O: a file that cannot be opened, read or written.
+//!
+//! Files are read through the same parser as the browser's (BOM, separators, decimal commas,
+//! jitter, gaps, decimation); its notes on what it read and changed go to standard error, or
+//! into the `--json` output.
 
 use clap::{Parser, Subcommand, ValueEnum};
 use serde::Serialize;
+use sim_core::csv_text::fmt_sig;
 use sim_core::decouple::{relative_gain_array, residual_coupling, static_decoupler, StaticForm};
-use sim_core::identify::data::{parse_experiment, Experiment, ImportOptions, LengthUnit};
+use sim_core::identify::data::{
+    parse_experiment_report, Experiment, ImportOptions, ImportReport, LengthUnit, SampleGrid,
+    MAX_FILE_BYTES,
+};
 use sim_core::identify::fit::{fit_models, identify_cross_coupling, FitOptions, Method};
 use sim_core::identify::jig::{Excitation, Jig};
 use sim_core::identify::models::ModelKind;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Writes a line to standard output; a closed pipe ends the command quietly.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout(), $($arg)*).map_err(stdout_failure)?
+    };
+}
+
+/// Writes to standard output without a line end.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write!(std::io::stdout(), $($arg)*).map_err(stdout_failure)?
+    };
+}
+
+/// Writes a line to standard error, ignoring a closed stream.
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
 
 const CSV_FORMAT: &str = "\
 DATA FORMAT (CSV)
@@ -22,7 +58,24 @@ DATA FORMAT (CSV)
   - i_x_a, i_y_a: control current per axis, A; or u_x, u_y: a dimensionless step input
   - raw_x, raw_y: raw sensor values in 0…1, 0.5 at the centre (appendix A.5), scaled by
     --raw-m-per-unit (0.02: the thesis's 'multiply by two for centimetres')
-  Files over 10 MB are refused; every problem is reported with its line and column.";
+  Separators: comma, semicolon or tab (from the header line); with semicolon or tab numbers
+  may have decimal commas (0,01;1,5). A UTF-8 byte-order mark, CRLF line ends and quoted
+  fields are accepted.
+  The parser makes the record fit for identification and says so (on standard error, or in
+  \"imports\"/\"import_notes\" with --json):
+  - absolute times (t0 ≠ 0) are shifted to start at 0;
+  - timestamps within 5 % of dt of a uniform grid (jitter) are moved onto it;
+  - more irregular times (gaps) are resampled onto the median interval's grid
+    (displacements linear, inputs held); a record more than half invented is refused;
+  - records over 20,000 samples are decimated (every n-th sample kept).
+  Files over 32 MiB are refused; every problem is reported with its line and column.
+
+EXIT STATUS
+  0  success (also when standard output is closed early, as by | head)
+  2  usage: an unknown option or a bad argument value
+  3  data: a file that cannot be used (not UTF-8, over 32 MiB, a CSV problem, or data a
+     fit cannot use)
+  4  I/O: a file that cannot be opened, read or written";
 
 #[derive(Parser)]
 #[command(name = "foa", version, about = "FOA Lab: virtual-jig experiments, identification and decoupling", after_help = CSV_FORMAT)]
@@ -236,19 +289,129 @@ enum Command {
     },
 }
 
-type CliResult<T> = Result<T, String>;
+/// Why a command failed, and so its exit status.
+#[derive(Debug)]
+enum Failure {
+    /// Bad arguments: status 2.
+    Usage(String),
+    /// A file whose content cannot be used: status 3.
+    Data(String),
+    /// A file that cannot be opened, read or written: status 4.
+    Io(String),
+    /// Standard output closed by its reader: a quiet status 0.
+    ClosedPipe,
+}
 
-fn read_experiment(path: &Path, opts: &ImportOptions) -> CliResult<Experiment> {
-    let meta = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    if meta.len() > sim_core::identify::data::MAX_FILE_BYTES as u64 {
-        return Err(format!("{}: larger than 10 MB; refused", path.display()));
+impl Failure {
+    fn status(&self) -> u8 {
+        match self {
+            Failure::ClosedPipe => 0,
+            Failure::Usage(_) => 2,
+            Failure::Data(_) => 3,
+            Failure::Io(_) => 4,
+        }
     }
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+}
+
+impl From<String> for Failure {
+    fn from(message: String) -> Self {
+        Failure::Usage(message)
+    }
+}
+
+impl From<&str> for Failure {
+    fn from(message: &str) -> Self {
+        Failure::Usage(message.to_string())
+    }
+}
+
+fn stdout_failure(e: std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Failure::ClosedPipe
+    } else {
+        Failure::Io(format!("standard output: {e}"))
+    }
+}
+
+fn io_failure(path: &Path, e: std::io::Error) -> Failure {
+    Failure::Io(format!("{}: {e}", path.display()))
+}
+
+type CliResult<T> = Result<T, Failure>;
+
+/// The text of a file, read (not judged by its metadata, so a FIFO or /dev/zero is capped
+/// too) up to [`MAX_FILE_BYTES`] and checked to be UTF-8.
+fn read_text(path: &Path) -> CliResult<String> {
+    let file = std::fs::File::open(path).map_err(|e| io_failure(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_failure(path, e))?;
+    if bytes.len() > MAX_FILE_BYTES {
+        return Err(Failure::Data(format!(
+            "{}: larger than {} MiB; refused",
+            path.display(),
+            MAX_FILE_BYTES / (1024 * 1024)
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = bytes[..offset].iter().filter(|b| **b == b'\n').count() + 1;
+        let hint = if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+            " (it looks like UTF-16)"
+        } else {
+            ""
+        };
+        Failure::Data(format!(
+            "{}: not UTF-8 text{hint}: byte 0x{:02X} at byte offset {offset} (line {line}); \
+             save the file as UTF-8",
+            path.display(),
+            bytes.get(offset).copied().unwrap_or(0)
+        ))
+    })
+}
+
+/// One file read: the experiment and the parser's report.
+struct Imported {
+    path: PathBuf,
+    experiment: Experiment,
+    report: ImportReport,
+}
+
+fn read_experiment(path: &Path, opts: &ImportOptions) -> CliResult<Imported> {
+    let text = read_text(path)?;
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_default();
-    parse_experiment(&text, &name, opts).map_err(|e| format!("{}: {e}", path.display()))
+    let parsed = parse_experiment_report(&text, &name, opts)
+        .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
+    Ok(Imported {
+        path: path.to_path_buf(),
+        experiment: parsed.experiment,
+        report: parsed.report,
+    })
+}
+
+/// Reads the files, printing the import notes to standard error unless `quiet`.
+fn read_experiments(
+    files: &[PathBuf],
+    opts: &ImportOptions,
+    quiet: bool,
+) -> CliResult<Vec<Imported>> {
+    let imported = files
+        .iter()
+        .map(|f| read_experiment(f, opts))
+        .collect::<CliResult<Vec<_>>>()?;
+    if !quiet {
+        for imp in &imported {
+            for note in imp.report.notes() {
+                errln!("{}: {note}", imp.path.display());
+            }
+        }
+    }
+    Ok(imported)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -301,15 +464,16 @@ fn generate(
             .map_err(|e| e.to_string())?,
     };
     match (out, exps.len()) {
-        (None, 1) => print!("{}", exps[0].to_csv()),
+        (None, 1) => out!("{}", exps[0].to_csv()),
         (None, _) => return Err("levels write nine files: give --out DIR".into()),
-        (Some(path), 1) => std::fs::write(&path, exps[0].to_csv())
-            .map_err(|e| format!("{}: {e}", path.display()))?,
+        (Some(path), 1) => {
+            std::fs::write(&path, exps[0].to_csv()).map_err(|e| io_failure(&path, e))?
+        }
         (Some(dir), _) => {
-            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            std::fs::create_dir_all(&dir).map_err(|e| io_failure(&dir, e))?;
             for (k, e) in exps.iter().enumerate() {
                 let p = dir.join(format!("{}-level-{}.csv", tag.to_lowercase(), k + 1));
-                std::fs::write(&p, e.to_csv()).map_err(|e| format!("{}: {e}", p.display()))?;
+                std::fs::write(&p, e.to_csv()).map_err(|e| io_failure(&p, e))?;
             }
         }
     }
@@ -330,6 +494,8 @@ struct IdentifyJson<'a> {
     residual_max_m: f64,
     converged: bool,
     parameters: Vec<ParamJson<'a>>,
+    grid: SampleGrid,
+    import_notes: Vec<String>,
 }
 
 #[derive(Serialize)]
@@ -374,23 +540,22 @@ fn identify(
         }),
         raw_m_per_unit,
     };
-    let exps: Vec<Experiment> = files
-        .iter()
-        .map(|f| read_experiment(f, &opts))
-        .collect::<CliResult<_>>()?;
+    // The arguments first (usage errors), then the files (data and I/O errors).
     let models = if model == "all" {
         all_models()
     } else {
         vec![ModelKind::parse(model).map_err(|e| e.to_string())?]
     };
     let method = Method::parse(method).map_err(|e| e.to_string())?;
+    let imported = read_experiments(files, &opts, json)?;
+    let exps: Vec<Experiment> = imported.iter().map(|i| i.experiment.clone()).collect();
     let fit_opts = FitOptions {
         method,
         output_x: matches!(output, Axis::X),
         input_x: matches!(input, Axis::X),
         ..FitOptions::default()
     };
-    let cmp = fit_models(&exps, &models, &fit_opts).map_err(|e| e.to_string())?;
+    let cmp = fit_models(&exps, &models, &fit_opts).map_err(|e| Failure::Data(e.to_string()))?;
     if let Some(path) = &residuals_csv {
         let mut out = String::from("model,experiment,time_s,measured_m,fitted_m,residual_m\n");
         for row in &cmp.rows {
@@ -408,7 +573,7 @@ fn identify(
                 }
             }
         }
-        std::fs::write(path, out).map_err(|e| format!("{}: {e}", path.display()))?;
+        std::fs::write(path, out).map_err(|e| io_failure(path, e))?;
     }
     if json {
         let method_name = match method {
@@ -418,8 +583,8 @@ fn identify(
         let fits: Vec<IdentifyJson> = cmp
             .rows
             .iter()
-            .flat_map(|r| r.fits.iter())
-            .map(|f| IdentifyJson {
+            .flat_map(|r| r.fits.iter().zip(&imported))
+            .map(|(f, imp)| IdentifyJson {
                 model: &f.model,
                 experiment: &f.experiment,
                 method: method_name,
@@ -442,9 +607,23 @@ fn identify(
                         ci95_high: p.ci95.map(|c| c.1),
                     })
                     .collect(),
+                grid: f.grid,
+                import_notes: imp.report.notes(),
+            })
+            .collect();
+        let imports: Vec<serde_json::Value> = imported
+            .iter()
+            .map(|i| {
+                serde_json::json!({
+                    "file": i.path.display().to_string(),
+                    "experiment": i.experiment.name,
+                    "notes": i.report.notes(),
+                    "report": i.report,
+                })
             })
             .collect();
         let doc = serde_json::json!({
+            "imports": imports,
             "fits": fits,
             "summary": cmp.rows.iter().map(|r| serde_json::json!({
                 "model": r.model,
@@ -458,16 +637,16 @@ fn identify(
             "recommended": cmp.recommended,
             "reason": cmp.reason,
         });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
         );
         return Ok(());
     }
     for row in &cmp.rows {
-        println!("model {}", row.model);
+        outln!("model {}", row.model);
         for f in &row.fits {
-            println!(
+            outln!(
                 "  {}: fₙ = {} Hz, ζ = {}, e = {:.4e} m, rms residual {:.3e} m, fit {:.2}%{}",
                 f.experiment,
                 f.natural_freq_hz
@@ -481,25 +660,31 @@ fn identify(
                 f.fit_percent,
                 if f.converged { "" } else { " (not converged)" }
             );
+            outln!(
+                "    grid: {} samples every {} s over {} s",
+                f.grid.samples,
+                fmt_sig(f.grid.dt_s, 6),
+                fmt_sig(f.grid.duration_s, 6)
+            );
             if let Some((re, im)) = f.eigenvalue {
-                println!("    eigenvalue λ = {re:.5} ± {im:.5}j /s");
+                outln!("    eigenvalue λ = {re:.5} ± {im:.5}j /s");
             }
             for p in &f.params {
                 let ci = p
                     .ci95
                     .map(|(a, b)| format!("[{a:.6e}, {b:.6e}]"))
                     .unwrap_or("—".into());
-                println!("    {:<28} {:>14.6e}  95% CI {ci}", p.name, p.value);
+                outln!("    {:<28} {:>14.6e}  95% CI {ci}", p.name, p.value);
             }
         }
         if row.fits.len() > 1 {
-            println!("  mean ± σ over {} experiments:", row.fits.len());
+            outln!("  mean ± σ over {} experiments:", row.fits.len());
             for (n, (m, s)) in row.names.iter().zip(row.mean.iter().zip(&row.std)) {
-                println!("    {n:<28} {m:>14.6e} ± {s:.3e}");
+                outln!("    {n:<28} {m:>14.6e} ± {s:.3e}");
             }
         }
     }
-    println!("recommended: {} ({})", cmp.recommended, cmp.reason);
+    outln!("recommended: {} ({})", cmp.recommended, cmp.reason);
     Ok(())
 }
 
@@ -507,14 +692,15 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
     let (g, source) = match (x_step, y_step) {
         (Some(xp), Some(yp)) => {
             let opts = ImportOptions::default();
-            let (ex, ey) = (read_experiment(&xp, &opts)?, read_experiment(&yp, &opts)?);
-            let fits = identify_cross_coupling(&ex, &ey, Method::LevenbergMarquardt)
-                .map_err(|e| e.to_string())?;
+            let imported = read_experiments(&[xp, yp], &opts, json)?;
+            let (ex, ey) = (&imported[0].experiment, &imported[1].experiment);
+            let fits = identify_cross_coupling(ex, ey, Method::LevenbergMarquardt)
+                .map_err(|e| Failure::Data(e.to_string()))?;
             let tfs: Vec<_> = fits
                 .iter()
                 .map(sim_core::identify::fit::second_order_tf)
                 .collect::<Result<_, _>>()
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| Failure::Data(e.to_string()))?;
             let mut ic = sim_core::Interconnect::new(sim_core::Continuous);
             let mut build = || -> Result<sim_core::StateSpace, sim_core::SimError> {
                 ic.input("u_x")?.input("u_y")?;
@@ -591,14 +777,14 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
             })).collect::<Vec<_>>(),
             "printed_eq_5_13": {"d": printed, "dc_coupling_into_x": pdc.into_x, "dc_coupling_into_y": pdc.into_y},
         });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
         );
         return Ok(());
     }
-    println!("plant: {source}");
-    println!(
+    outln!("plant: {source}");
+    outln!(
         "RGA at DC: [[{:.4}, {:.4}], [{:.4}, {:.4}]]",
         rga[(0, 0)],
         rga[(0, 1)],
@@ -607,44 +793,49 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
     );
     for f in &forms {
         match (&f.1, &f.6) {
-            (Some(d), _) => println!(
+            (Some(d), _) => outln!(
                 "{:<32} D = [[{:.4}, {:.4}], [{:.4}, {:.4}]]  coupling at DC {:.1e}/{:.1e}, worst over 0.1–100 rad/s {:.3}/{:.3}",
                 f.0, d[0][0], d[0][1], d[1][0], d[1][1], f.2, f.3, f.4, f.5
             ),
-            (None, Some(e)) => println!("{:<32} not defined: {e}", f.0),
+            (None, Some(e)) => outln!("{:<32} not defined: {e}", f.0),
             _ => {}
         }
     }
-    println!(
+    outln!(
         "printed eq 5.13: D = [[1, {}], [{}, 1]], coupling at DC {:.3}/{:.3}",
-        printed[0][1], printed[1][0], pdc.into_x, pdc.into_y
+        printed[0][1],
+        printed[1][0],
+        pdc.into_x,
+        pdc.into_y
     );
     Ok(())
 }
 
 fn force_law(files: &[PathBuf], axis: Axis, json: bool) -> CliResult<()> {
     let opts = ImportOptions::default();
-    let exps: Vec<Experiment> = files
-        .iter()
-        .map(|f| read_experiment(f, &opts))
-        .collect::<CliResult<_>>()?;
+    let exps: Vec<Experiment> = read_experiments(files, &opts, json)?
+        .into_iter()
+        .map(|i| i.experiment)
+        .collect();
     let props = sim_core::physics::beam::BeamProperties::thesis_table_5_1();
     let law = sim_core::identify::fit::fit_force_law(&exps, matches!(axis, Axis::X), &props)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| Failure::Data(e.to_string()))?;
     if json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&law).map_err(|e| e.to_string())?
         );
         return Ok(());
     }
-    println!("current (A)   force (N)");
+    outln!("current (A)   force (N)");
     for (i, f) in law.current_a.iter().zip(&law.force_n) {
-        println!("{i:>10.4}   {f:>10.6}");
+        outln!("{i:>10.4}   {f:>10.6}");
     }
-    println!(
+    outln!(
         "F = {:.6} N/A · i + {:.6} N, normalised error (eq 5.11) {:.4}",
-        law.slope_n_per_a, law.offset_n, law.normalised_error
+        law.slope_n_per_a,
+        law.offset_n,
+        law.normalised_error
     );
     Ok(())
 }
@@ -655,13 +846,13 @@ fn four_numbers(text: &str) -> CliResult<Vec<f64>> {
         .map(|p| {
             p.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("'{p}' is not a number"))
+                .map_err(|_| Failure::Usage(format!("'{p}' is not a number")))
         })
         .collect::<CliResult<_>>()?;
     if v.len() != 4 || v.iter().any(|x| !x.is_finite()) {
-        return Err(format!(
+        return Err(Failure::Usage(format!(
             "expected four finite comma-separated numbers, got '{text}'"
-        ));
+        )));
     }
     Ok(v)
 }
@@ -673,7 +864,9 @@ fn template(
     let c = sim_core::control::thesis_table_5_6()[0].controller;
     if let PresetArg::FirstPrinciples = preset {
         // Its axes are uncoupled: no decoupler to choose.
-        return sim_core::closed_loop::ThesisLoop::first_principles(c).map_err(|e| e.to_string());
+        return Ok(
+            sim_core::closed_loop::ThesisLoop::first_principles(c).map_err(|e| e.to_string())?
+        );
     }
     let mut lp = sim_core::closed_loop::ThesisLoop::thesis(c).map_err(|e| e.to_string())?;
     match decoupler {
@@ -694,30 +887,30 @@ fn structure_of(s: StructureArg) -> sim_core::tune::Structure {
     }
 }
 
-fn print_evaluation(ev: &sim_core::tune::Evaluation, names: [&str; 4]) {
+fn print_evaluation(ev: &sim_core::tune::Evaluation, names: [&str; 4]) -> CliResult<()> {
     for (n, v) in names.iter().zip(&ev.theta) {
-        println!("  {n:<14} {v:>14.6}");
+        outln!("  {n:<14} {v:>14.6}");
     }
-    println!("  stable         {}", ev.stable);
+    outln!("  stable         {}", ev.stable);
     if !ev.stable {
         let worst = ev.poles.iter().map(|p| p.re).fold(f64::MIN, f64::max);
-        println!("  (a closed-loop pole at Re s = {worst:+.4} /s)");
-        return;
+        outln!("  (a closed-loop pole at Re s = {worst:+.4} /s)");
+        return Ok(());
     }
-    println!("  cost           {:.6e}", ev.cost);
-    println!(
+    outln!("  cost           {:.6e}", ev.cost);
+    outln!(
         "  settling (2%)  {}",
         ev.settling_time_s
             .map(|t| format!("{t:.4} s"))
             .unwrap_or("not within the horizon".into())
     );
-    println!(
+    outln!(
         "  overshoot      {}",
         ev.overshoot_pct
             .map(|o| format!("{o:.1} %"))
             .unwrap_or("—".into())
     );
-    println!(
+    outln!(
         "  peak deflection {:.3} mm{}",
         ev.peak_deflection_m * 1e3,
         if ev.leaves_aperture {
@@ -726,15 +919,17 @@ fn print_evaluation(ev: &sim_core::tune::Evaluation, names: [&str; 4]) {
             ""
         }
     );
-    println!("  steady state   {:.4} mm", ev.steady_state_error_m * 1e3);
-    println!(
+    outln!("  steady state   {:.4} mm", ev.steady_state_error_m * 1e3);
+    outln!(
         "  peak current   {:.4} A, peak coil voltage {:.3} V",
-        ev.peak_current_a, ev.peak_voltage_v
+        ev.peak_current_a,
+        ev.peak_voltage_v
     );
-    println!(
+    outln!(
         "  implied accel  {:.4} m/s² (eq 1.2)",
         ev.implied_accel_m_s2
     );
+    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -776,15 +971,21 @@ fn tune(
     if compare {
         let rows = sim_core::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
         if json {
-            println!(
+            outln!(
                 "{}",
                 serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?
             );
             return Ok(());
         }
-        println!(
+        outln!(
             "{:<6} {:>44} {:>12} {:>12} | {:>44} {:>12} {:>12}",
-            "cost", "printed α₁…α₄", "cost", "t_s (s)", "tuned here", "cost", "t_s (s)"
+            "cost",
+            "printed α₁…α₄",
+            "cost",
+            "t_s (s)",
+            "tuned here",
+            "cost",
+            "t_s (s)"
         );
         for r in &rows {
             let fmt = |e: &sim_core::tune::Evaluation| {
@@ -805,7 +1006,7 @@ fn tune(
                 )
             };
             let (p, q) = (fmt(&r.printed), fmt(&r.tuned));
-            println!(
+            outln!(
                 "{:<6} {:>44} {:>12} {:>12} | {:>44} {:>12} {:>12}   (printed t_s {:.4})",
                 format!("{:?}", r.cost),
                 p.0,
@@ -824,9 +1025,11 @@ fn tune(
     let result = tuner
         .tune(&theta0, restarts, seed, |p| {
             if progress {
-                eprintln!(
+                errln!(
                     "start {} iteration {:>4}: best cost {:.6e}",
-                    p.start, p.iteration, p.best_cost
+                    p.start,
+                    p.iteration,
+                    p.best_cost
                 );
             }
             sim_core::identify::solve::Flow::Continue
@@ -841,17 +1044,20 @@ fn tune(
             "iterations": result.iterations,
             "best": result.best,
         });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
         );
         return Ok(());
     }
-    println!(
+    outln!(
         "{:?} tuned in {:.0} ms ({} evaluations, {} iterations):",
-        spec.cost, elapsed_ms, result.evaluations, result.iterations
+        spec.cost,
+        elapsed_ms,
+        result.evaluations,
+        result.iterations
     );
-    print_evaluation(&result.best, spec.structure.names());
+    print_evaluation(&result.best, spec.structure.names())?;
     Ok(())
 }
 
@@ -903,19 +1109,19 @@ fn simulate(
                 "final_y_m": run.y_m.last(),
             }
         });
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
         );
         return Ok(());
     }
-    println!("linear loop:");
-    print_evaluation(&ev, structure.names());
-    println!(
+    outln!("linear loop:");
+    print_evaluation(&ev, structure.names())?;
+    outln!(
         "sampled-data run ({} samples at 100 Hz, drivers clip at ±1 A):",
         run.samples
     );
-    println!(
+    outln!(
         "  saturated samples {}, LED lost {}{}",
         run.saturated_samples,
         run.lost_samples,
@@ -923,12 +1129,19 @@ fn simulate(
             .map(|t| format!(" (first at {t:.2} s)"))
             .unwrap_or_default()
     );
-    println!("  peak deflection {:.3} mm", peak * 1e3);
+    outln!("  peak deflection {:.3} mm", peak * 1e3);
     Ok(())
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version (status 0) or a usage error (2); a closed pipe is no matter.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
     let result = match cli.command {
         Command::Generate {
             preset,
@@ -1022,11 +1235,15 @@ fn main() -> ExitCode {
             json,
         ),
     };
+    let result = result.and_then(|()| std::io::stdout().flush().map_err(stdout_failure));
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
+        Err(f) => {
+            match &f {
+                Failure::Usage(m) | Failure::Data(m) | Failure::Io(m) => errln!("error: {m}"),
+                Failure::ClosedPipe => {}
+            }
+            ExitCode::from(f.status())
         }
     }
 }

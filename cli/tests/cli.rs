@@ -1,5 +1,6 @@
-//! The `foa` binary end to end: generate synthetic experiments, identify them, decouple, and
-//! turn bad input into a message and exit status 2.
+//! The `foa` binary end to end: generate synthetic experiments, identify them (real logger
+//! files too), decouple, and turn bad input into a message and its documented exit status
+//! (2 usage, 3 data, 4 I/O), and a closed pipe into a quiet 0.
 
 use std::process::Command;
 
@@ -120,28 +121,266 @@ fn decouple_the_printed_and_an_identified_plant() {
 }
 
 #[test]
-fn bad_input_is_a_message_and_status_2() {
+fn bad_input_is_a_message_and_its_documented_status() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("bad.csv"),
         "time_s,x_mm,i_x_a\n0,1,0.2\n0.01,oops,0.2\n",
     )
     .unwrap();
+    // Data: 3, with the line and column.
     let (code, _, err) = foa(&["identify", "bad.csv"], dir.path());
-    assert_eq!(code, 2);
+    assert_eq!(code, 3, "{err}");
     assert!(err.contains("line 3") && err.contains("x_mm"), "{err}");
+    // I/O: 4.
     let (code, _, err) = foa(&["identify", "missing.csv"], dir.path());
-    assert_eq!(code, 2);
+    assert_eq!(code, 4, "{err}");
     assert!(err.contains("missing.csv"), "{err}");
+    let (code, _, err) = foa(&["identify", "."], dir.path());
+    assert_eq!(code, 4, "{err}");
+    // Usage: 2, ours and clap's.
     let (code, _, err) = foa(&["generate", "--level-a", "5"], dir.path());
     assert_eq!(code, 2);
     assert!(err.contains("1 A"), "{err}");
     let (code, _, err) = foa(&["identify", "bad.csv", "--model", "nonsense"], dir.path());
     assert_eq!(code, 2, "{err}");
+    let (code, _, err) = foa(&["identify", "--no-such-option"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = foa(&["identify"], dir.path());
+    assert_eq!(code, 2, "{err}");
     let (code, out, _) = foa(&["identify", "--help"], dir.path());
     assert_eq!(code, 0);
     assert!(
         out.contains("DATA FORMAT") && out.contains("time_s"),
+        "{out}"
+    );
+    for documented in [
+        "EXIT STATUS",
+        "2  usage",
+        "3  data",
+        "4  I/O",
+        "decimal commas",
+    ] {
+        assert!(out.contains(documented), "{documented} missing:\n{out}");
+    }
+    // A fit the data cannot support is a data error: no X input in the file.
+    std::fs::write(
+        dir.path().join("no-input.csv"),
+        "time_s,x_mm\n0,0\n0.01,1\n0.02,2\n",
+    )
+    .unwrap();
+    let (code, _, err) = foa(&["identify", "no-input.csv"], dir.path());
+    assert_eq!(code, 3, "{err}");
+}
+
+#[test]
+fn files_are_capped_by_reading_and_must_be_utf8() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut bytes = b"# \xe9t\xe9\ntime_s,x_mm\n0,1\n".to_vec();
+    bytes[2] = b'e';
+    bytes.extend_from_slice(b"0.01,2\n0.02,\xff\n");
+    std::fs::write(dir.path().join("latin1.csv"), &bytes).unwrap();
+    let (code, _, err) = foa(&["identify", "latin1.csv"], dir.path());
+    assert_eq!(code, 3, "{err}");
+    let offset = bytes.iter().position(|b| *b == 0xe9).unwrap();
+    assert!(
+        err.contains("not UTF-8")
+            && err.contains(&format!("byte offset {offset}"))
+            && err.contains("line 1"),
+        "{err}"
+    );
+    std::fs::write(dir.path().join("utf16.csv"), [0xFF, 0xFE, b't', 0]).unwrap();
+    let (code, _, err) = foa(&["identify", "utf16.csv"], dir.path());
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("UTF-16") && err.contains("byte offset 0"),
+        "{err}"
+    );
+    // Over 32 MiB: refused whatever the file claims to be.
+    let big = "time_s,x_mm\n".to_string() + &"0,0\n".repeat(9_000_000);
+    std::fs::write(dir.path().join("big.csv"), big).unwrap();
+    let (code, _, err) = foa(&["identify", "big.csv"], dir.path());
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("32 MiB"), "{err}");
+}
+
+#[cfg(unix)]
+#[test]
+fn endless_inputs_are_capped_by_reading() {
+    let (code, _, err) = foa(&["identify", "/dev/zero"], std::path::Path::new("/"));
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("32 MiB"), "{err}");
+    // A FIFO has no size to look at: a writer that never stops.
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("logger.fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !matches!(made, Ok(s) if s.success()) {
+        eprintln!("no mkfifo here; skipped");
+        return;
+    }
+    let path = fifo.clone();
+    let writer = std::thread::spawn(move || {
+        use std::io::Write;
+        let Ok(mut f) = std::fs::OpenOptions::new().write(true).open(&path) else {
+            return;
+        };
+        let _ = f.write_all(b"time_s,x_mm\n");
+        let chunk = "0,0\n".repeat(16_384);
+        while f.write_all(chunk.as_bytes()).is_ok() {}
+    });
+    let (code, _, err) = foa(&["identify", "logger.fifo"], dir.path());
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("32 MiB"), "{err}");
+    writer.join().unwrap();
+}
+
+#[test]
+fn a_closed_pipe_is_a_quiet_exit() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["generate", "--duration-s", "600"][..],
+        &["--help"][..],
+        &["identify", "--help"][..],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_foa"))
+            .args(args)
+            .current_dir(dir.path())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run foa");
+        // Read a line's worth, then close the pipe as `head -1` does.
+        let mut first = [0u8; 16];
+        let mut stdout = child.stdout.take().unwrap();
+        stdout.read_exact(&mut first).unwrap();
+        drop(stdout);
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+/// A deterministic value in ±1 per sample.
+fn wobble(k: usize) -> f64 {
+    let h = (k as u64 + 3).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+    2.0 * (h as f64 / (1u64 << 53) as f64) - 1.0
+}
+
+/// The clean file with each data row's time rewritten.
+fn retime(text: &str, time: impl Fn(usize, f64) -> String) -> String {
+    let mut out = String::new();
+    let (mut k, mut header) = (0, false);
+    for line in text.lines() {
+        if line.starts_with('#') || !header {
+            header |= !line.starts_with('#');
+            out.push_str(line);
+        } else {
+            let (t, rest) = line.split_once(',').unwrap();
+            out.push_str(&time(k, t.parse().unwrap()));
+            out.push(',');
+            out.push_str(rest);
+            k += 1;
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn logger_variants_of_the_sample_identify_like_the_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let clean = std::fs::read_to_string(root.join("public/data/x-step-0.2A.csv")).unwrap();
+    let semicolon: String = "\u{feff}".to_string()
+        + &clean
+            .lines()
+            .map(|l| {
+                if l.starts_with('#') {
+                    l.to_string()
+                } else {
+                    l.replace(',', ";").replace('.', ",")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\r\n");
+    let files = [
+        ("clean.csv", clean.clone()),
+        ("semicolon.csv", semicolon),
+        (
+            "jitter.csv",
+            retime(&clean, |k, t| {
+                format!("{:.4}", t + 45e-6 + 20e-6 * wobble(k))
+            }),
+        ),
+        ("t0.csv", retime(&clean, |_, t| format!("{}", 1000.0 + t))),
+    ];
+    for (name, text) in &files {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    let names: Vec<&str> = files.iter().map(|f| f.0).collect();
+    for method in ["lm", "nm"] {
+        let mut args = vec!["identify", "--method", method, "--json"];
+        args.extend(&names);
+        let (code, out, err) = foa(&args, dir.path());
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            err.is_empty(),
+            "JSON mode keeps the notes in the JSON: {err}"
+        );
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let fits = v["fits"].as_array().unwrap();
+        assert_eq!(fits.len(), 4);
+        let get = |k: usize, key: &str| fits[k][key].as_f64().unwrap();
+        let (f0, z0) = (get(0, "natural_freq_hz"), get(0, "damping_ratio"));
+        for k in 1..4 {
+            let (f, z) = (get(k, "natural_freq_hz"), get(k, "damping_ratio"));
+            eprintln!(
+                "{method} {}: fₙ {:+.2e}, ζ {:+.2e} relative to the clean file",
+                names[k],
+                f / f0 - 1.0,
+                z / z0 - 1.0
+            );
+            assert!(
+                (f / f0 - 1.0).abs() < 1e-3,
+                "{method} {}: {f} vs {f0}",
+                names[k]
+            );
+            assert!(
+                (z / z0 - 1.0).abs() < 1e-3,
+                "{method} {}: {z} vs {z0}",
+                names[k]
+            );
+            assert_eq!(fits[k]["grid"]["samples"], 6001);
+            assert!(!fits[k]["import_notes"].as_array().unwrap().is_empty());
+        }
+        assert!(fits[0]["import_notes"].as_array().unwrap().is_empty());
+        assert!((fits[0]["grid"]["dt_s"].as_f64().unwrap() - 0.01).abs() < 1e-12);
+        let imports = v["imports"].as_array().unwrap();
+        assert_eq!(imports.len(), 4);
+        let notes = |k: usize| imports[k]["notes"].to_string();
+        assert!(
+            notes(1).contains("Semicolon-separated with decimal commas"),
+            "{}",
+            notes(1)
+        );
+        assert!(notes(1).contains("byte-order mark"), "{}", notes(1));
+        assert!(notes(2).contains("Timestamps jitter"), "{}", notes(2));
+        assert!(notes(3).contains("−1000 s"), "{}", notes(3));
+        assert_eq!(imports[1]["report"]["separator"], "Semicolon");
+        assert_eq!(imports[1]["report"]["bom"], true);
+    }
+    // In text mode the notes go to standard error, one line each, named by file.
+    let (code, out, err) = foa(&["identify", "t0.csv"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("t0.csv: Times shifted by −1000 s to start at 0."),
+        "{err}"
+    );
+    assert!(
+        out.contains("grid: 6001 samples every 0.01 s over 60 s"),
         "{out}"
     );
 }
