@@ -52,8 +52,8 @@ DATA FORMAT (CSV)
   # FOA Lab experiment            lines starting with # are comments
   # name: X step 0.2 A            names the experiment
   time_s,x_mm,y_mm,i_x_a,i_y_a    one header row
-  0.00,0.000,0.000,0.2,0          one row per sample, commas, blank lines skipped
-  - time_s (or t_s): seconds, strictly increasing (uniform sampling for identification)
+  0.00,0.000,0.000,0.2,0          one row per sample; blank and # lines skipped
+  - time_s (or t_s): seconds, strictly increasing (made uniform from 0 as below)
   - x_<unit>, y_<unit>: tip displacement, unit m, mm or cm; bare x/y need --unit
   - i_x_a, i_y_a: control current per axis, A; or u_x, u_y: a dimensionless step input
   - raw_x, raw_y: raw sensor values in 0…1, 0.5 at the centre (appendix A.5), scaled by
@@ -394,7 +394,8 @@ fn read_experiment(path: &Path, opts: &ImportOptions) -> CliResult<Imported> {
     })
 }
 
-/// Reads the files, printing the import notes to standard error unless `quiet`.
+/// Reads the files, printing the import notes to standard error unless `quiet` (when the
+/// caller puts them in its JSON).
 fn read_experiments(
     files: &[PathBuf],
     opts: &ImportOptions,
@@ -692,7 +693,7 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
     let (g, source) = match (x_step, y_step) {
         (Some(xp), Some(yp)) => {
             let opts = ImportOptions::default();
-            let imported = read_experiments(&[xp, yp], &opts, json)?;
+            let imported = read_experiments(&[xp, yp], &opts, false)?;
             let (ex, ey) = (&imported[0].experiment, &imported[1].experiment);
             let fits = identify_cross_coupling(ex, ey, Method::LevenbergMarquardt)
                 .map_err(|e| Failure::Data(e.to_string()))?;
@@ -813,7 +814,7 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
 
 fn force_law(files: &[PathBuf], axis: Axis, json: bool) -> CliResult<()> {
     let opts = ImportOptions::default();
-    let exps: Vec<Experiment> = read_experiments(files, &opts, json)?
+    let exps: Vec<Experiment> = read_experiments(files, &opts, false)?
         .into_iter()
         .map(|i| i.experiment)
         .collect();

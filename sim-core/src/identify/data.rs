@@ -793,6 +793,15 @@ pub fn parse_experiment_report(
             samples: exp.len(),
         }
     });
+    if exp.uniform_dt_s().is_none() {
+        // Times uniform to 1e-6 of dt may lose that by decimation's longer interval: put them
+        // on the grid they are on to within that.
+        let n = exp.len();
+        let dt = (exp.t_s[n - 1] - exp.t_s[0]) / (n - 1) as f64;
+        for (k, t) in exp.t_s.iter_mut().enumerate() {
+            *t = k as f64 * dt;
+        }
+    }
     let grid = exp.grid().ok_or_else(|| {
         // Not reached: the times were made uniform above.
         data_err(0, Some("time_s"), "the times could not be made uniform")
