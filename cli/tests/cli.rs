@@ -240,7 +240,7 @@ fn a_closed_pipe_is_a_quiet_exit() {
     use std::process::Stdio;
     let dir = tempfile::tempdir().unwrap();
     for args in [
-        &["generate", "--duration-s", "600"][..],
+        &["generate", "--duration-s", "120"][..],
         &["--help"][..],
         &["identify", "--help"][..],
     ] {
