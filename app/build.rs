@@ -32,7 +32,12 @@ fn main() {
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
     for f in &files {
         if let Ok(bytes) = std::fs::read(f) {
-            h.write(f.strip_prefix(root).unwrap_or(f).to_string_lossy().as_bytes());
+            h.write(
+                f.strip_prefix(root)
+                    .unwrap_or(f)
+                    .to_string_lossy()
+                    .as_bytes(),
+            );
             h.write(&bytes);
         }
         println!("cargo:rerun-if-changed={}", f.display());

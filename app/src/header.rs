@@ -123,7 +123,8 @@ pub fn ShareBar(shared: Shared, start: storage::Start) -> impl IntoView {
                 Some(STORAGE_KEY) => {
                     let Some(theirs) = e.new_value() else { return };
                     let ours = fragment.get_untracked();
-                    if theirs != ours && last_written.with_value(|l| l.as_deref() != Some(&theirs)) {
+                    if theirs != ours && last_written.with_value(|l| l.as_deref() != Some(&theirs))
+                    {
                         other_tab.set(Some(theirs));
                     }
                 }
@@ -173,7 +174,9 @@ pub fn ShareBar(shared: Shared, start: storage::Start) -> impl IntoView {
         previous_there.set(false);
     };
     let take_theirs = move |_| {
-        let Some(text) = other_tab.get_untracked() else { return };
+        let Some(text) = other_tab.get_untracked() else {
+            return;
+        };
         match share::decode(&text) {
             Ok(d) => {
                 other_tab.set(None);
@@ -184,7 +187,10 @@ pub fn ShareBar(shared: Shared, start: storage::Start) -> impl IntoView {
             }
             Err(e) => {
                 other_tab.set(None);
-                notice.set(Some((Tone::Problem, format!("The other tab's work could not be read: {e}"))));
+                notice.set(Some((
+                    Tone::Problem,
+                    format!("The other tab's work could not be read: {e}"),
+                )));
             }
         }
     };

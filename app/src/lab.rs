@@ -41,7 +41,6 @@ pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, 
     .map_err(|e| e.to_string())
 }
 
-
 /// The five-cost comparison (Table 5.6) for a decoupler and start point.
 pub fn compare(
     model: &ModelParams,
@@ -103,15 +102,15 @@ pub struct LoadedFile {
 
 /// Reads an experiment file (the worker's entry point; on the page where workers are missing).
 pub fn load_file(text: &str, name: &str) -> Result<LoadedFile, String> {
-    let experiment = sim_core::identify::data::parse_experiment(
+    let parsed = sim_core::identify::data::parse_experiment_report(
         text,
         name,
         &sim_core::identify::data::ImportOptions::default(),
     )
     .map_err(|e| format!("{name}: {e}"))?;
     Ok(LoadedFile {
-        experiment,
-        notes: Vec::new(),
+        notes: parsed.report.notes(),
+        experiment: parsed.experiment,
     })
 }
 
@@ -202,4 +201,3 @@ pub fn compare_models_reporting(
     )
     .map_err(|e| e.to_string())
 }
-

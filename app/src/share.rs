@@ -168,7 +168,9 @@ pub fn classify(hash: &str) -> Fragment<'_> {
     let tagged = f
         .strip_prefix('v')
         .and_then(|rest| rest.split_once('.'))
-        .is_some_and(|(digits, _)| !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()));
+        .is_some_and(|(digits, _)| {
+            !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())
+        });
     if tagged {
         Fragment::State(f)
     } else {
@@ -209,11 +211,9 @@ pub fn decode(fragment: &str) -> Result<Decoded, String> {
     // One decoder per format version; a new version adds an arm and keeps the old ones.
     let decode_body: fn(&serde_json::Map<String, Value>) -> Decoded = match version {
         1 => decode_v1,
-        v => {
-            return Err(format!(
-                "the link was made by a newer or unknown version (v{v}); this page reads v1…v{VERSION}"
-            ))
-        }
+        v => return Err(format!(
+            "the link was made by a newer or unknown version (v{v}); this page reads v1…v{VERSION}"
+        )),
     };
     let packed = URL_SAFE_NO_PAD
         .decode(body.trim_end_matches('='))
@@ -508,8 +508,10 @@ mod tests {
             ),
             format!(
                 "v1.{}",
-                URL_SAFE_NO_PAD
-                    .encode(miniz_oxide::deflate::compress_to_vec(b"{\"v\":2,\"s\":{}}", 9))
+                URL_SAFE_NO_PAD.encode(miniz_oxide::deflate::compress_to_vec(
+                    b"{\"v\":2,\"s\":{}}",
+                    9
+                ))
             ),
             // A bomb: a megabyte of spaces compresses to a few hundred bytes.
             format!(
@@ -587,7 +589,11 @@ mod tests {
         let d = decode(&f).unwrap();
         assert_eq!(d.state.loop_model, m);
         assert_eq!(d.dropped.len(), 2, "{:?}", d.dropped);
-        assert!(d.dropped[0].starts_with("loop_model.force_per_control_current_n_per_a"), "{:?}", d.dropped);
+        assert!(
+            d.dropped[0].starts_with("loop_model.force_per_control_current_n_per_a"),
+            "{:?}",
+            d.dropped
+        );
         assert!(d.dropped[1].starts_with("coeffs"), "{:?}", d.dropped);
     }
 
@@ -766,8 +772,8 @@ mod edit_properties {
     fn text() -> impl Strategy<Value = String> {
         prop_oneof![
             prop::sample::select(vec![
-                "hz", "rad", "mm", "m", "ise", "iae", "itse", "itae", "hinf", "printed",
-                "simple", "none"
+                "hz", "rad", "mm", "m", "ise", "iae", "itse", "itae", "hinf", "printed", "simple",
+                "none"
             ])
             .prop_map(String::from),
             ".{0,12}",
@@ -785,8 +791,18 @@ mod edit_properties {
 
     fn action() -> impl Strategy<Value = Action> {
         let n_fields = fields().len();
-        let model = (".{0,20}", ".{0,40}", prop::collection::vec((".{0,8}", number(-1e4, 1e4), ".{0,6}"), 0..6), number(0.0, 100.0))
-            .prop_map(|(model, experiment, params, fit_percent)| SharedModel { model, experiment, params, fit_percent });
+        let model = (
+            ".{0,20}",
+            ".{0,40}",
+            prop::collection::vec((".{0,8}", number(-1e4, 1e4), ".{0,6}"), 0..6),
+            number(0.0, 100.0),
+        )
+            .prop_map(|(model, experiment, params, fit_percent)| SharedModel {
+                model,
+                experiment,
+                params,
+                fit_percent,
+            });
         prop_oneof![
             number(0.0, 31.0).prop_map(|v| Action::Plain(Edit::Damping(v))),
             text().prop_map(|u| Action::Plain(Edit::FreqUnit(u))),
@@ -796,7 +812,8 @@ mod edit_properties {
             (0usize..5, number(-1e5, 1e5)).prop_map(|(k, v)| Action::Plain(Edit::Coeff(k, v))),
             prop::array::uniform4(number(1e-2, 1e5)).prop_map(|c| Action::Plain(Edit::Coeffs(c))),
             prop::option::of(model).prop_map(|m| Action::Plain(Edit::IdentifiedModel(m))),
-            (0..n_fields, any::<u64>()).prop_map(|(k, bits)| Action::ModelField(k, f64::from_bits(bits))),
+            (0..n_fields, any::<u64>())
+                .prop_map(|(k, bits)| Action::ModelField(k, f64::from_bits(bits))),
             (0..n_fields, 0.0..=1.0f64).prop_map(|(k, u)| Action::ModelField(k, -u)),
             (0..PRESETS.len()).prop_map(Action::Preset),
         ]

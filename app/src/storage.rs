@@ -101,7 +101,10 @@ fn dropped_note(what: &str, d: &Decoded) -> Option<(Tone, String)> {
 }
 
 /// The saved work, read (and set aside if unreadable).
-fn saved_work(store: &dyn Store, messages: &mut Vec<(Tone, String)>) -> Result<Option<SharedState>, StoreError> {
+fn saved_work(
+    store: &dyn Store,
+    messages: &mut Vec<(Tone, String)>,
+) -> Result<Option<SharedState>, StoreError> {
     let Some(text) = store.get(STORAGE_KEY)? else {
         return Ok(None);
     };
@@ -245,12 +248,21 @@ fn local_storage() -> Result<web_sys::Storage, StoreError> {
 
 #[cfg(target_arch = "wasm32")]
 fn store_error(e: wasm_bindgen::JsValue) -> StoreError {
-    use wasm_bindgen::JsCast;
-    match e.dyn_ref::<web_sys::DomException>() {
-        Some(d) if d.name() == "QuotaExceededError" || d.code() == 22 => StoreError::Full,
-        Some(d) if d.name() == "SecurityError" => StoreError::Blocked,
-        Some(d) => StoreError::Other(d.message()),
-        None => StoreError::Other(format!("{e:?}")),
+    // Read the exception's name as a property: it may come from another realm, where a type
+    // check on DOMException fails.
+    let field = |k: &str| {
+        js_sys::Reflect::get(&e, &k.into())
+            .ok()
+            .and_then(|v| v.as_string())
+            .unwrap_or_default()
+    };
+    match field("name").as_str() {
+        "QuotaExceededError" | "NS_ERROR_DOM_QUOTA_REACHED" => StoreError::Full,
+        "SecurityError" => StoreError::Blocked,
+        _ => {
+            let m = field("message");
+            StoreError::Other(if m.is_empty() { format!("{e:?}") } else { m })
+        }
     }
 }
 
@@ -343,7 +355,10 @@ mod tests {
                 assert!(s.messages.is_empty(), "{:?}", s.messages);
             }
             if hash.starts_with("#v1") {
-                assert!(s.messages.iter().any(|(t, m)| *t == Tone::Problem && m.contains("could not be opened")));
+                assert!(s
+                    .messages
+                    .iter()
+                    .any(|(t, m)| *t == Tone::Problem && m.contains("could not be opened")));
             }
         }
     }
@@ -397,6 +412,10 @@ mod tests {
         let s = start("", &store);
         assert_eq!(s.state.cost, "itae");
         assert_eq!(s.state.coeffs, SharedState::default().coeffs);
-        assert!(s.messages.iter().any(|(_, m)| m.contains("coeffs")), "{:?}", s.messages);
+        assert!(
+            s.messages.iter().any(|(_, m)| m.contains("coeffs")),
+            "{:?}",
+            s.messages
+        );
     }
 }

@@ -410,10 +410,7 @@ impl TuneWorker {
                 let out = match crate::lab::fit_watched(&experiment, &model, &method, &mut reporter)
                 {
                     Ok(r) => {
-                        post(
-                            job,
-                            FromWorker::FitProgress(crate::lab::final_progress(&r)),
-                        );
+                        post(job, FromWorker::FitProgress(crate::lab::final_progress(&r)));
                         FromWorker::Fitted(Box::new(r), now_ms() - t0)
                     }
                     Err(e) => FromWorker::FitFailed(e),
@@ -550,8 +547,8 @@ mod runtime {
 
     /// The worker's entry point: listen for requests, then say hello.
     pub fn start() {
-        let on_message = Closure::<dyn FnMut(web_sys::MessageEvent)>::new(
-            move |e: web_sys::MessageEvent| {
+        let on_message =
+            Closure::<dyn FnMut(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
                 let bytes = js_sys::Uint8Array::new(&e.data()).to_vec();
                 match decode::<Request>(&bytes) {
                     Ok(req) => WORKER.with(|w| w.borrow_mut().received(req)),
@@ -560,8 +557,7 @@ mod runtime {
                         FromWorker::Failed(format!("the worker could not read a request: {e}")),
                     ),
                 }
-            },
-        );
+            });
         global().set_onmessage(Some(on_message.as_ref().unchecked_ref()));
         on_message.forget();
         post(0, FromWorker::Hello);

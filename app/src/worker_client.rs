@@ -113,7 +113,9 @@ impl WorkerClient {
             _closures: Vec::new(),
             _watchdog: None,
         })));
-        client.start_worker(SCRIPT, &format!("build={BUILD_ID}")).ok()?;
+        client
+            .start_worker(SCRIPT, &format!("build={BUILD_ID}"))
+            .ok()?;
         let weak = Rc::downgrade(&client.0);
         let watchdog = gloo::timers::callback::Interval::new(1000, move || {
             let Some(inner) = weak.upgrade() else { return };

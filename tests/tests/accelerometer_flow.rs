@@ -1,8 +1,8 @@
 //! Real-browser test of the accelerometer panel: scale factor, bandwidth and the run's error
 //! as sim-core computes them, for the default sine and for a step a user sets up.
 
-use app::panels::accelerometer::{simulate, MotionInput};
 use app::lab::START;
+use app::panels::accelerometer::{simulate, MotionInput};
 use fantoccini::Locator;
 use foa_tests::{
     artifacts_dir, dist_dir, look_at, set_value, testid_attr, testid_value, wait_for, Driver,

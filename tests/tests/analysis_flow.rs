@@ -1,8 +1,8 @@
 //! Real-browser test of the analysis panel: margins and the stability verdict of the control
 //! panel's controller as sim-core computes them, updated when a coefficient is typed.
 
-use app::panels::analysis::analyse;
 use app::lab::START;
+use app::panels::analysis::analyse;
 use fantoccini::Locator;
 use foa_tests::{
     artifacts_dir, chart_maps, dist_dir, look_at, point_at, set_value, testid_attr, testid_value,

@@ -42,30 +42,33 @@ fn variants() -> Vec<(&'static str, String)> {
     let head = comments.join("\n");
     let mut semicolon = format!("\u{feff}{head}\r\ntime_s;x_mm;y_mm;i_x_a\r\n");
     for r in &rows {
-        let f: Vec<String> = r
-            .iter()
-            .map(|v| format!("{v}").replace('.', ","))
-            .collect();
+        let f: Vec<String> = r.iter().map(|v| format!("{v}").replace('.', ",")).collect();
         semicolon.push_str(&f.join(";"));
         semicolon.push_str("\r\n");
     }
-    let mut jitter = format!("{head}\ntime_s,x_mm,y_mm,i_x_a\n");
-    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-    for r in &rows {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
-        let t = r[0] + (u - 0.5) * 40e-6;
-        jitter.push_str(&format!("{t:.4},{},{},{}\n", r[1], r[2], r[3]));
-    }
+    // ±20 µs of jitter printed with 4 decimals (as the user's logger) and with 5 (where the
+    // jitter shows in the file).
+    let jittered = |decimals: usize| {
+        let mut out = format!("{head}\ntime_s,x_mm,y_mm,i_x_a\n");
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        for r in &rows {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            let t = r[0] + (u - 0.5) * 40e-6;
+            out.push_str(&format!("{t:.decimals$},{},{},{}\n", r[1], r[2], r[3]));
+        }
+        out
+    };
     let mut shifted = format!("{head}\ntime_s,x_mm,y_mm,i_x_a\n");
     for r in &rows {
         shifted.push_str(&format!("{},{},{},{}\n", 1000.0 + r[0], r[1], r[2], r[3]));
     }
     vec![
         ("logger-semicolon.csv", semicolon),
-        ("logger-jitter.csv", jitter),
+        ("logger-jitter-4dp.csv", jittered(4)),
+        ("logger-jitter-5dp.csv", jittered(5)),
         ("logger-t0-1000.csv", shifted),
     ]
 }
@@ -80,10 +83,16 @@ fn write_temp(name: &str, text: &str) -> PathBuf {
 
 async fn load(c: &Client, path: &std::path::Path) -> String {
     pick_file(c, "ident-file", path).await;
-    let name = path.file_name().unwrap_or_default().to_string_lossy().to_string();
+    let name = path
+        .file_name()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .to_string();
     wait_for(&format!("{name} loaded"), T, || async {
         (testid_attr(c, "ident-state", "data-value").await? == "idle").then_some(())?;
-        testid_text(c, "ident-loaded").await.filter(|t| t.starts_with("Loaded"))
+        testid_text(c, "ident-loaded")
+            .await
+            .filter(|t| t.starts_with("Loaded"))
     })
     .await
 }
@@ -118,7 +127,13 @@ async fn logger_files_identify_like_the_clean_one() {
     let text = std::fs::read_to_string(&clean).expect("sample");
     let native = app::lab::load_file(&text, "x-step-0.2A.csv").expect("native read");
     let r = app::lab::fit(&native.experiment, "second-order", "lm").expect("native fit");
-    assert_eq!(Some(f0), r.natural_freq_hz);
+    // wasm's libm and the native one differ in the last bits.
+    let close = |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-9 * b.abs());
+    assert!(
+        close(f0, r.natural_freq_hz),
+        "{f0} vs {:?}",
+        r.natural_freq_hz
+    );
 
     for (name, text) in variants() {
         let path = write_temp(name, &text);
@@ -127,14 +142,27 @@ async fn logger_files_identify_like_the_clean_one() {
         println!("{name}: {notes}");
         let (f, z) = identify(&c).await;
         let (df, dz) = ((f - f0).abs() / f0, (z - z0).abs() / z0);
-        println!("{name}: fn {f} Hz (clean {f0}, {:.2e}), zeta {z} (clean {z0}, {:.2e})", df, dz);
-        assert!(df < 1e-3 && dz < 1e-3, "{name}: fn {f} vs {f0}, zeta {z} vs {z0}");
+        println!(
+            "{name}: fn {f} Hz (clean {f0}, {:.2e}), zeta {z} (clean {z0}, {:.2e})",
+            df, dz
+        );
+        assert!(
+            df < 1e-3 && dz < 1e-3,
+            "{name}: fn {f} vs {f0}, zeta {z} vs {z0}"
+        );
         // The browser reads it as the CLI and sim-core do.
         let native = app::lab::load_file(&text, name).expect("native read");
         let r = app::lab::fit(&native.experiment, "second-order", "lm").expect("native fit");
-        assert_eq!(Some(f), r.natural_freq_hz, "{name}");
+        assert!(
+            close(f, r.natural_freq_hz),
+            "{name}: {f} vs {:?}",
+            r.natural_freq_hz
+        );
         if name.contains("t0") {
             assert!(notes.contains("shifted"), "{name}: {notes}");
+        }
+        if name.contains("5dp") {
+            assert!(notes.contains("jitter"), "{name}: {notes}");
         }
     }
     c.close().await.expect("close");
@@ -143,12 +171,13 @@ async fn logger_files_identify_like_the_clean_one() {
 /// A 10 MB logger file: 1 kHz for a long run of a lightly damped step response.
 fn big_file() -> String {
     let mut out = String::from("# name: long 1 kHz run\ntime_s;x_mm;i_x_a\n");
-    let (wn, zeta) = (2.0 * std::f64::consts::PI * 2.08, 0.0187);
+    let (wn, zeta): (f64, f64) = (2.0 * std::f64::consts::PI * 2.08, 0.0187);
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let mut k = 0u64;
     while out.len() < 10_200_000 {
         let t = k as f64 * 1e-3;
-        let x = 3.7 * (1.0 - (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin()));
+        let x = 3.7
+            * (1.0 - (-zeta * wn * t).exp() * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin()));
         out.push_str(&format!("{t:.3};{x:.6};0,2\n").replace('.', ","));
         k += 1;
     }
@@ -178,10 +207,7 @@ async fn a_ten_megabyte_file_keeps_the_page_free_and_its_comparison_cancels() {
     let loaded = load(&c, &path).await;
     let secs = t0.elapsed().as_secs_f64();
     let longest = c
-        .execute(
-            "return Math.max(0, ...window.__longTasks);",
-            vec![],
-        )
+        .execute("return Math.max(0, ...window.__longTasks);", vec![])
         .await
         .expect("long tasks")
         .as_f64()
@@ -190,13 +216,20 @@ async fn a_ten_megabyte_file_keeps_the_page_free_and_its_comparison_cancels() {
     println!("{mb:.1} MB file read in {secs:.2} s; longest main-thread task {longest:.0} ms; {loaded}; {notes}");
     assert!(longest <= 200.0, "a long task of {longest} ms on the page");
 
-    // Compare all models, then cancel: the page says so and the buttons work again.
+    // Compare all models by Nelder–Mead (the slow estimator), then cancel after the first
+    // fit: the page says so and the buttons work again.
+    foa_tests::set_value(&c, "ident-method", "nm").await;
     click(&c, "ident-compare").await;
-    wait_for("the comparison to start", T, || async {
-        (testid_attr(&c, "ident-state", "data-value").await? == "fitting").then_some(())
+    wait_for("the comparison's first fit", T, || async {
+        (testid_attr(&c, "ident-state", "data-value").await? == "fitting").then_some(())?;
+        (testid_attr(&c, "ident-progress", "data-compare-done")
+            .await?
+            .parse::<usize>()
+            .ok()?
+            >= 1)
+            .then_some(())
     })
     .await;
-    tokio::time::sleep(Duration::from_millis(300)).await;
     click(&c, "ident-cancel").await;
     let msg = wait_for("the cancel", Duration::from_secs(10), || async {
         (testid_attr(&c, "ident-state", "data-value").await? == "idle").then_some(())?;
@@ -204,6 +237,9 @@ async fn a_ten_megabyte_file_keeps_the_page_free_and_its_comparison_cancels() {
     })
     .await;
     assert!(msg.to_lowercase().contains("cancel"), "{msg}");
+    let done = testid_attr(&c, "ident-progress", "data-compare-done").await;
+    println!("comparison cancelled after {done:?} of 5 fits: {msg}");
+    foa_tests::set_value(&c, "ident-method", "lm").await;
     let (f, z) = identify(&c).await;
     println!("10 MB file: fn {f} Hz, zeta {z}");
     assert!((f - 2.08).abs() / 2.08 < 0.01, "fn {f}");

@@ -123,7 +123,11 @@ async fn links_never_overwrite_saved_work() {
     c.refresh().await.expect("reload");
     control_idle(&c).await;
     assert_eq!(work(&c).await.1, "ise");
-    assert_eq!(saved(&c).await.as_deref(), Some(text.as_str()), "the link overwrote the work");
+    assert_eq!(
+        saved(&c).await.as_deref(),
+        Some(text.as_str()),
+        "the link overwrote the work"
+    );
     wait_for("the restore offer", T, || testid_text(&c, "restore-offer")).await;
     set_value(&c, "ctl-a2", "777").await;
     wait_saved_after(&c, Some(text.clone())).await;
@@ -190,7 +194,10 @@ async fn refused_values_stay_out_and_old_saved_texts_open() {
         let want = app::share::decode(text).expect("golden text").state;
         let (coeffs, cost) = work(&c).await;
         assert_eq!(cost, want.cost, "{build}");
-        let shown: Vec<f64> = coeffs.iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect();
+        let shown: Vec<f64> = coeffs
+            .iter()
+            .map(|v| v.parse().unwrap_or(f64::NAN))
+            .collect();
         assert_eq!(shown, want.coeffs.to_vec(), "{build}");
         assert!(
             testid_text(&c, "link-message").await.is_none(),
@@ -230,7 +237,11 @@ async fn full_storage_and_a_second_tab_are_told() {
         (testid_attr(&c, "save-status", "data-state").await? == "held").then_some(())
     })
     .await;
-    assert_eq!(saved(&c).await, theirs, "the second tab clobbered the first's work");
+    assert_eq!(
+        saved(&c).await,
+        theirs,
+        "the second tab clobbered the first's work"
+    );
     click(&c, "other-tab-load").await;
     wait_for("the other tab's work", T, || async {
         (work(&c).await.0[0] == "22").then_some(())
@@ -240,28 +251,31 @@ async fn full_storage_and_a_second_tab_are_told() {
     c.close_window().await.expect("close the second tab");
     c.switch_to_window(first).await.expect("switch");
 
-    // Full storage: a visible note, not silence.
+    // Full storage (filled to the last character): a change that needs more room than the
+    // last save gets a visible note, not silence.
     c.execute(
-        "let junk = 'x'.repeat(1 << 20); let i = 0;
-         try { for (; i < 64; i++) localStorage.setItem('junk' + i, junk); } catch (e) {}
-         junk = 'x'.repeat(1 << 10);
-         try { for (let k = 0; k < 4096; k++) localStorage.setItem('small' + k, junk); } catch (e) {}
-         return i;",
+        "let k = 0;
+         for (const size of [1 << 20, 1 << 14, 1 << 10, 64, 8, 1]) {
+           const junk = 'x'.repeat(size);
+           try { for (;; k++) localStorage.setItem('junk' + k, junk); } catch (e) {}
+         }
+         return k;",
         vec![],
     )
     .await
     .expect("fill storage");
-    set_value(&c, "ctl-a1", "40").await;
+    set_value(&c, "ctl-a1", "12.345678901234567").await;
     let note = wait_for("the not-saved note", T, || async {
-        (testid_attr(&c, "save-status", "data-state").await? == "full")
-            .then_some(())?;
+        (testid_attr(&c, "save-status", "data-state").await? == "full").then_some(())?;
         testid_text(&c, "save-status").await
     })
     .await;
     assert!(note.contains("Not saved"), "{note}");
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("safety-storage-full.png"), &shot).expect("artifact");
-    c.execute("localStorage.clear();", vec![]).await.expect("clear");
+    c.execute("localStorage.clear();", vec![])
+        .await
+        .expect("clear");
     c.close().await.expect("close");
 }
 
@@ -277,7 +291,9 @@ async fn a_dead_or_hung_worker_is_restarted_and_a_panic_shows_the_banner() {
     look_at(&c, "ident-title").await;
     set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
     wait_for("the loaded data", T, || async {
-        testid_text(&c, "ident-loaded").await.filter(|t| t.starts_with("Loaded"))
+        testid_text(&c, "ident-loaded")
+            .await
+            .filter(|t| t.starts_with("Loaded"))
     })
     .await;
     click(&c, "ident-run").await;
@@ -286,14 +302,23 @@ async fn a_dead_or_hung_worker_is_restarted_and_a_panic_shows_the_banner() {
     // The workers panic: each is restarted; the job in flight is reported; fitting and
     // optimising work again.
     let n = c
-        .execute("return window.wasmBindings.foa_debug_worker('panic');", vec![])
+        .execute(
+            "return window.wasmBindings.foa_debug_worker('panic');",
+            vec![],
+        )
         .await
         .expect("the worker hook")
         .as_u64()
         .unwrap_or(0);
-    assert!(n >= 2, "{n} workers (the control and identification panels each have one)");
+    assert!(
+        n >= 2,
+        "{n} workers (the control and identification panels each have one)"
+    );
     let msg = wait_for("the crash report", T, || testid_text(&c, "ident-error")).await;
-    assert!(msg.contains("crashed") && msg.contains("restarted"), "{msg}");
+    assert!(
+        msg.contains("crashed") && msg.contains("restarted"),
+        "{msg}"
+    );
     click(&c, "ident-run").await;
     wait_for("a fit after the restart", T, || async {
         (testid_attr(&c, "ident-state", "data-value").await? == "idle"
@@ -318,7 +343,10 @@ async fn a_dead_or_hung_worker_is_restarted_and_a_panic_shows_the_banner() {
         testid_text(&c, "ctl-error")
     })
     .await;
-    println!("hung worker restarted after {:.1} s", t0.elapsed().as_secs_f64());
+    println!(
+        "hung worker restarted after {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
     assert!(msg.contains("stopped answering"), "{msg}");
     click(&c, "ctl-run").await;
     wait_for("a search after the watchdog", T, || async {
@@ -332,11 +360,18 @@ async fn a_dead_or_hung_worker_is_restarted_and_a_panic_shows_the_banner() {
         .execute("window.wasmBindings.foa_debug_panic();", vec![])
         .await;
     let banner = wait_for("the crash banner", T, || testid_text(&c, "crash-banner")).await;
-    assert!(banner.contains("Something broke") && banner.contains("work is saved"), "{banner}");
+    assert!(
+        banner.contains("Something broke") && banner.contains("work is saved"),
+        "{banner}"
+    );
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("safety-crash-banner.png"), &shot).expect("artifact");
     click(&c, "crash-reload").await;
     control_idle(&c).await;
-    assert_eq!(work(&c).await.0[0], "33", "the work before the panic was lost");
+    assert_eq!(
+        work(&c).await.0[0],
+        "33",
+        "the work before the panic was lost"
+    );
     c.close().await.expect("close");
 }

@@ -448,14 +448,9 @@ mod tests {
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
         // The Nyquist points are L(jω) on the Bode grid.
         let tuner =
-            crate::lab::tuner(&crate::model::ModelParams::thesis(), "iae", "printed")
-                .unwrap();
+            crate::lab::tuner(&crate::model::ModelParams::thesis(), "iae", "printed").unwrap();
         let mut lp = tuner.template.clone();
-        let c = tuner
-            .spec
-            .structure
-            .controller(&crate::lab::START)
-            .unwrap();
+        let c = tuner.spec.structure.controller(&crate::lab::START).unwrap();
         lp.controllers = [c, c];
         let l = lp.axis_loop_gain(0).unwrap();
         for k in [0, 123, BODE_POINTS - 1] {

@@ -4,10 +4,10 @@
 //! cancel. The search runs in short chunks between frames, so the page keeps responding.
 
 use crate::format::sig;
-use crate::plots::{draw_time_response, StepMarks};
-use crate::timing::now_ms;
 use crate::lab::tuner;
+use crate::plots::{draw_time_response, StepMarks};
 use crate::share::Edit;
+use crate::timing::now_ms;
 use crate::worker::{FromWorker, ToWorker};
 use crate::worker_client::{Lost, WorkerClient};
 use leptos::html;
@@ -48,7 +48,8 @@ struct Live {
 fn set_coeffs(live: Live, theta: &[f64]) {
     if let [a, b, c, d] = theta[..] {
         if let Err(e) = live.shared.apply(Edit::Coeffs([a, b, c, d])) {
-            live.error.set(Some(format!("the search's result was not kept: {e}")));
+            live.error
+                .set(Some(format!("the search's result was not kept: {e}")));
         }
     }
 }
@@ -99,13 +100,21 @@ fn on_worker(live: Live, msg: FromWorker) {
 /// The worker lost the running job (it crashed, hung or was stale, and was restarted).
 fn on_lost(live: Live, why: Lost) {
     live.error.set(Some(why.message()));
-    live.state.set(if why == Lost::Cancelled { "cancelled" } else { "failed" }.into());
+    live.state.set(
+        if why == Lost::Cancelled {
+            "cancelled"
+        } else {
+            "failed"
+        }
+        .into(),
+    );
 }
 
 /// The worker bridge, spawned on first use; `None` when the browser has no Web Workers.
 fn bridge(live: Live) -> bool {
     if live.bridge.with_value(Option::is_none) {
-        let client = WorkerClient::spawn(move |m| on_worker(live, m), move |why| on_lost(live, why));
+        let client =
+            WorkerClient::spawn(move |m| on_worker(live, m), move |why| on_lost(live, why));
         live.bridge.set_value(client);
     }
     let spawned = live.bridge.with_value(Option::is_some);
@@ -316,10 +325,9 @@ pub fn ControlPanel() -> impl IntoView {
             None => live.error.set(None),
             Some(e) => {
                 let kept = live.coeffs.get_untracked()[k];
-                if let Some(input) = ev
-                    .target()
-                    .and_then(|t| wasm_bindgen::JsCast::dyn_into::<web_sys::HtmlInputElement>(t).ok())
-                {
+                if let Some(input) = ev.target().and_then(|t| {
+                    wasm_bindgen::JsCast::dyn_into::<web_sys::HtmlInputElement>(t).ok()
+                }) {
                     input.set_value(&kept.to_string());
                 }
                 live.error.set(Some(format!(

@@ -3,11 +3,8 @@
 //! the residuals and every parameter with its 95% interval.
 
 use crate::format::sig;
+use crate::lab::{CompareProgress, FitProgress, LoadedFile, MODELS};
 use crate::plots::draw_fit;
-use crate::lab::{
-    compare_models, final_progress, fit, load_file, CompareProgress, FitProgress, LoadedFile,
-    MODELS,
-};
 use crate::share::Edit;
 use crate::worker::{FromWorker, ToWorker};
 use crate::worker_client::{Lost, WorkerClient};
@@ -124,7 +121,10 @@ pub fn IdentifyPanel() -> impl IntoView {
                     fit_percent: r.fit_percent,
                 })));
                 set_report.set(Some(*r));
-                set_error.set(kept.err().map(|e| format!("the fit is shown but not kept: {e}")));
+                set_error.set(
+                    kept.err()
+                        .map(|e| format!("the fit is shown but not kept: {e}")),
+                );
             }
             FromWorker::ModelsCompared(c, ms) => {
                 set_comparison.set(Some((*c, ms)));
@@ -134,7 +134,10 @@ pub fn IdentifyPanel() -> impl IntoView {
                 set_error.set(Some(format!("Comparison cancelled after {done} fits.")));
             }
             FromWorker::Parsed(f, _ms) => {
-                let LoadedFile { experiment: e, notes } = *f;
+                let LoadedFile {
+                    experiment: e,
+                    notes,
+                } = *f;
                 set_experiment.set(Some(e));
                 set_notes.set(notes);
                 set_report.set(None);
@@ -162,22 +165,24 @@ pub fn IdentifyPanel() -> impl IntoView {
     };
     let canvas = NodeRef::<html::Canvas>::new();
 
-    // A file is read in the worker (a big one would hold the page); where there are no
-    // workers, here.
+    // Files are read and fitted in the worker only: a big file or a long fit on the page
+    // would freeze it.
+    let no_worker = move || {
+        set_error.set(Some(
+            "This browser runs no Web Workers; identification needs one, so that a big file or a long fit cannot freeze the page.".into(),
+        ))
+    };
     let load_text = move |text: String, name: String| {
         set_error.set(None);
-        if ensure_worker() {
-            set_loading.set(Some(name.clone()));
-            worker.with_value(|w| {
-                if let Some(w) = w {
-                    w.send(ToWorker::Parse { text, name });
-                }
-            });
+        if !ensure_worker() {
+            no_worker();
             return;
         }
-        on_result(match load_file(&text, &name) {
-            Ok(f) => FromWorker::Parsed(Box::new(f), 0.0),
-            Err(e) => FromWorker::ParseFailed(e),
+        set_loading.set(Some(name.clone()));
+        worker.with_value(|w| {
+            if let Some(w) = w {
+                w.send(ToWorker::Parse { text, name });
+            }
         });
     };
     let load_sample = move |file: String| {
@@ -230,28 +235,20 @@ pub fn IdentifyPanel() -> impl IntoView {
         fit_progress.set(None);
         progress_updates.set(0);
         let (m, me) = (model.get_untracked(), method.get_untracked());
-        // In the worker when the browser has one; else here (a fit takes milliseconds).
-        if ensure_worker() {
-            worker.with_value(|w| {
-                if let Some(w) = w {
-                    w.send(ToWorker::Fit {
-                        experiment: Box::new(exp),
-                        model: m,
-                        method: me,
-                    });
-                }
-            });
+        if !ensure_worker() {
+            set_fitting.set(false);
+            no_worker();
             return;
         }
-        let t0 = crate::timing::now_ms();
-        let out = match fit(&exp, &m, &me) {
-            Ok(r) => {
-                on_result(FromWorker::FitProgress(final_progress(&r)));
-                FromWorker::Fitted(Box::new(r), crate::timing::now_ms() - t0)
+        worker.with_value(|w| {
+            if let Some(w) = w {
+                w.send(ToWorker::Fit {
+                    experiment: Box::new(exp),
+                    model: m,
+                    method: me,
+                });
             }
-            Err(e) => FromWorker::FitFailed(e),
-        };
-        on_result(out);
+        });
     };
 
     let readout = crate::pointer::Readout::new();
@@ -343,12 +340,9 @@ pub fn IdentifyPanel() -> impl IntoView {
                             }
                         });
                     } else {
-                        let t0 = crate::timing::now_ms();
-                        let out = match compare_models(&exp, &me) {
-                            Ok(c) => FromWorker::ModelsCompared(Box::new(c), crate::timing::now_ms() - t0),
-                            Err(e) => FromWorker::FitFailed(e),
-                        };
-                        on_result(out);
+                        set_fitting.set(false);
+                        comparing.set(false);
+                        no_worker();
                     }
                 }>"Compare all models"</button>
                 <button data-testid="ident-cancel" disabled=move || !fitting.get() && loading.get().is_none() on:click=move |_| {
@@ -448,6 +442,11 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <dd data-testid="ident-fit-pct">{move || report.get().map(|r| format!("{} %", sig(r.fit_percent, 4))).unwrap_or_else(|| "—".into())}</dd>
                 <dt>"e = ‖W − Ŵ‖₂ (eq 5.4)"</dt>
                 <dd>{move || report.get().map(|r| format!("{} mm", sig(r.error_norm_m * 1e3, 4))).unwrap_or_else(|| "—".into())}</dd>
+                <dt>"Sample grid used"</dt>
+                <dd data-testid="ident-grid" data-dt-s=move || report.get().map(|r| r.grid.dt_s.to_string()).unwrap_or_default()
+                    data-samples=move || report.get().map(|r| r.grid.samples.to_string()).unwrap_or_default()>
+                    {move || report.get().map(|r| format!("{} samples every {} s ({} s)", r.grid.samples, sig(r.grid.dt_s, 4), sig(r.grid.duration_s, 4))).unwrap_or_else(|| "—".into())}
+                </dd>
                 <dt>"Time"</dt>
                 <dd data-testid="ident-time-ms">{move || elapsed_ms.get().map(|v| format!("{} ms", sig(v, 3))).unwrap_or_else(|| "—".into())}</dd>
             </dl>
