@@ -825,7 +825,7 @@ mod edit_properties {
             Action::ModelField(k, v) => {
                 let f = &fields()[k];
                 // Negative "values" stand for a point inside the field's range.
-                let v_si = if v <= 0.0 && v >= -1.0 {
+                let v_si = if (-1.0..=0.0).contains(&v) {
                     f.min_si() + (-v) * (f.max_si() - f.min_si())
                 } else {
                     v

@@ -1,7 +1,7 @@
 //! Real-browser test of the control flow: pick a cost, optimise with the page still
 //! responding, and see the same optimum sim-core finds natively; cancel a second search.
 
-use app::panels::control::{tuner, START};
+use app::lab::{tuner, START};
 use fantoccini::{Client, Locator};
 use foa_tests::{
     artifacts_dir, control_idle, dist_dir, look_at, set_value, testid_attr, wait_for, Driver,

@@ -28,7 +28,7 @@ fn clean_rows() -> (Vec<String>, Vec<[f64; 4]>) {
             .map(|f| f.parse::<f64>())
             .collect::<Result<Vec<_>, _>>()
             .ok()
-            .map(|v| <[f64; 4]>::try_from(v))
+            .map(<[f64; 4]>::try_from)
         {
             rows.push(v);
         }
