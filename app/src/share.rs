@@ -211,9 +211,11 @@ pub fn decode(fragment: &str) -> Result<Decoded, String> {
     // One decoder per format version; a new version adds an arm and keeps the old ones.
     let decode_body: fn(&serde_json::Map<String, Value>) -> Decoded = match version {
         1 => decode_v1,
-        v => return Err(format!(
+        v => {
+            return Err(format!(
             "the link was made by a newer or unknown version (v{v}); this page reads v1…v{VERSION}"
-        )),
+        ))
+        }
     };
     let packed = URL_SAFE_NO_PAD
         .decode(body.trim_end_matches('='))
