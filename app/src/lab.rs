@@ -100,7 +100,7 @@ pub struct LoadedFile {
     pub notes: Vec<String>,
 }
 
-/// Reads an experiment file (the worker's entry point; on the page where workers are missing).
+/// Reads an experiment file, with its import notes (the worker's entry point).
 pub fn load_file(text: &str, name: &str) -> Result<LoadedFile, String> {
     let parsed = sim_core::identify::data::parse_experiment_report(
         text,

@@ -736,21 +736,65 @@ mod tests {
 
     #[test]
     fn random_bytes_never_panic() {
-        // A cheap deterministic fuzz over mutated good links.
+        // A deterministic fuzz of links and saved texts: good links with damaged characters
+        // (mostly unreadable), and good JSON with damaged bytes, packed as a link (what the
+        // per-field decoder sees). Every result is an error or a valid state; as saved work,
+        // it is never written over. Cases: FOA_LINK_CASES (default 3000 of each).
+        let cases: usize = std::env::var("FOA_LINK_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(3000);
         let good = encode(&full()).into_bytes();
+        let json = serde_json::to_vec(&Envelope {
+            v: VERSION,
+            s: full(),
+        })
+        .unwrap();
         let alphabet = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_.=#%";
+        let json_bytes = b"0123456789.-+eE,:{}[]\"ntrufalsx ";
         let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
-        for _ in 0..3000 {
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let (mut opened, mut partly) = (0usize, 0usize);
+        for _ in 0..cases {
             let mut s = good.clone();
-            for _ in 0..(x % 4 + 1) {
-                x ^= x << 13;
-                x ^= x >> 7;
-                x ^= x << 17;
-                let i = (x as usize) % s.len();
-                s[i] = alphabet[(x >> 32) as usize % alphabet.len()];
+            for _ in 0..(next() % 4 + 1) {
+                let r = next();
+                let i = (r as usize) % s.len();
+                s[i] = alphabet[(r >> 32) as usize % alphabet.len()];
             }
-            let _ = decode(&String::from_utf8_lossy(&s));
+            if let Ok(d) = decode(&String::from_utf8_lossy(&s)) {
+                assert!(d.state.validate().is_ok());
+            }
+            let mut j = json.clone();
+            for _ in 0..(next() % 3 + 1) {
+                let r = next();
+                let i = (r as usize) % j.len();
+                j[i] = json_bytes[(r >> 32) as usize % json_bytes.len()];
+            }
+            let text = format!(
+                "v1.{}",
+                URL_SAFE_NO_PAD.encode(miniz_oxide::deflate::compress_to_vec(&j, 6))
+            );
+            if let Ok(d) = decode(&text) {
+                assert!(d.state.validate().is_ok());
+                opened += 1;
+                partly += usize::from(!d.dropped.is_empty());
+            }
+            let store = crate::storage::MemoryStore::default();
+            crate::storage::Store::set(&store, crate::storage::STORAGE_KEY, &text).unwrap();
+            let start = crate::storage::start("", &store);
+            assert!(start.state.validate().is_ok());
+            assert_eq!(
+                crate::storage::Store::get(&store, crate::storage::STORAGE_KEY).unwrap(),
+                Some(text)
+            );
         }
+        println!("{cases} damaged JSON texts: {opened} opened ({partly} with a field dropped)");
     }
 }
 

@@ -21,8 +21,10 @@ pub enum Lost {
     Crashed(String),
     /// It stopped answering.
     Hung,
-    /// It is from another build.
+    /// It is from another build (a fresh copy is being loaded).
     Stale(String),
+    /// Fresh copies were from another build too: the worker is given up until a reload.
+    GaveUp(String),
     /// The user cancelled a job the worker cannot stop by itself.
     Cancelled,
 }
@@ -40,6 +42,9 @@ impl Lost {
             ),
             Lost::Stale(b) => format!(
                 "The worker script is from another build ({b}, the page is {BUILD_ID}): an old copy in the browser's cache. It was reloaded; if this repeats, reload the page."
+            ),
+            Lost::GaveUp(b) => format!(
+                "The worker keeps loading from another build ({b}; the page is {BUILD_ID}). Reload the page; until then searches run on the page and identification is off."
             ),
             Lost::Cancelled => "Cancelled.".into(),
         }
@@ -61,6 +66,8 @@ struct Inner {
     /// Restarts so far (a stale build is retried with fresh URLs, then given up on).
     restarts: u32,
     stale_retries: u32,
+    /// No worker any more (stale copies kept coming): the panels work without one.
+    gave_up: bool,
     _closures: Vec<Closure<dyn FnMut(web_sys::Event)>>,
     _watchdog: Option<gloo::timers::callback::Interval>,
 }
@@ -110,6 +117,7 @@ impl WorkerClient {
             queue: Vec::new(),
             restarts: 0,
             stale_retries: 0,
+            gave_up: false,
             _closures: Vec::new(),
             _watchdog: None,
         })));
@@ -231,6 +239,9 @@ impl WorkerClient {
     /// Sends a job (replacing any running one: its late answers are dropped, except that a
     /// `Cancel` goes to the running job).
     pub fn send(&self, msg: ToWorker) {
+        if !self.usable() {
+            return;
+        }
         let (worker, bytes) = {
             let mut i = self.0.borrow_mut();
             let job = if msg == ToWorker::Cancel {
@@ -310,13 +321,23 @@ impl WorkerClient {
         if let Some(w) = old {
             w.terminate();
         }
-        let give_up = matches!(why, Lost::Stale(_)) && self.0.borrow().stale_retries > 2;
-        if !give_up {
+        let why = match why {
+            Lost::Stale(b) if self.0.borrow().stale_retries > 2 => Lost::GaveUp(b),
+            other => other,
+        };
+        if let Lost::GaveUp(_) = why {
+            self.0.borrow_mut().gave_up = true;
+        } else {
             let _ = self.start_worker(SCRIPT, &url);
         }
-        if job_lost || matches!(why, Lost::Stale(_)) {
+        if job_lost || matches!(why, Lost::GaveUp(_)) {
             on_lost(why);
         }
+    }
+
+    /// False once the worker was given up (see [`Lost::GaveUp`]).
+    pub fn usable(&self) -> bool {
+        !self.0.borrow().gave_up
     }
 
     /// Restarts so far.

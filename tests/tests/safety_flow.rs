@@ -375,3 +375,61 @@ async fn a_dead_or_hung_worker_is_restarted_and_a_panic_shows_the_banner() {
     );
     c.close().await.expect("close");
 }
+
+/// A copy of the built site whose worker answers with another build's id, as an old
+/// `worker.js` left in a cache would.
+fn site_with_a_stale_worker() -> std::path::PathBuf {
+    let src = dist_dir();
+    let dir = std::env::temp_dir().join(format!("foa-stale-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    fn copy(from: &std::path::Path, to: &std::path::Path) {
+        std::fs::create_dir_all(to).expect("dir");
+        for e in std::fs::read_dir(from).expect("read dist").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                copy(&p, &to.join(e.file_name()));
+            } else {
+                std::fs::copy(&p, to.join(e.file_name())).expect("copy");
+            }
+        }
+    }
+    copy(&src, &dir);
+    let js = std::fs::read_to_string(dir.join("worker.js")).expect("worker.js");
+    // Every reply starts with the build id (bincode: an 8-byte length, then the text): change
+    // its first character.
+    let patch = "(() => { const post = self.postMessage.bind(self);
+        self.postMessage = (m, t) => { if (m instanceof Uint8Array && m.length > 9) m[8] ^= 1; post(m, t); }; })();\n";
+    std::fs::write(dir.join("worker.js"), format!("{patch}{js}")).expect("patch");
+    dir
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_worker_from_another_build_is_given_up_and_the_page_still_works() {
+    let server = StaticServer::start(site_with_a_stale_worker());
+    let driver = Driver::start();
+    let c = driver.browser(1280, 900).await;
+    c.goto(&server.url()).await.expect("open the app");
+    let msg = wait_for("the stale-build report", T, || async {
+        testid_text(&c, "ctl-error")
+            .await
+            .filter(|m| m.contains("another build"))
+    })
+    .await;
+    println!("{msg}");
+    // Searches run on the page instead.
+    click(&c, "ctl-run").await;
+    wait_for("a search on the page", T, || async {
+        (testid_attr(&c, "ctl-state", "data-value").await? == "done").then_some(())
+    })
+    .await;
+    assert_eq!(
+        testid_attr(&c, "ctl-engine", "data-value").await.as_deref(),
+        Some("main-thread")
+    );
+    // Identification says why it is off.
+    look_at(&c, "ident-title").await;
+    set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
+    let msg = wait_for("the identification message", T, || testid_text(&c, "ident-error")).await;
+    assert!(msg.contains("another build") || msg.contains("Web Workers"), "{msg}");
+    c.close().await.expect("close");
+}

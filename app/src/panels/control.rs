@@ -117,7 +117,9 @@ fn bridge(live: Live) -> bool {
             WorkerClient::spawn(move |m| on_worker(live, m), move |why| on_lost(live, why));
         live.bridge.set_value(client);
     }
-    let spawned = live.bridge.with_value(Option::is_some);
+    let spawned = live
+        .bridge
+        .with_value(|b| b.as_ref().is_some_and(WorkerClient::usable));
     live.engine
         .set(if spawned { "worker" } else { "main-thread" });
     spawned

@@ -161,7 +161,7 @@ pub fn IdentifyPanel() -> impl IntoView {
         if worker.with_value(Option::is_none) {
             worker.set_value(WorkerClient::spawn(on_result, on_lost));
         }
-        worker.with_value(Option::is_some)
+        worker.with_value(|w| w.as_ref().is_some_and(WorkerClient::usable))
     };
     let canvas = NodeRef::<html::Canvas>::new();
 
