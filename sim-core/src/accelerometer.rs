@@ -97,27 +97,25 @@ impl Profile {
     /// are ([`crate::csv_text`]): comma, semicolon or tab separators, decimal commas with
     /// semicolons or tabs, a UTF-8 byte-order mark, CRLF line ends. Errors name the line.
     pub fn parse_csv(text: &str) -> Result<Self> {
-        use crate::csv_text::{lines, parse_number, split_fields, strip_bom, Separator};
+        use crate::csv_text::{parse_number, strip_bom, Item, Records};
         let data_error = |line: usize, column: Option<&str>, message: String| SimError::Data {
             line,
             column: column.map(str::to_string),
             message,
         };
         let (text, _) = strip_bom(text);
-        let mut separator: Option<Separator> = None;
-        let mut fields = Vec::new();
+        let mut records = Records::new(text);
         let mut decimal_comma = false;
         let mut first = true;
         let (mut t, mut a) = (Vec::new(), Vec::new());
-        for (line, raw) in lines(text) {
-            let trimmed = raw.trim();
-            if trimmed.is_empty() || trimmed.starts_with('#') {
-                continue;
-            }
-            let sep = *separator.get_or_insert_with(|| Separator::detect(trimmed));
-            split_fields(trimmed, sep, &mut fields)
-                .map_err(|m| data_error(line, None, format!("not CSV: {m}")))?;
+        while let Some(item) = records.next() {
+            let line = match item {
+                Ok(Item::Comment(_)) => continue,
+                Ok(Item::Record(line)) => line,
+                Err(e) => return Err(data_error(e.line, None, format!("not CSV: {}", e.message))),
+            };
             let is_first = std::mem::replace(&mut first, false);
+            let mut fields = records.fields();
             if fields.len() < 2 {
                 return Err(data_error(
                     line,
@@ -125,9 +123,12 @@ impl Profile {
                     "expected two columns: time (s), acceleration (m/s²)".into(),
                 ));
             }
-            let comma = sep.allows_decimal_comma();
-            let tk = parse_number(&fields[0], comma, &mut decimal_comma);
-            let ak = parse_number(&fields[1], comma, &mut decimal_comma);
+            let (f0, f1) = (fields.next().unwrap_or(""), fields.next().unwrap_or(""));
+            let comma = records
+                .separator()
+                .is_some_and(|s| s.allows_decimal_comma());
+            let tk = parse_number(f0, comma, &mut decimal_comma);
+            let ak = parse_number(f1, comma, &mut decimal_comma);
             match (tk, ak) {
                 (Some(tk), Some(ak)) => {
                     if t.len() == MAX_PROFILE_SAMPLES {
@@ -146,14 +147,14 @@ impl Profile {
                     return Err(data_error(
                         line,
                         Some("time_s"),
-                        format!("“{}” is not a number", fields[0]),
+                        format!("“{f0}” is not a number"),
                     ))
                 }
                 (_, None) => {
                     return Err(data_error(
                         line,
                         Some("acceleration_m_s2"),
-                        format!("“{}” is not a number", fields[1]),
+                        format!("“{f1}” is not a number"),
                     ))
                 }
             }

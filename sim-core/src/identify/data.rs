@@ -47,7 +47,7 @@
 
 pub use crate::csv_text::Separator;
 use crate::csv_text::{
-    fmt_count, fmt_seconds, fmt_sig, has_crlf, lines, parse_number, split_fields, strip_bom,
+    fmt_count, fmt_seconds, fmt_sig, has_crlf, parse_number, strip_bom, Item, Records,
 };
 use crate::error::{Result, SimError};
 use serde::{Deserialize, Serialize};
@@ -556,12 +556,12 @@ struct Table {
     time: usize,
 }
 
-fn header_roles(
-    fields: &[std::borrow::Cow<'_, str>],
+fn header_roles<'f>(
+    fields: impl Iterator<Item = &'f str>,
     opts: &ImportOptions,
     line: usize,
 ) -> Result<Table> {
-    let names: Vec<String> = fields.iter().map(|f| f.to_string()).collect();
+    let names: Vec<String> = fields.map(str::to_string).collect();
     let mut rs = Vec::with_capacity(names.len());
     for n in &names {
         let r = role_of(n, opts, line)?;
@@ -647,27 +647,31 @@ pub fn parse_experiment_report(
     let mut table: Option<Table> = None;
     let mut separator = Separator::Comma;
     let mut decimal_comma = false;
-    let mut fields: Vec<std::borrow::Cow<'_, str>> = Vec::new();
-    for (line, raw_line) in lines(text) {
-        let trimmed = raw_line.trim();
-        if trimmed.is_empty() {
-            continue;
-        }
-        if let Some(comment) = trimmed.strip_prefix('#') {
-            if let Some(n) = comment.trim().strip_prefix("name:") {
-                name = n.trim().to_string();
+    let mut records = Records::new(text);
+    while let Some(item) = records.next() {
+        let line = match item {
+            Ok(Item::Comment(comment)) => {
+                if let Some(n) = comment.trim().strip_prefix("name:") {
+                    name = n.trim().to_string();
+                }
+                continue;
             }
-            continue;
-        }
+            Ok(Item::Record(line)) => line,
+            Err(e) => {
+                let what = if table.is_some() { "row" } else { "header" };
+                return Err(data_err(
+                    e.line,
+                    None,
+                    format!("unreadable {what}: {}", e.message),
+                ));
+            }
+        };
         let Some(tab) = table.as_mut() else {
-            separator = Separator::detect(trimmed);
-            split_fields(trimmed, separator, &mut fields)
-                .map_err(|m| data_err(line, None, format!("unreadable header: {m}")))?;
-            table = Some(header_roles(&fields, opts, line)?);
+            separator = records.separator().unwrap_or(Separator::Comma);
+            table = Some(header_roles(records.fields(), opts, line)?);
             continue;
         };
-        split_fields(trimmed, separator, &mut fields)
-            .map_err(|m| data_err(line, None, format!("unreadable row: {m}")))?;
+        let fields = records.fields();
         if fields.len() != tab.roles.len() {
             return Err(data_err(
                 line,
@@ -679,7 +683,7 @@ pub fn parse_experiment_report(
                 ),
             ));
         }
-        for (k, field) in fields.iter().enumerate() {
+        for (k, field) in fields.enumerate() {
             let Some(v) = parse_number(field, separator.allows_decimal_comma(), &mut decimal_comma)
             else {
                 let hint = if field.contains(',') && !separator.allows_decimal_comma() {
