@@ -429,7 +429,13 @@ async fn a_worker_from_another_build_is_given_up_and_the_page_still_works() {
     // Identification says why it is off.
     look_at(&c, "ident-title").await;
     set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
-    let msg = wait_for("the identification message", T, || testid_text(&c, "ident-error")).await;
-    assert!(msg.contains("another build") || msg.contains("Web Workers"), "{msg}");
+    let msg = wait_for("the identification message", T, || {
+        testid_text(&c, "ident-error")
+    })
+    .await;
+    assert!(
+        msg.contains("another build") || msg.contains("Web Workers"),
+        "{msg}"
+    );
     c.close().await.expect("close");
 }
