@@ -232,7 +232,8 @@ pub fn ShareBar(shared: Shared, start: storage::Start) -> impl IntoView {
                 prop:value=move || url.get()
             />
             <span data-testid="share-status" role="status">{move || copied.get().unwrap_or_default()}</span>
-            <span data-testid="save-status" class="save-status" role="status" data-state=move || save_state.get().tag()>
+            <span data-testid="save-status" role="status" data-state=move || save_state.get().tag()
+                class=move || if matches!(save_state.get(), SaveState::Failed(_)) { "save-status alert-bar" } else { "save-status" }>
                 {move || match save_state.get() {
                     SaveState::Unchanged => String::new(),
                     SaveState::Saved => "Saved in this browser.".into(),
@@ -254,7 +255,7 @@ pub fn ShareBar(shared: Shared, start: storage::Start) -> impl IntoView {
                 </p>
             </Show>
             <Show when=move || other_tab.with(Option::is_some)>
-                <p class="error" role="alert" data-testid="other-tab">
+                <p class="alert-bar" role="alert" data-testid="other-tab">
                     "Another tab saved newer work. This tab holds its changes back until you choose: "
                     <button data-testid="other-tab-load" on:click=take_theirs>"Load the other tab's work"</button>
                     " "

@@ -242,7 +242,12 @@ async fn a_ten_megabyte_file_keeps_the_page_free_and_its_comparison_cancels() {
     foa_tests::set_value(&c, "ident-method", "lm").await;
     let (f, z) = identify(&c).await;
     println!("10 MB file: fn {f} Hz, zeta {z}");
-    assert!((f - 2.08).abs() / 2.08 < 0.01, "fn {f}");
+    // The file holds its current from the first sample to the last (the step at t = 0).
+    assert!((f - 2.08).abs() / 2.08 < 1e-3, "fn {f}");
+    assert!((z - 0.0187).abs() / 0.0187 < 0.02, "zeta {z}");
+    let fit = testid_text(&c, "ident-fit-pct").await.unwrap_or_default();
+    let fit: f64 = fit.trim_end_matches(" %").parse().unwrap_or(f64::NAN);
+    assert!(fit > 95.0, "fit {fit} %");
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("files-big.png"), &shot).expect("artifact");
     c.close().await.expect("close");

@@ -89,7 +89,13 @@ pub fn estimate(exp: &Experiment, output_x: bool, input_x: bool) -> Result<Initi
                 .rposition(|v| *v != held)
                 .map(|k| k + 1)
                 .unwrap_or(0);
-            let hold = &w[hold_start..last_change.max(hold_start + 1)];
+            // No change at all: the level is held for the whole record.
+            let hold_end = if last_change == 0 {
+                w.len()
+            } else {
+                last_change.max(hold_start + 1)
+            };
+            let hold = &w[hold_start..hold_end];
             let tail = &hold[hold.len() * 4 / 5..];
             let settled = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
             let after = u[u.len() - 1];
@@ -97,6 +103,10 @@ pub fn estimate(exp: &Experiment, output_x: bool, input_x: bool) -> Result<Initi
                 let w_end =
                     w[w.len() * 9 / 10..].iter().sum::<f64>() / (w.len() - w.len() * 9 / 10) as f64;
                 (settled - w_end) / (held - after)
+            } else if held != 0.0 {
+                // The input never changes: a step applied at t = 0 to the jig at rest (the
+                // models start from rest), so the level held moved the tip from w(0).
+                (settled - w[0]) / held
             } else {
                 0.0
             };
@@ -125,4 +135,55 @@ pub fn estimate(exp: &Experiment, output_x: bool, input_x: bool) -> Result<Initi
         w0_m: seg[0] - offset,
         offset_m: offset,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::identify::data::{Experiment, InputKind};
+    use crate::identify::fit::{fit_experiment, FitOptions, Method};
+    use crate::identify::models::ModelKind;
+
+    /// A logger that starts recording as the current is switched on and never switches it
+    /// off: the record holds one level throughout (the step is at t = 0, the tip at rest).
+    fn step_held_throughout() -> Experiment {
+        let (fn_hz, zeta, dc_m_per_a, level_a) = (2.08f64, 0.0187f64, 18.5e-3, 0.2);
+        let wn = std::f64::consts::TAU * fn_hz;
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        let t_s: Vec<f64> = (0..4001).map(|k| k as f64 * 0.01).collect();
+        let x_m = t_s
+            .iter()
+            .map(|&t| {
+                dc_m_per_a
+                    * level_a
+                    * (1.0
+                        - (-zeta * wn * t).exp()
+                            * ((wd * t).cos() + zeta * wn / wd * (wd * t).sin()))
+            })
+            .collect();
+        Experiment {
+            name: "held".into(),
+            input_x: Some((InputKind::CurrentA, vec![level_a; t_s.len()])),
+            t_s,
+            x_m: Some(x_m),
+            y_m: None,
+            input_y: None,
+        }
+    }
+
+    #[test]
+    fn a_step_held_for_the_whole_record_is_identified() {
+        let e = step_held_throughout();
+        let est = super::estimate(&e, true, true).unwrap();
+        assert!((est.dc_gain_m_per_unit - 18.5e-3).abs() < 1e-3, "{est:?}");
+        for method in [Method::LevenbergMarquardt, Method::NelderMead] {
+            let opts = FitOptions {
+                method,
+                ..FitOptions::default()
+            };
+            let r = fit_experiment(&e, ModelKind::SecondOrder, &opts).unwrap();
+            assert!(r.fit_percent > 99.0, "{method:?}: fit {} %", r.fit_percent);
+            let f = r.natural_freq_hz.unwrap();
+            assert!((f - 2.08).abs() < 1e-3, "{method:?}: fₙ {f}");
+        }
+    }
 }
