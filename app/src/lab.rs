@@ -201,3 +201,120 @@ pub fn compare_models_reporting(
     )
     .map_err(|e| e.to_string())
 }
+
+/// Which of the four channels (G_XX, G_YX, G_XY, G_YY: the order of
+/// [`ModelParams::channels`]) a fit of `output_x` driven by `input_x` identifies.
+pub fn channel_index(input_x: bool, output_x: bool) -> usize {
+    match (input_x, output_x) {
+        (true, true) => 0,
+        (true, false) => 1,
+        (false, true) => 2,
+        (false, false) => 3,
+    }
+}
+
+/// Channel names in the order of [`ModelParams::channels`].
+pub const CHANNEL_NAMES: [&str; 4] = ["G_XX", "G_YX", "G_XY", "G_YY"];
+
+/// The jig's model with a second-order fit put in as the plant's channel(s): `channels` lists
+/// which of G_XX, G_YX, G_XY, G_YY take the fitted k, c and ωn² (the fit's gain is m·s⁻² per
+/// ampere; the channels are in mm, eqs 5.5–5.8). The other channels, the coils and the rest
+/// are kept; a physical plant becomes the printed-channel form. Refused (with the reason) for
+/// a model other than second order, a fit that did not converge, a step input without a unit
+/// (the gain would not be per ampere) or a channel the model's limits do not allow
+/// (ωn² ≤ 0 is not a string).
+pub fn with_fitted_channels(
+    model: &ModelParams,
+    fit: &FitReport,
+    input: sim_core::identify::data::InputKind,
+    channels: &[usize],
+) -> Result<ModelParams, String> {
+    if ModelKind::parse(&fit.model).ok() != Some(ModelKind::SecondOrder) {
+        return Err(format!(
+            "only a second-order fit can be a channel of the plant (this is “{}”)",
+            fit.model
+        ));
+    }
+    if !fit.converged {
+        return Err("the fit did not converge; fit again before using it as the plant".into());
+    }
+    if input != sim_core::identify::data::InputKind::CurrentA {
+        return Err(
+            "the experiment's input is a dimensionless step, not a current (i_x_a / i_y_a): the gain would not be per ampere"
+                .into(),
+        );
+    }
+    let (Some(k), Some(c), Some(w2)) = (
+        fit.param("gain_m_s2_per_unit"),
+        fit.param("damping_coeff_per_s"),
+        fit.param("omega_sq_rad2_s2"),
+    ) else {
+        return Err("the fit has no k, c and ωn²".into());
+    };
+    if !(w2 > 0.0) {
+        return Err(format!(
+            "the fitted ωn² = {w2} s⁻² is not a stiffness (it must be positive)"
+        ));
+    }
+    if c < 0.0 {
+        return Err(format!("the fitted damping c = {c} s⁻¹ is negative"));
+    }
+    let mut next = model.clone();
+    next.plant = crate::model::PlantKind::Printed;
+    for &ch in channels {
+        let slot = next
+            .channels
+            .get_mut(ch)
+            .ok_or_else(|| format!("there is no channel {ch}"))?;
+        *slot = crate::model::Channel {
+            gain: k * 1e3,
+            damping_per_s: c,
+            stiffness_per_s2: w2,
+        };
+    }
+    next.validate()?;
+    Ok(next)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_order_fit_becomes_the_channel_it_identified() {
+        // The virtual jig's X step from the printed plant: the fit returns G_XX.
+        let jig = sim_core::identify::jig::Jig::thesis(0.0, 1).unwrap();
+        let exp = jig
+            .run(
+                "x",
+                true,
+                sim_core::identify::jig::Excitation::Step {
+                    level_a: 0.2,
+                    hold_s: 20.0,
+                },
+                40.0,
+            )
+            .unwrap();
+        let r = fit(&exp, "second-order", "lm").unwrap();
+        let o = options(&exp, "lm").unwrap();
+        let ch = channel_index(o.input_x, o.output_x);
+        assert_eq!(ch, 0);
+        let m = ModelParams::thesis();
+        let next = with_fitted_channels(&m, &r, exp.input_x.as_ref().unwrap().0, &[ch]).unwrap();
+        // The printed G_XX is 3197/(s² + 0.4902 s + 171.2) in mm/A.
+        let g = next.channels[0];
+        assert!((g.gain - 3197.0).abs() / 3197.0 < 0.01, "{g:?}");
+        assert!((g.stiffness_per_s2 - 171.2).abs() / 171.2 < 0.01, "{g:?}");
+        assert_eq!(next.channels[1..], m.channels[1..]);
+        // Both axes at once.
+        let both = with_fitted_channels(&m, &r, exp.input_x.as_ref().unwrap().0, &[0, 3]).unwrap();
+        assert_eq!(both.channels[0], both.channels[3]);
+        // A free-decay fit is not a channel; a dimensionless input has no ampere.
+        let mut fd = r.clone();
+        fd.model = "free-decay".into();
+        assert!(with_fitted_channels(&m, &fd, exp.input_x.as_ref().unwrap().0, &[0]).is_err());
+        assert!(
+            with_fitted_channels(&m, &r, sim_core::identify::data::InputKind::Step, &[0]).is_err()
+        );
+    }
+}

@@ -285,6 +285,85 @@ pub fn IdentifyPanel() -> impl IntoView {
         set_draws.update(|n| *n += 1);
     });
 
+    // "Use as the plant": the fit becomes the channel it identified (or both direct
+    // channels); the model before is kept for Undo.
+    let undo = RwSignal::new(Vec::<(crate::model::ModelParams, String)>::new());
+    let use_status = RwSignal::new(None::<Result<String, String>>);
+    // Which channel the current fit identifies, and of what kind its input is.
+    let identified = move || {
+        let r = report.get()?;
+        let e = experiment.get()?;
+        let o = crate::lab::options(&e, &method.get()).ok()?;
+        let input = if o.input_x { &e.input_x } else { &e.input_y };
+        let kind = input.as_ref().map(|(k, _)| *k)?;
+        (r.model == "second-order")
+            .then_some((crate::lab::channel_index(o.input_x, o.output_x), kind))
+    };
+    let use_fit = move |channels: Vec<usize>| {
+        let (Some(r), Some((_, kind))) = (report.get_untracked(), untrack(identified)) else {
+            return;
+        };
+        let before = shared.loop_model.get_untracked();
+        let decoupler_before = shared.decoupler.get_untracked();
+        let next = crate::lab::with_fitted_channels(&before, &r, kind, &channels);
+        // The decoupler follows the identified plant (eq 2.10) rather than the printed numbers.
+        let decoupler = if decoupler_before == "printed" {
+            "simple".to_string()
+        } else {
+            decoupler_before.clone()
+        };
+        let result = next.and_then(|m| shared.apply(Edit::Preset(Box::new(m), decoupler.clone())));
+        use_status.set(Some(match result {
+            Ok(()) => {
+                undo.update(|u| u.push((before, decoupler_before.clone())));
+                let names: Vec<&str> = channels.iter().map(|&c| crate::lab::CHANNEL_NAMES[c]).collect();
+                Ok(format!(
+                    "The plant's {} {} now the fit to {} (k = {} mm·s⁻²/A, c = {} s⁻¹, ωn² = {} s⁻²); every loop panel uses it.{}",
+                    names.join(" and "),
+                    if names.len() > 1 { "are" } else { "is" },
+                    r.experiment,
+                    sig(r.param("gain_m_s2_per_unit").unwrap_or(f64::NAN) * 1e3, 5),
+                    sig(r.param("damping_coeff_per_s").unwrap_or(f64::NAN), 4),
+                    sig(r.param("omega_sq_rad2_s2").unwrap_or(f64::NAN), 5),
+                    if decoupler != decoupler_before { " The decoupler is now eq 2.10 from this plant." } else { "" }
+                ))
+            }
+            Err(e) => Err(e),
+        }));
+    };
+    let undo_use = move |_| {
+        let Some((m, d)) = undo.with_untracked(|u| u.last().cloned()) else {
+            return;
+        };
+        match shared.apply(Edit::Preset(Box::new(m), d)) {
+            Ok(()) => {
+                undo.update(|u| {
+                    u.pop();
+                });
+                use_status.set(Some(Ok("The previous model is back.".into())));
+            }
+            Err(e) => use_status.set(Some(Err(e))),
+        }
+    };
+    let shared_loop = crate::SharedLoop::from_context().0;
+    // Whether the control panel's controller holds the plant now in use.
+    let holds = move || {
+        if !use_status.with(|s| matches!(s, Some(Ok(_)))) {
+            return None;
+        }
+        shared_loop.with(|l| {
+            l.as_ref().ok().map(|l| {
+                (
+                    l.evaluation.stable,
+                    l.evaluation
+                        .poles
+                        .iter()
+                        .map(|p| p.re)
+                        .fold(f64::MIN, f64::max),
+                )
+            })
+        })
+    };
     let fn_hz = move || report.get().and_then(|r| r.natural_freq_hz);
     let zeta = move || report.get().and_then(|r| r.damping_ratio);
     view! {
@@ -450,6 +529,31 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <dt>"Time"</dt>
                 <dd data-testid="ident-time-ms">{move || elapsed_ms.get().map(|v| format!("{} ms", sig(v, 3))).unwrap_or_else(|| "—".into())}</dd>
             </dl>
+            <Show when=move || identified().is_some() || !undo.get().is_empty()>
+                <div class="controls" data-testid="ident-use">
+                    {move || identified().map(|(ch, _)| {
+                        let name = crate::lab::CHANNEL_NAMES[ch];
+                        let direct = ch == 0 || ch == 3;
+                        view! {
+                            <button data-testid="ident-use-channel" on:click=move |_| use_fit(vec![ch])>{format!("Use as the plant's {name}")}</button>
+                            {direct.then(|| view! {
+                                <button data-testid="ident-use-both" on:click=move |_| use_fit(vec![0, 3])>"Use for both axes (G_XX and G_YY)"</button>
+                            })}
+                        }
+                    })}
+                    <button data-testid="ident-undo" disabled=move || undo.get().is_empty() on:click=undo_use>"Undo"</button>
+                </div>
+            </Show>
+            {move || use_status.get().map(|s| match s {
+                Ok(m) => view! { <p class="note" role="status" data-testid="ident-use-status">{m}</p> }.into_any(),
+                Err(e) => view! { <p class="error" role="alert" data-testid="ident-use-status">{e}</p> }.into_any(),
+            })}
+            {move || holds().filter(|(stable, _)| !stable).map(|(_, re)| view! {
+                <p class="error" role="alert" data-testid="ident-use-unstable">
+                    {format!("The control panel's controller does not hold this plant (a closed-loop pole at Re s = {} s⁻¹). ", sig(re, 4))}
+                    <a href="#ctl-title">"Optimise it in the Control panel."</a>
+                </p>
+            })}
             <table class="repro" data-testid="ident-params">
                 <thead><tr><th>"parameter"</th><th>"value"</th><th>"95% interval"</th></tr></thead>
                 <tbody>

@@ -1,0 +1,143 @@
+//! Real-browser test of "use the fit as the plant": identify the sample X step, put the fit
+//! in as the plant's G_XX, and the control loop evaluates on it (the numbers match sim-core
+//! natively on the same model); the decoupler follows the identified plant; a reload keeps
+//! it; Undo brings back the model before.
+
+use fantoccini::Locator;
+use foa_tests::{
+    artifacts_dir, click, control_idle, dist_dir, look_at, set_value, testid_attr, testid_text,
+    testid_value, wait_for, workspace_root, Driver, StaticServer,
+};
+use std::time::Duration;
+
+const T: Duration = Duration::from_secs(60);
+
+async fn input_value(c: &fantoccini::Client, testid: &str) -> f64 {
+    c.find(Locator::Css(&format!("[data-testid='{testid}']")))
+        .await
+        .unwrap_or_else(|e| panic!("{testid}: {e}"))
+        .prop("value")
+        .await
+        .ok()
+        .flatten()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_fit_becomes_the_plant_every_panel_uses() {
+    let server = StaticServer::start(dist_dir());
+    let driver = Driver::start();
+    let c = driver.browser(1280, 900).await;
+    c.goto(&server.url()).await.expect("open the app");
+    control_idle(&c).await;
+    look_at(&c, "ident-title").await;
+    set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
+    wait_for("the loaded data", T, || async {
+        testid_text(&c, "ident-loaded")
+            .await
+            .filter(|t| t.starts_with("Loaded"))
+    })
+    .await;
+    click(&c, "ident-run").await;
+    wait_for("the fit", T, || testid_value(&c, "ident-fn-hz")).await;
+
+    // The same fit natively, and the model it makes.
+    let text = std::fs::read_to_string(workspace_root().join("public/data/x-step-0.2A.csv"))
+        .expect("sample");
+    let exp = app::lab::load_file(&text, "x-step-0.2A.csv")
+        .expect("native read")
+        .experiment;
+    let fit = app::lab::fit(&exp, "second-order", "lm").expect("native fit");
+    let kind = exp.input_x.as_ref().expect("an X input").0;
+    let thesis = app::model::ModelParams::thesis();
+    let want = app::lab::with_fitted_channels(&thesis, &fit, kind, &[0]).expect("the plant");
+
+    click(&c, "ident-use-channel").await;
+    let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
+    println!("{status}");
+    assert!(
+        status.contains("G_XX") && status.contains("eq 2.10"),
+        "{status}"
+    );
+    let gain = input_value(&c, "model-gxx-gain").await;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
+    assert!(
+        (gain - want.channels[0].gain).abs() <= 1e-6 * want.channels[0].gain.abs(),
+        "{gain} vs {}",
+        want.channels[0].gain
+    );
+    // The control loop runs on it: the cost the page shows is sim-core's on that model.
+    let native = app::LoopEval::compute(&app::LoopKey {
+        model: want.clone(),
+        cost: "iae".into(),
+        decoupler: "simple".into(),
+        coeffs: app::lab::START,
+    })
+    .expect("native loop");
+    look_at(&c, "ctl-title").await;
+    let shown = wait_for("the loop on the new plant", T, || async {
+        let v = testid_value(&c, "ctl-cost-value").await?;
+        close(v, native.evaluation.cost).then_some(v)
+    })
+    .await;
+    println!(
+        "IAE on the identified plant: {shown} (sim-core natively {})",
+        native.evaluation.cost
+    );
+    let decoupler = c
+        .find(Locator::Css("[data-testid='ctl-decoupler']"))
+        .await
+        .expect("decoupler")
+        .prop("value")
+        .await
+        .ok()
+        .flatten();
+    assert_eq!(decoupler.as_deref(), Some("simple"));
+    let shot = c.screenshot().await.expect("screenshot");
+    std::fs::write(artifacts_dir().join("plant-from-fit.png"), &shot).expect("artifact");
+
+    // A reload keeps the plant.
+    tokio::time::sleep(Duration::from_millis(600)).await;
+    c.refresh().await.expect("reload");
+    control_idle(&c).await;
+    let gain_after = input_value(&c, "model-gxx-gain").await;
+    assert!(
+        (gain_after - gain).abs() <= 1e-9 * gain.abs(),
+        "{gain_after} vs {gain}"
+    );
+
+    // Undo (in the same visit): the model before.
+    look_at(&c, "ident-title").await;
+    set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
+    wait_for("the loaded data", T, || async {
+        (testid_attr(&c, "ident-state", "data-value").await? == "idle").then_some(())?;
+        testid_text(&c, "ident-loaded")
+            .await
+            .filter(|t| t.starts_with("Loaded"))
+    })
+    .await;
+    click(&c, "ident-run").await;
+    wait_for("the fit", T, || testid_value(&c, "ident-fn-hz")).await;
+    click(&c, "ident-use-both").await;
+    wait_for("both axes", T, || async {
+        testid_text(&c, "ident-use-status")
+            .await
+            .filter(|s| s.contains("G_XX and G_YY"))
+    })
+    .await;
+    assert!(close(input_value(&c, "model-gyy-gain").await, gain));
+    click(&c, "ident-undo").await;
+    wait_for("the undo", T, || async {
+        testid_text(&c, "ident-use-status")
+            .await
+            .filter(|s| s.contains("previous model"))
+    })
+    .await;
+    assert!(close(
+        input_value(&c, "model-gyy-gain").await,
+        thesis.channels[3].gain
+    ));
+    assert!(close(input_value(&c, "model-gxx-gain").await, gain));
+    c.close().await.expect("close");
+}
