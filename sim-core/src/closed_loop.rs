@@ -22,10 +22,14 @@
 //! The reading is a choice among unit conventions, not a fitted number: `examples/loop_readings`
 //! prints how many Table 5.6 controllers each alternative stabilises.
 
+use crate::analysis::{step_info, StepInfoOptions};
+use crate::control::digital::{sample_time_s, DiscreteController, Discretisation};
 use crate::control::{LeadLag, Pid};
+use crate::discrete::{margins_discrete, step_info_discrete};
 use crate::error::{ensure_finite, Result, SimError};
 use crate::interconnect::Interconnect;
-use crate::lti::{Continuous, Discrete};
+use crate::lti::{Continuous, Discrete, Lti, TimeDomain};
+use crate::margins::{margins_ss, Margins};
 use crate::physics::electromagnet::{Coil, Driver};
 use crate::physics::sensor::{NoiseSource, PositionSensor};
 use crate::sim::SimWorkspace;
@@ -170,6 +174,9 @@ pub struct RunOptions {
     pub noise_seed: u64,
     /// Plant samples per controller sample (the output's resolution).
     pub substeps: usize,
+    /// How the controllers are discretised at the sensor's rate (ZOH unless chosen).
+    #[serde(default)]
+    pub controller_discretisation: Discretisation,
 }
 
 impl Default for RunOptions {
@@ -182,6 +189,7 @@ impl Default for RunOptions {
             sensor: PositionSensor::default(),
             noise_seed: 1,
             substeps: 10,
+            controller_discretisation: Discretisation::Zoh,
         }
     }
 }
@@ -371,38 +379,139 @@ impl ThesisLoop {
     /// plant included). In the negative-feedback convention of `margin`: the axis's closed loop
     /// is L/(1 + L), and its margins are this loop's gain, phase and delay margins.
     pub fn axis_loop_gain(&self, axis: usize) -> Result<StateSpace<Continuous>> {
-        if axis > 1 {
-            return Err(SimError::InvalidArgument(format!(
-                "axis {axis}: 0 (X) or 1 (Y)"
-            )));
+        let ctrls = [
+            self.controllers[0].transfer_function()?.to_ss()?,
+            self.controllers[1].transfer_function()?.to_ss()?,
+        ];
+        axis_loop_gain_of(Continuous, self.open_loop()?, ctrls, axis)
+    }
+
+    /// The discrete controllers of both axes at sample time `dt_s`.
+    pub fn discrete_controllers(
+        &self,
+        dt_s: f64,
+        method: Discretisation,
+    ) -> Result<[DiscreteController; 2]> {
+        Ok([
+            DiscreteController::new(&self.controllers[0].transfer_function()?, dt_s, method)?,
+            DiscreteController::new(&self.controllers[1].transfer_function()?, dt_s, method)?,
+        ])
+    }
+
+    /// The sampled-data loop at sample time `dt_s`: the open loop of [`ThesisLoop::open_loop`]
+    /// discretised exactly by ZOH (the controllers' outputs and the disturbance steps are held
+    /// between samples, so at the sample instants this is exact), closed through the discrete
+    /// controllers. Inputs (d_x, d_y) in N; outputs (x, y) in m and (i_cx, i_cy) in A at the
+    /// sample instants. The sensor reading at sample k sets the demand held over [kT, (k+1)T),
+    /// as in [`ThesisLoop::run`] (no extra computation delay).
+    pub fn sampled_linear(
+        &self,
+        dt_s: f64,
+        method: Discretisation,
+    ) -> Result<StateSpace<Discrete>> {
+        let domain = Discrete { dt_s };
+        let open = self.open_loop()?.c2d_zoh(dt_s)?;
+        let ctrls = self.discrete_controllers(dt_s, method)?;
+        let mut ic = Interconnect::new(domain);
+        ic.input("d_x")?.input("d_y")?;
+        ic.block(
+            "P",
+            open,
+            &["v_x", "v_y", "d_x", "d_y"],
+            &["x_m", "y_m", "i_cx", "i_cy"],
+        )?;
+        ic.sum("e_x", &[("x_m", -1.0)])?;
+        ic.sum("e_y", &[("y_m", -1.0)])?;
+        ic.block("C_x", ctrls[0].to_ss()?, &["e_x"], &["v_x"])?;
+        ic.block("C_y", ctrls[1].to_ss()?, &["e_y"], &["v_y"])?;
+        ic.build(&["x_m", "y_m", "i_cx", "i_cy"])
+    }
+
+    /// The sampled-data loop gain of one axis, as [`ThesisLoop::axis_loop_gain`] in z.
+    pub fn sampled_axis_loop_gain(
+        &self,
+        axis: usize,
+        dt_s: f64,
+        method: Discretisation,
+    ) -> Result<StateSpace<Discrete>> {
+        let open = self.open_loop()?.c2d_zoh(dt_s)?;
+        let [cx, cy] = self.discrete_controllers(dt_s, method)?;
+        axis_loop_gain_of(Discrete { dt_s }, open, [cx.to_ss()?, cy.to_ss()?], axis)
+    }
+
+    /// The loop re-evaluated in sampled-data form at `opts.rate_hz` beside the continuous loop:
+    /// per-axis margins, the X settling time after a d_x step, and the warnings of
+    /// [`RateWarning`].
+    pub fn sampled_data(&self, opts: &SampledDataOptions) -> Result<SampledDataReport> {
+        let dt = sample_time_s(opts.rate_hz)?;
+        if !(opts.horizon_s.is_finite() && opts.horizon_s > 0.0 && opts.horizon_s / dt <= 1e6) {
+            return Err(SimError::InvalidArgument(
+                "the horizon must be positive and at most 10⁶ samples".into(),
+            ));
         }
-        let open = self.open_loop()?;
-        let p = StateSpace::new(
-            open.a().clone(),
-            open.b().columns(0, 2).into_owned(),
-            open.c().rows(0, 2).into_owned(),
-            open.d().view((0, 0), (2, 2)).into_owned(),
-        )?;
-        let other = 1 - axis;
-        let v = ["v_0", "v_1"];
-        let y = ["y_0", "y_1"];
-        let mut ic = Interconnect::new(Continuous);
-        ic.input(v[axis])?;
-        ic.block("P", p, &[v[0], v[1]], &[y[0], y[1]])?;
-        ic.sum("e_o", &[(y[other], -1.0)])?;
-        ic.block(
-            "C_o",
-            self.controllers[other].transfer_function()?.to_ss()?,
-            &["e_o"],
-            &[v[other]],
-        )?;
-        ic.block(
-            "C",
-            self.controllers[axis].transfer_function()?.to_ss()?,
-            &[y[axis]],
-            &["l"],
-        )?;
-        ic.build(&["l"])
+        let controllers = self.discrete_controllers(dt, opts.method)?;
+        let cl = self.linear()?;
+        let stable_c = cl.is_stable()?;
+        let margins_c = [
+            margins_ss(&self.axis_loop_gain(0)?)?,
+            margins_ss(&self.axis_loop_gain(1)?)?,
+        ];
+        let settling_c = if stable_c {
+            // The grid only brackets the crossings; step_info refines them on the exact
+            // response.
+            let samples = ((opts.horizon_s / dt).round() as usize).clamp(1000, 100_000);
+            step_info(
+                &cl,
+                0,
+                0,
+                opts.horizon_s,
+                samples,
+                StepInfoOptions::default(),
+            )?
+            .settling_time_s
+        } else {
+            None
+        };
+        let cld = self.sampled_linear(dt, opts.method)?;
+        let stable_d = cld.is_stable()?;
+        let margins_d = [
+            margins_discrete(&self.sampled_axis_loop_gain(0, dt, opts.method)?)?,
+            margins_discrete(&self.sampled_axis_loop_gain(1, dt, opts.method)?)?,
+        ];
+        let settling_d = if stable_d {
+            let samples = ((opts.horizon_s / dt).round() as usize + 1).max(2);
+            step_info_discrete(&cld, 0, 0, samples, StepInfoOptions::default())?.settling_time_s
+        } else {
+            None
+        };
+        let crossover_hz = margins_c
+            .iter()
+            .flat_map(|m| m.gain_crossings.iter())
+            .map(|g| g.omega_rad_s / (2.0 * std::f64::consts::PI))
+            .filter(|f| f.is_finite())
+            .fold(None, |acc: Option<f64>, f| {
+                Some(acc.map_or(f, |a| a.max(f)))
+            });
+        let continuous = LoopFigures {
+            stable: stable_c,
+            margins: margins_c,
+            settling_time_s: settling_c,
+        };
+        let sampled = LoopFigures {
+            stable: stable_d,
+            margins: margins_d,
+            settling_time_s: settling_d,
+        };
+        let warnings = RateWarning::judge(opts.rate_hz, crossover_hz, &continuous, &sampled);
+        Ok(SampledDataReport {
+            rate_hz: opts.rate_hz,
+            method: opts.method,
+            controllers,
+            crossover_hz,
+            continuous,
+            sampled,
+            warnings,
+        })
     }
 
     /// The loop opened at the controllers: inputs (v_x, v_y) — the controllers' outputs, A —
@@ -456,7 +565,8 @@ impl ThesisLoop {
 
     /// A sampled-data run with the loop's nonlinearities: the sensor samples, quantises and
     /// loses the LED outside its aperture (the last reading is then held, and counted), the
-    /// controllers run in discrete time (ZOH equivalents at the sensor's rate), each coil's
+    /// controllers run in discrete time (their difference equations at the sensor's rate, by
+    /// `opts.controller_discretisation`), each coil's
     /// demand i_b ± w is clipped by its driver, and the plant and coils are integrated
     /// exactly (ZOH) between samples. Coils start carrying the bias current, the plant at rest.
     pub fn run(&self, opts: &RunOptions) -> Result<LoopRun> {
@@ -482,17 +592,13 @@ impl ThesisLoop {
         let steps = steps as usize;
         let h = dt / opts.substeps as f64;
         let plant = self.plant_with_coils()?.c2d_zoh(h)?;
-        let ctrl: Vec<StateSpace<Discrete>> = self
-            .controllers
-            .iter()
-            .map(|c| c.transfer_function()?.to_ss()?.c2d_zoh(dt))
-            .collect::<Result<_>>()?;
+        let ctrl = self.discrete_controllers(dt, opts.controller_discretisation)?;
         let mut pws = SimWorkspace::new(&plant);
         // The coils start at the bias: set their states through the steady state of the
         // discrete lag (x = i for the first-order realisation R/(Ls+R) → state gain 1/C).
         let x0 = self.initial_state(&plant, opts.bias_a)?;
         pws.set_state(&x0)?;
-        let mut cws: Vec<SimWorkspace> = ctrl.iter().map(SimWorkspace::new).collect();
+        let mut cws = [ctrl[0].state(), ctrl[1].state()];
         let mut noise = NoiseSource::new(opts.noise_seed);
         let n_out = steps * opts.substeps + 1;
         let mut run = LoopRun {
@@ -533,8 +639,8 @@ impl ThesisLoop {
                     run.first_lost_s.get_or_insert(t);
                 }
             }
-            let vx = cws[0].step(&ctrl[0], &[-held.0])[0];
-            let vy = cws[1].step(&ctrl[1], &[-held.1])[0];
+            let vx = ctrl[0].step(&mut cws[0], -held.0);
+            let vy = ctrl[1].step(&mut cws[1], -held.1);
             let d = &self.decoupler;
             let (wx, wy) = (d[0][0] * vx + d[0][1] * vy, d[1][0] * vx + d[1][1] * vy);
             let demands = [
@@ -586,6 +692,224 @@ impl ThesisLoop {
     }
 }
 
+/// The loop gain of one axis from the open loop `open` (inputs v_x, v_y, …; outputs x, y, …)
+/// and the two controllers, in either time domain (see [`ThesisLoop::axis_loop_gain`]).
+fn axis_loop_gain_of<T: TimeDomain>(
+    domain: T,
+    open: StateSpace<T>,
+    ctrls: [StateSpace<T>; 2],
+    axis: usize,
+) -> Result<StateSpace<T>> {
+    if axis > 1 {
+        return Err(SimError::InvalidArgument(format!(
+            "axis {axis}: 0 (X) or 1 (Y)"
+        )));
+    }
+    let p = StateSpace::with_domain(
+        open.a().clone(),
+        open.b().columns(0, 2).into_owned(),
+        open.c().rows(0, 2).into_owned(),
+        open.d().view((0, 0), (2, 2)).into_owned(),
+        domain,
+    )?;
+    let other = 1 - axis;
+    let v = ["v_0", "v_1"];
+    let y = ["y_0", "y_1"];
+    let [c0, c1] = ctrls;
+    let (c_axis, c_other) = if axis == 0 { (c0, c1) } else { (c1, c0) };
+    let mut ic = Interconnect::new(domain);
+    ic.input(v[axis])?;
+    ic.block("P", p, &[v[0], v[1]], &[y[0], y[1]])?;
+    ic.sum("e_o", &[(y[other], -1.0)])?;
+    ic.block("C_o", c_other, &["e_o"], &[v[other]])?;
+    ic.block("C", c_axis, &[y[axis]], &["l"])?;
+    ic.build(&["l"])
+}
+
+/// What [`ThesisLoop::sampled_data`] evaluates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SampledDataOptions {
+    /// The controller's sample rate, Hz (the thesis: the sensor's 100 Hz).
+    pub rate_hz: f64,
+    /// How the controllers are discretised.
+    pub method: Discretisation,
+    /// Horizon of the settling-time simulation, s.
+    pub horizon_s: f64,
+}
+
+impl Default for SampledDataOptions {
+    fn default() -> Self {
+        Self {
+            rate_hz: 100.0,
+            method: Discretisation::Tustin { prewarp_hz: None },
+            horizon_s: 60.0,
+        }
+    }
+}
+
+/// Margins and settling of one form of the loop (continuous or sampled).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopFigures {
+    /// Every closed-loop pole in the stability region (the whole two-axis loop).
+    pub stable: bool,
+    /// Margins of the X and Y loop gains, each with the other axis closed (frequencies in
+    /// rad/s, delay margins in s).
+    pub margins: [Margins; 2],
+    /// 2% settling time of X after a d_x step (stepinfo's definition), s; `None` when
+    /// unstable or not settled within the horizon.
+    pub settling_time_s: Option<f64>,
+}
+
+/// Why a sample rate may be too slow for the loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum RateWarning {
+    /// The rate is below 10× the highest gain-crossover frequency of the continuous loop
+    /// (the usual rule of thumb asks for 10–30×).
+    BelowTenTimesCrossover {
+        /// The sample rate, Hz.
+        rate_hz: f64,
+        /// The highest gain crossover of the two axes, Hz.
+        crossover_hz: f64,
+    },
+    /// The continuous loop is stable, the sampled one is not.
+    SampledLoopUnstable,
+    /// The continuous loop is itself unstable: the rate cannot be judged.
+    ContinuousLoopUnstable,
+    /// Sampling cost an axis more than 10° of phase margin.
+    PhaseMarginDrop {
+        /// 0: X, 1: Y.
+        axis: usize,
+        /// Continuous phase margin, degrees.
+        continuous_deg: f64,
+        /// Sampled-data phase margin, degrees.
+        sampled_deg: f64,
+    },
+    /// Sampling brought an axis's gain margin more than 3 dB closer to 0 dB.
+    GainMarginDrop {
+        /// 0: X, 1: Y.
+        axis: usize,
+        /// Continuous gain margin, dB.
+        continuous_db: f64,
+        /// Sampled-data gain margin, dB.
+        sampled_db: f64,
+    },
+}
+
+/// A phase-margin loss that triggers [`RateWarning::PhaseMarginDrop`], degrees.
+pub const PHASE_MARGIN_DROP_DEG: f64 = 10.0;
+/// A gain-margin loss that triggers [`RateWarning::GainMarginDrop`], dB.
+pub const GAIN_MARGIN_DROP_DB: f64 = 3.0;
+/// The ratio of sample rate to crossover below which [`RateWarning::BelowTenTimesCrossover`].
+pub const MIN_RATE_PER_CROSSOVER: f64 = 10.0;
+
+impl RateWarning {
+    /// The rule: warn when the rate is below [`MIN_RATE_PER_CROSSOVER`] × the continuous
+    /// loop's highest gain crossover, when sampling destabilises a stable loop, and when it
+    /// costs an axis more than [`PHASE_MARGIN_DROP_DEG`] of phase margin or brings its gain
+    /// margin more than [`GAIN_MARGIN_DROP_DB`] closer to 0 dB. An unstable continuous loop
+    /// gets only [`RateWarning::ContinuousLoopUnstable`].
+    pub fn judge(
+        rate_hz: f64,
+        crossover_hz: Option<f64>,
+        continuous: &LoopFigures,
+        sampled: &LoopFigures,
+    ) -> Vec<RateWarning> {
+        let mut out = Vec::new();
+        if !continuous.stable {
+            out.push(RateWarning::ContinuousLoopUnstable);
+            return out;
+        }
+        if let Some(fc) = crossover_hz {
+            if rate_hz < MIN_RATE_PER_CROSSOVER * fc {
+                out.push(RateWarning::BelowTenTimesCrossover {
+                    rate_hz,
+                    crossover_hz: fc,
+                });
+            }
+        }
+        if !sampled.stable {
+            out.push(RateWarning::SampledLoopUnstable);
+        }
+        let db = |g: f64| 20.0 * g.log10();
+        for axis in 0..2 {
+            let (c, s) = (&continuous.margins[axis], &sampled.margins[axis]);
+            let (pc, ps) = (c.phase_margin_deg, s.phase_margin_deg);
+            if pc.is_finite() && (!ps.is_finite() || pc - ps > PHASE_MARGIN_DROP_DEG) {
+                out.push(RateWarning::PhaseMarginDrop {
+                    axis,
+                    continuous_deg: pc,
+                    sampled_deg: ps,
+                });
+            }
+            let (gc, gs) = (db(c.gain_margin), db(s.gain_margin));
+            if gs.is_finite() && gc.abs() - gs.abs() > GAIN_MARGIN_DROP_DB {
+                out.push(RateWarning::GainMarginDrop {
+                    axis,
+                    continuous_db: gc,
+                    sampled_db: gs,
+                });
+            }
+        }
+        out
+    }
+
+    /// The warning in words.
+    pub fn message(&self) -> String {
+        let name = |a: &usize| if *a == 0 { "X" } else { "Y" };
+        match self {
+            RateWarning::BelowTenTimesCrossover {
+                rate_hz,
+                crossover_hz,
+            } => format!(
+                "{rate_hz} Hz is only {:.1}× the loop's crossover at {crossover_hz:.3} Hz (ask                  for at least {MIN_RATE_PER_CROSSOVER}×)",
+                rate_hz / crossover_hz
+            ),
+            RateWarning::SampledLoopUnstable => {
+                "the loop is stable in continuous time but unstable at this rate".into()
+            }
+            RateWarning::ContinuousLoopUnstable => {
+                "the continuous loop is already unstable; the rate cannot help".into()
+            }
+            RateWarning::PhaseMarginDrop {
+                axis,
+                continuous_deg,
+                sampled_deg,
+            } => format!(
+                "sampling costs the {} axis {:.1}° of phase margin ({continuous_deg:.1}° →                  {sampled_deg:.1}°)",
+                name(axis),
+                continuous_deg - sampled_deg
+            ),
+            RateWarning::GainMarginDrop {
+                axis,
+                continuous_db,
+                sampled_db,
+            } => format!(
+                "sampling brings the {} axis's gain margin from {continuous_db:.1} dB to                  {sampled_db:.1} dB",
+                name(axis)
+            ),
+        }
+    }
+}
+
+/// The loop at a sample rate beside the continuous loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampledDataReport {
+    /// The sample rate, Hz.
+    pub rate_hz: f64,
+    /// The discretisation.
+    pub method: Discretisation,
+    /// The X and Y controllers' difference equations.
+    pub controllers: [DiscreteController; 2],
+    /// The highest gain crossover of the continuous axis loops, Hz.
+    pub crossover_hz: Option<f64>,
+    /// The continuous loop.
+    pub continuous: LoopFigures,
+    /// The sampled-data loop.
+    pub sampled: LoopFigures,
+    /// What makes the rate questionable (empty: none).
+    pub warnings: Vec<RateWarning>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -595,6 +919,105 @@ mod tests {
 
     fn iae() -> LeadLag {
         thesis_table_5_6()[1].controller
+    }
+
+    fn plain_iae() -> ThesisLoop {
+        let mut lp = ThesisLoop::thesis(iae()).unwrap();
+        lp.decoupler = [[1.0, 0.0], [0.0, 1.0]];
+        lp
+    }
+
+    #[test]
+    fn the_sampled_linear_loop_is_the_ideal_run_at_the_samples() {
+        // Ideal sensor and drivers: run() at the sample instants is the sampled-data linear
+        // loop's step response, for both discretisations.
+        let lp = plain_iae();
+        for method in [
+            Discretisation::Zoh,
+            Discretisation::Tustin {
+                prewarp_hz: Some(5.0),
+            },
+        ] {
+            let opts = RunOptions {
+                duration_s: 3.0,
+                disturbance_n: (0.003, -0.002),
+                driver: Driver {
+                    max_current_a: 1e6,
+                    max_command_v: 1e6,
+                },
+                sensor: PositionSensor {
+                    bits: 24,
+                    aperture_diameter_m: 0.05,
+                    noise_std_m: 0.0,
+                    ..PositionSensor::default()
+                },
+                substeps: 1,
+                controller_discretisation: method,
+                ..RunOptions::default()
+            };
+            let run = lp.run(&opts).unwrap();
+            let cld = lp.sampled_linear(0.01, method).unwrap();
+            let mut ws = SimWorkspace::new(&cld);
+            let peak = run.x_m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (k, x) in run.x_m.iter().enumerate().take(300) {
+                let y = ws.step(&cld, &[0.003, -0.002]);
+                assert!(
+                    (y[0] - x).abs() < 1e-3 * peak,
+                    "{method:?} {k}: {} vs {x}",
+                    y[0]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_fast_rate_keeps_the_continuous_figures_and_a_slow_one_warns() {
+        let lp = plain_iae();
+        let fast = lp
+            .sampled_data(&SampledDataOptions {
+                rate_hz: 5000.0,
+                ..SampledDataOptions::default()
+            })
+            .unwrap();
+        assert!(fast.continuous.stable && fast.sampled.stable);
+        assert!(fast.warnings.is_empty(), "{:?}", fast.warnings);
+        for axis in 0..2 {
+            let (c, s) = (&fast.continuous.margins[axis], &fast.sampled.margins[axis]);
+            assert!((c.phase_margin_deg - s.phase_margin_deg).abs() < 1.0);
+        }
+        let (tc, ts) = (
+            fast.continuous.settling_time_s.unwrap(),
+            fast.sampled.settling_time_s.unwrap(),
+        );
+        assert!((tc - ts).abs() < 0.02 * tc, "{tc} vs {ts}");
+        let at_100 = lp.sampled_data(&SampledDataOptions::default()).unwrap();
+        let slow = lp
+            .sampled_data(&SampledDataOptions {
+                rate_hz: 4.0,
+                ..SampledDataOptions::default()
+            })
+            .unwrap();
+        assert!(
+            slow.warnings
+                .iter()
+                .any(|w| matches!(w, RateWarning::BelowTenTimesCrossover { .. })),
+            "{:?}",
+            slow.warnings
+        );
+        for w in &slow.warnings {
+            assert!(!w.message().is_empty());
+        }
+        let printed = ThesisLoop::thesis(iae()).unwrap();
+        let r = printed
+            .sampled_data(&SampledDataOptions::default())
+            .unwrap();
+        assert_eq!(r.warnings, vec![RateWarning::ContinuousLoopUnstable]);
+        assert!(lp
+            .sampled_data(&SampledDataOptions {
+                rate_hz: f64::NAN,
+                ..SampledDataOptions::default()
+            })
+            .is_err());
     }
 
     #[test]

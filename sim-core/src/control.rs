@@ -1,4 +1,7 @@
-//! Controller structures: the lead-lag of eq 4.4 and the coefficients printed in Table 5.6.
+//! Controller structures: the lead-lag of eq 4.4 and the coefficients printed in Table 5.6;
+//! [`digital`]: the same controllers discretised for a digital board.
+
+pub mod digital;
 
 use crate::error::{ensure_finite, Result};
 use crate::tf::TransferFunction;
