@@ -1,4 +1,5 @@
 //! `foa`: FOA Lab on the command line, over the same sim-core API as the browser app.
+//! `foa export` takes the loop's controller to the bench (C, Rust, python-control).
 //!
 //! Every failure is a message on standard error and an exit status, never a panic:
 //! - 0: success, also when standard output is closed early (`foa … | head`);
@@ -142,6 +143,32 @@ enum DecouplerArg {
     None,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    /// Bilinear (Tustin), pre-warped with --prewarp-hz.
+    Tustin,
+    /// Zero-order hold.
+    Zoh,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    /// A C header and source (FILE.h beside FILE.c).
+    C,
+    /// A Rust snippet.
+    Rust,
+    /// A python-control script printing the same margins and settling times.
+    Python,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FixedArg {
+    /// Floating point only.
+    None,
+    /// Add the Q15 realisation (C only).
+    Q15,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Generate synthetic experiments from a plant model through the position sensor
@@ -274,6 +301,57 @@ enum Command {
         decoupler: DecouplerArg,
         #[arg(long, value_enum, default_value = "thesis-as-printed")]
         preset: PresetArg,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Discretise the loop's controller at a sample rate, re-evaluate the loop in
+    /// sampled-data form beside the continuous one (margins, settling time, warnings when the
+    /// rate is too slow), and export it as C, Rust or a python-control script.
+    Export {
+        /// Four comma-separated numbers (negative ones allowed: --controller -534,952,16,5).
+        #[arg(long, allow_hyphen_values = true)]
+        controller: String,
+        #[arg(long, value_enum, default_value = "lead-lag")]
+        structure: StructureArg,
+        /// A model file (a sim-core preset JSON); overrides --preset. With it, --decoupler
+        /// printed means the model's own decoupler.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "thesis-as-printed")]
+        preset: PresetArg,
+        #[arg(long, value_enum, default_value = "printed")]
+        decoupler: DecouplerArg,
+        /// Controller sample rate, Hz (the thesis: the sensor's 100 Hz).
+        #[arg(long, default_value_t = 100.0)]
+        rate_hz: f64,
+        #[arg(long, value_enum, default_value = "tustin")]
+        method: MethodArg,
+        /// Pre-warping frequency for Tustin, Hz (below half the rate).
+        #[arg(long)]
+        prewarp_hz: Option<f64>,
+        #[arg(long, value_enum, default_value = "c")]
+        format: FormatArg,
+        #[arg(long, value_enum, default_value = "q15")]
+        fixed_point: FixedArg,
+        /// Bits of each Q15 coefficient word: 16 (classic) or 32.
+        #[arg(long, default_value_t = 32)]
+        coefficient_bits: u32,
+        /// Error that maps to Q15 full scale, m (the aperture's radius).
+        #[arg(long, default_value_t = 0.02)]
+        input_full_scale_m: f64,
+        /// Current demand at Q15 full scale, A (the driver's limit).
+        #[arg(long, default_value_t = 1.0)]
+        output_full_scale_a: f64,
+        /// Prefix of the generated symbols.
+        #[arg(long, default_value = "foa_ctrl")]
+        prefix: String,
+        /// Horizon of the settling-time simulation, s.
+        #[arg(long, default_value_t = 60.0)]
+        horizon_s: f64,
+        /// Output file (for C: FILE.c and FILE.h).
+        #[arg(long)]
+        out: PathBuf,
+        /// Print the evaluation as JSON.
         #[arg(long)]
         json: bool,
     },
@@ -1134,6 +1212,212 @@ fn simulate(
     Ok(())
 }
 
+fn write_file(path: &Path, text: &str) -> CliResult<()> {
+    std::fs::write(path, text).map_err(|e| io_failure(path, e))
+}
+
+fn fmt_margin(m: &sim_core::Margins) -> String {
+    let gm = 20.0 * m.gain_margin.log10();
+    format!(
+        "GM {} dB, PM {} at {}",
+        if gm.is_finite() {
+            format!("{gm:.2}")
+        } else {
+            "∞".into()
+        },
+        if m.phase_margin_deg.is_finite() {
+            format!("{:.2}°", m.phase_margin_deg)
+        } else {
+            "∞".into()
+        },
+        m.phase_margin_omega_rad_s
+            .map(|w| format!("{:.3} Hz", w / (2.0 * std::f64::consts::PI)))
+            .unwrap_or("—".into())
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn export(
+    controller: &str,
+    structure: StructureArg,
+    model: Option<PathBuf>,
+    preset: PresetArg,
+    decoupler: DecouplerArg,
+    rate_hz: f64,
+    method: MethodArg,
+    prewarp_hz: Option<f64>,
+    format: FormatArg,
+    fixed: FixedArg,
+    coefficient_bits: u32,
+    full_scales: (f64, f64),
+    prefix: &str,
+    horizon_s: f64,
+    out: &Path,
+    json: bool,
+) -> CliResult<()> {
+    use sim_core::closed_loop::{SampledDataOptions, ThesisLoop};
+    use sim_core::control::digital::{CoefficientWord, Discretisation, Q15Controller};
+    use sim_core::control::export::{c_files, python_script, rust_snippet, ExportInput};
+    let theta = four_numbers(controller)?;
+    let c = structure_of(structure)
+        .controller(&theta)
+        .map_err(|e| e.to_string())?;
+    let method = match (method, prewarp_hz) {
+        (MethodArg::Tustin, p) => Discretisation::Tustin { prewarp_hz: p },
+        (MethodArg::Zoh, None) => Discretisation::Zoh,
+        (MethodArg::Zoh, Some(_)) => return Err("--prewarp-hz goes with --method tustin".into()),
+    };
+    let word = match coefficient_bits {
+        16 => CoefficientWord::I16,
+        32 => CoefficientWord::I32,
+        _ => return Err("--coefficient-bits must be 16 or 32".into()),
+    };
+    let mut lp = match &model {
+        Some(path) => {
+            let text = read_text(path)?;
+            let p = sim_core::presets::Preset::from_json(&text)
+                .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
+            ThesisLoop::from_preset(&p, c)
+                .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?
+        }
+        None => template(preset, decoupler)?,
+    };
+    lp.controllers = [c, c];
+    if model.is_some() {
+        match decoupler {
+            DecouplerArg::Printed => {}
+            DecouplerArg::None => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
+            DecouplerArg::Simple => {
+                let g = lp.plant_ss().map_err(|e| e.to_string())?;
+                lp.decoupler =
+                    static_decoupler(StaticForm::Simple, &g).map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    let report = lp
+        .sampled_data(&SampledDataOptions {
+            rate_hz,
+            method,
+            horizon_s,
+        })
+        .map_err(|e| e.to_string())?;
+    let q15 = match (fixed, format) {
+        (FixedArg::Q15, FormatArg::C) => {
+            let [cx, cy] = &report.controllers;
+            Some([
+                Q15Controller::new(cx, full_scales.0, full_scales.1, word)
+                    .map_err(|e| e.to_string())?,
+                Q15Controller::new(cy, full_scales.0, full_scales.1, word)
+                    .map_err(|e| e.to_string())?,
+            ])
+        }
+        _ => None,
+    };
+    let q15_reports = match &q15 {
+        Some([qx, qy]) => Some([
+            qx.report(&report.controllers[0], None)
+                .map_err(|e| e.to_string())?,
+            qy.report(&report.controllers[1], None)
+                .map_err(|e| e.to_string())?,
+        ]),
+        None => None,
+    };
+    let input = ExportInput {
+        prefix,
+        controllers: &report.controllers,
+        q15: q15.as_ref(),
+        decoupler: lp.decoupler,
+    };
+    let mut written = vec![out.to_path_buf()];
+    match format {
+        FormatArg::C => {
+            let header_path = out.with_extension("h");
+            if header_path == out {
+                return Err(
+                    "--out for C must not end in .h (the header is written beside it)".into(),
+                );
+            }
+            let header_name = header_path
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default();
+            let files = c_files(&input, &header_name).map_err(|e| e.to_string())?;
+            write_file(out, &files.source)?;
+            write_file(&header_path, &files.header)?;
+            written.push(header_path);
+        }
+        FormatArg::Rust => write_file(out, &rust_snippet(&input).map_err(|e| e.to_string())?)?,
+        FormatArg::Python => write_file(
+            out,
+            &python_script(&lp, rate_hz, method, horizon_s).map_err(|e| e.to_string())?,
+        )?,
+    }
+    for w in &report.warnings {
+        errln!("warning: {}", w.message());
+    }
+    if json {
+        let doc = serde_json::json!({
+            "written": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "report": report,
+            "warnings": report.warnings.iter().map(|w| w.message()).collect::<Vec<_>>(),
+            "q15": q15_reports,
+        });
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    outln!("{} at {} Hz:", method.label(), rate_hz);
+    for (axis, d) in ["X", "Y"].iter().zip(&report.controllers) {
+        outln!(
+            "  {axis}: b = [{}], a = [{}]",
+            d.b.iter()
+                .map(|v| format!("{v:.10e}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            d.a.iter()
+                .map(|v| format!("{v:.10e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    for (name, f) in [
+        ("continuous", &report.continuous),
+        ("sampled", &report.sampled),
+    ] {
+        outln!(
+            "{name:<10} stable {:<5}  X: {}  Y: {}  settling (X, 2%) {}",
+            f.stable,
+            fmt_margin(&f.margins[0]),
+            fmt_margin(&f.margins[1]),
+            f.settling_time_s
+                .map(|t| format!("{t:.3} s"))
+                .unwrap_or("—".into())
+        );
+    }
+    if let Some(rs) = &q15_reports {
+        for (axis, r) in ["X", "Y"].iter().zip(rs) {
+            outln!(
+                "Q15 {axis} ({}-bit coefficients, 2^-{}): worst coefficient error {:.3e}, DC gain {:.6} vs {:.6} A/m, step of {:.4} mm: max error {:.3e} A ({:.2} % of its peak){}",
+                r.word.bits(),
+                r.frac_bits,
+                r.worst_coefficient_error,
+                r.dc_gain_fixed_a_per_m,
+                r.dc_gain_float_a_per_m,
+                r.step_amplitude_m * 1e3,
+                r.max_step_error_a,
+                r.max_step_error_relative * 100.0,
+                if r.quantised_poles_stable { "" } else { ", QUANTISED POLES UNSTABLE" }
+            );
+        }
+    }
+    for w in &written {
+        outln!("wrote {}", w.display());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -1179,6 +1463,42 @@ fn main() -> ExitCode {
             json,
         ),
         Command::ForceLaw { files, axis, json } => force_law(&files, axis, json),
+        Command::Export {
+            controller,
+            structure,
+            model,
+            preset,
+            decoupler,
+            rate_hz,
+            method,
+            prewarp_hz,
+            format,
+            fixed_point,
+            coefficient_bits,
+            input_full_scale_m,
+            output_full_scale_a,
+            prefix,
+            horizon_s,
+            out,
+            json,
+        } => export(
+            &controller,
+            structure,
+            model,
+            preset,
+            decoupler,
+            rate_hz,
+            method,
+            prewarp_hz,
+            format,
+            fixed_point,
+            coefficient_bits,
+            (input_full_scale_m, output_full_scale_a),
+            &prefix,
+            horizon_s,
+            &out,
+            json,
+        ),
         Command::Decouple {
             x_step,
             y_step,

@@ -286,6 +286,33 @@ impl ThesisLoop {
         })
     }
 
+    /// The loop of a [`crate::presets::Preset`] (e.g. a saved model JSON) with `controller` on
+    /// both axes: its identified channels, decoupler and coils under the documented reading, or,
+    /// for a physical plant, [`ThesisLoop::physical`] of its string.
+    pub fn from_preset(
+        preset: &crate::presets::Preset,
+        controller: impl Into<Controller>,
+    ) -> Result<Self> {
+        preset.validate()?;
+        let controller = controller.into();
+        match &preset.plant {
+            crate::presets::PlantSpec::Identified { gxx, gyx, gxy, gyy } => Ok(Self {
+                plant: [gxx.clone(), gyx.clone(), gxy.clone(), gyy.clone()],
+                decoupler: preset.decoupler,
+                controllers: [controller, controller],
+                coils: preset.coils,
+                reading: LoopReading::documented(),
+            }),
+            crate::presets::PlantSpec::Physical => Self::physical(
+                &preset.beam,
+                crate::identify::jig::FIRST_PRINCIPLES_DAMPING_RATIO,
+                LoopReading::documented().force_per_control_current_n_per_a,
+                preset.coils,
+                controller,
+            ),
+        }
+    }
+
     /// The same loop with the axes uncoupled: the cross plants removed and no decoupler, so
     /// each axis is its own SISO loop C·lag·G_XX (or G_YY).
     pub fn without_coupling(&self) -> Result<Self> {
@@ -928,6 +955,22 @@ mod tests {
     }
 
     #[test]
+    fn a_preset_builds_the_same_loop() {
+        let p = crate::presets::Preset::thesis_as_printed().unwrap();
+        let json = p.to_json().unwrap();
+        let back = crate::presets::Preset::from_json(&json).unwrap();
+        assert_eq!(
+            ThesisLoop::from_preset(&back, iae()).unwrap(),
+            ThesisLoop::thesis(iae()).unwrap()
+        );
+        let fp = crate::presets::Preset::first_principles().unwrap();
+        assert_eq!(
+            ThesisLoop::from_preset(&fp, iae()).unwrap(),
+            ThesisLoop::first_principles(iae()).unwrap()
+        );
+    }
+
+    #[test]
     fn the_sampled_linear_loop_is_the_ideal_run_at_the_samples() {
         // Ideal sensor and drivers: run() at the sample instants is the sampled-data linear
         // loop's step response, for both discretisations.
@@ -991,6 +1034,10 @@ mod tests {
         );
         assert!((tc - ts).abs() < 0.02 * tc, "{tc} vs {ts}");
         let at_100 = lp.sampled_data(&SampledDataOptions::default()).unwrap();
+        assert!(!at_100
+            .warnings
+            .iter()
+            .any(|w| matches!(w, RateWarning::BelowTenTimesCrossover { .. })));
         let slow = lp
             .sampled_data(&SampledDataOptions {
                 rate_hz: 4.0,

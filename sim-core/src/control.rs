@@ -1,7 +1,9 @@
 //! Controller structures: the lead-lag of eq 4.4 and the coefficients printed in Table 5.6;
-//! [`digital`]: the same controllers discretised for a digital board.
+//! [`digital`]: the same controllers discretised for a digital board; [`export`]: as C, Rust
+//! and python-control source.
 
 pub mod digital;
+pub mod export;
 
 use crate::error::{ensure_finite, Result};
 use crate::tf::TransferFunction;
