@@ -57,11 +57,7 @@ fn discretised_controllers_match_scipy() {
             },
         };
         let d = DiscreteController::new(&tf, c.dt_s, method).unwrap();
-        let scale = c
-            .b
-            .iter()
-            .chain(&c.a)
-            .fold(1.0f64, |m, v| m.max(v.abs()));
+        let scale = c.b.iter().chain(&c.a).fold(1.0f64, |m, v| m.max(v.abs()));
         for (got, want) in d.b.iter().zip(&c.b).chain(d.a.iter().zip(&c.a)) {
             let err = (got - want).abs() / scale;
             worst = worst.max(err);

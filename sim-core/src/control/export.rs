@@ -371,6 +371,7 @@ import json
 
 import control as ct
 import numpy as np
+from scipy.optimize import brentq
 
 RATE_HZ = {rate_lit}
 DT_S = 1.0 / RATE_HZ
@@ -415,8 +416,9 @@ def open_loop():
         blocks.append(block(np.array(num) / PLANT_OUTPUT_PER_M, den, u, y, "G" + name))
     blocks.append(ct.summing_junction(["xx", "xy"], "x_m", name="Ox"))
     blocks.append(ct.summing_junction(["yx", "yy"], "y_m", name="Oy"))
-    return ct.interconnect(blocks, inplist=["v_x", "v_y", "d_x", "d_y"],
-                           outlist=["x_m", "y_m"], name="P")
+    signals = ["v_x", "v_y", "d_x", "d_y"]
+    return ct.interconnect(blocks, inplist=signals, inputs=signals, outlist=["x_m", "y_m"],
+                           outputs=["x_m", "y_m"], name="P")
 
 
 def controllers(dt):
@@ -443,17 +445,44 @@ def figures(plant, cs):
         c = cs[axis]
         loop = ct.ss(c.A, c.B, c.C, c.D, c.dt) * ct.ss(p_eff.A, p_eff.B, p_eff.C, p_eff.D,
                                                        p_eff.dt)
-        gm, pm, _, wpc, wgc, _ = ct.stability_margins(loop, returnall=True)
-        gm, pm, wpc, wgc = (np.atleast_1d(v) for v in (gm, pm, wpc, wgc))
-        g = (float(gm[np.argmin(np.abs(np.log(gm)))]) if gm.size else float("inf"))
-        k = np.argmin(np.abs(pm)) if pm.size else None
-        out["xy"[axis]] = {{
-            "gain_margin_db": 20 * np.log10(g),
-            "phase_margin_deg": float(pm[k]) if k is not None else float("inf"),
-            "crossover_rad_s": float(wgc[k]) if k is not None else None,
-        }}
+        out["xy"[axis]] = margins(loop)
     out["settling_time_s"] = settling(closed) if out["stable"] else None
     return out
+
+
+def margins(loop):
+    """Every crossing of |L| = 1 and of L < 0 on a dense grid, refined by brentq on the exact
+    L (ct.stability_margins falls back to a coarse frequency-response method for loops of
+    this order, and its polynomial method is ill-conditioned in discrete time); gain margin
+    closest to 0 dB, phase margin smallest in magnitude."""
+    dt = loop.dt if loop.isdtime() else None
+    top = np.pi / dt if dt else 1e4
+    w = np.concatenate([[0.0], np.logspace(-4, np.log10(top), 40000)])
+    w[-1] = top
+
+    def at(v):
+        x = np.exp(1j * v * dt) if dt else 1j * v
+        return complex(np.squeeze(loop(x)))
+
+    ls = np.array([at(v) for v in w])
+    mag, im = np.abs(ls) - 1.0, ls.imag
+    gms, pms = [], []
+    for k in range(len(w) - 1):
+        if np.sign(mag[k]) != np.sign(mag[k + 1]):
+            v = brentq(lambda x: abs(at(x)) - 1.0, w[k], w[k + 1], xtol=1e-14, rtol=1e-14)
+            pm = np.degrees(np.angle(at(v))) + 180.0
+            pms.append((pm - 360.0 if pm > 180.0 else pm, v))
+        if np.sign(im[k]) != np.sign(im[k + 1]) and im[k + 1] != 0.0:
+            v = brentq(lambda x: at(x).imag, w[k], w[k + 1], xtol=1e-14, rtol=1e-14)
+            if at(v).real < 0.0:
+                gms.append(1.0 / abs(at(v).real))
+    for v, lv in [(w[0], ls[0]), (w[-1], ls[-1])]:
+        if abs(lv.imag) <= 1e-12 * abs(lv) and lv.real < 0.0 and (v == 0.0 or dt):
+            gms.append(1.0 / abs(lv.real))
+    gm = min(gms, key=lambda g: abs(np.log(g))) if gms else float("inf")
+    pm, wc = min(pms, key=lambda p: abs(p[0])) if pms else (float("inf"), None)
+    return {{"gain_margin_db": 20 * np.log10(gm), "phase_margin_deg": float(pm),
+            "crossover_rad_s": wc}}
 
 
 def settling(closed):
@@ -478,7 +507,7 @@ plant = open_loop()
 report = {{
     "rate_hz": RATE_HZ,
     "continuous": figures(plant, controllers(None)),
-    "sampled": figures(ct.sample_system(plant, DT_S, method="zoh"), controllers(DT_S)),
+    "sampled": figures(ct.sample_system(plant, DT_S, method="zoh", name="Pd"), controllers(DT_S)),
 }}
 print(json.dumps(report, indent=2))
 "#,
