@@ -276,6 +276,112 @@ pub fn with_fitted_channels(
     Ok(next)
 }
 
+/// How the bench step discretises the controller, as the page offers it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum BenchMethod {
+    /// Tustin (bilinear).
+    Tustin,
+    /// Tustin pre-warped at a frequency, Hz.
+    TustinPrewarp(f64),
+    /// Zero-order hold.
+    Zoh,
+}
+
+impl BenchMethod {
+    /// sim-core's discretisation.
+    pub fn discretisation(self) -> sim_core::control::digital::Discretisation {
+        use sim_core::control::digital::Discretisation;
+        match self {
+            BenchMethod::Tustin => Discretisation::Tustin { prewarp_hz: None },
+            BenchMethod::TustinPrewarp(f) => Discretisation::Tustin {
+                prewarp_hz: Some(f),
+            },
+            BenchMethod::Zoh => Discretisation::Zoh,
+        }
+    }
+}
+
+/// A file the bench step offers: (file name, MIME type, text).
+pub type BenchFile = (String, String, String);
+
+/// What the bench step shows: the controller at a sample rate, the sampled-data loop beside
+/// the continuous one, the fixed-point realisation's error, and the files to take away
+/// (computed in the worker: the exporters stay out of the page's wasm).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BenchView {
+    /// The sampled-data report (difference equations, both loops' figures, warnings).
+    pub report: sim_core::closed_loop::SampledDataReport,
+    /// The Q15 realisation's error, X and Y.
+    pub q15: [sim_core::control::digital::Q15Report; 2],
+    /// Sample rate, Hz.
+    pub rate_hz: f64,
+    /// The C header and source (double precision and Q15), the Rust snippet, and the
+    /// python-control script that rebuilds the loop and prints the same figures.
+    pub files: Vec<BenchFile>,
+}
+
+/// Q15 full scales of the exported fixed-point controller: the error (m) that maps to ±1 and
+/// the demand (A) that does (the drivers' ±1 A).
+pub const Q15_FULL_SCALE: (f64, f64) = (0.02, 1.0);
+
+/// The bench step for a model, decoupler and lead-lag at `rate_hz` (60 s settling horizon).
+pub fn bench(
+    model: &ModelParams,
+    decoupler: &str,
+    coeffs: &[f64; 4],
+    rate_hz: f64,
+    method: BenchMethod,
+    word: sim_core::control::digital::CoefficientWord,
+) -> Result<BenchView, String> {
+    use sim_core::control::digital::Q15Controller;
+    use sim_core::control::export::{c_files, python_script, rust_snippet, ExportInput};
+    let e = |e: sim_core::SimError| e.to_string();
+    let mut lp = model.loop_template(decoupler)?;
+    let c = sim_core::tune::Structure::LeadLag
+        .controller(coeffs)
+        .map_err(e)?;
+    lp.controllers = [c, c];
+    let horizon_s = 60.0;
+    let report = lp
+        .sampled_data(&sim_core::closed_loop::SampledDataOptions {
+            rate_hz,
+            method: method.discretisation(),
+            horizon_s,
+        })
+        .map_err(e)?;
+    let [cx, cy] = &report.controllers;
+    let q15 = [
+        Q15Controller::new(cx, Q15_FULL_SCALE.0, Q15_FULL_SCALE.1, word).map_err(e)?,
+        Q15Controller::new(cy, Q15_FULL_SCALE.0, Q15_FULL_SCALE.1, word).map_err(e)?,
+    ];
+    let q15_reports = [
+        q15[0].report(cx, None).map_err(e)?,
+        q15[1].report(cy, None).map_err(e)?,
+    ];
+    let input = |q| ExportInput {
+        prefix: "foa_ctrl",
+        controllers: &report.controllers,
+        q15: q,
+        decoupler: lp.decoupler,
+    };
+    let c_text = c_files(&input(Some(&q15)), "foa_ctrl.h").map_err(e)?;
+    let rust = rust_snippet(&input(None)).map_err(e)?;
+    let python = python_script(&lp, rate_hz, method.discretisation(), horizon_s).map_err(e)?;
+    let file = |n: &str, m: &str, t: String| (n.to_string(), m.to_string(), t);
+    let files = vec![
+        file("foa_ctrl.h", "text/x-c", c_text.header),
+        file("foa_ctrl.c", "text/x-c", c_text.source),
+        file("foa_ctrl.rs", "text/rust", rust),
+        file("foa_loop.py", "text/x-python", python),
+    ];
+    Ok(BenchView {
+        report,
+        q15: q15_reports,
+        rate_hz,
+        files,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -315,6 +315,7 @@ pub fn App() -> impl IntoView {
             <panels::decouple::DecouplePanel />
             <panels::control::ControlPanel />
             <panels::analysis::AnalysisPanel />
+            <panels::bench::BenchPanel />
             <panels::accelerometer::AccelerometerPanel />
             <panels::reproduction::ReproductionPanel />
         </main>

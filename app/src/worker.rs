@@ -122,6 +122,21 @@ pub enum ToWorker {
         /// Its name.
         name: String,
     },
+    /// The bench step: the controller at a sample rate and its exports.
+    Bench {
+        /// The jig's model.
+        model: Box<crate::model::ModelParams>,
+        /// Decoupler name.
+        decoupler: String,
+        /// Lead-lag coefficients.
+        coeffs: [f64; 4],
+        /// Sample rate, Hz.
+        rate_hz: f64,
+        /// Discretisation.
+        method: crate::lab::BenchMethod,
+        /// Q15 coefficient word.
+        word: sim_core::control::digital::CoefficientWord,
+    },
     /// Panic (tests of the page's recovery).
     DebugPanic,
     /// Never answer again (tests of the watchdog).
@@ -172,6 +187,8 @@ pub enum FromWorker {
     Parsed(Box<crate::lab::LoadedFile>, f64),
     /// A file that could not be read.
     ParseFailed(String),
+    /// The bench step, or why it could not be computed.
+    Bench(Result<Box<crate::lab::BenchView>, String>),
 }
 
 impl FromWorker {
@@ -439,6 +456,20 @@ impl TuneWorker {
                     }
                 }
             }
+            ToWorker::Bench {
+                model,
+                decoupler,
+                coeffs,
+                rate_hz,
+                method,
+                word,
+            } => post(
+                job,
+                FromWorker::Bench(
+                    crate::lab::bench(&model, &decoupler, &coeffs, rate_hz, method, word)
+                        .map(Box::new),
+                ),
+            ),
             ToWorker::DebugPanic => panic!("a worker panic asked for by a test"),
             #[allow(clippy::empty_loop)]
             ToWorker::DebugHang => loop {},

@@ -888,7 +888,7 @@ impl RateWarning {
                 rate_hz,
                 crossover_hz,
             } => format!(
-                "{rate_hz} Hz is only {:.1}× the loop's crossover at {crossover_hz:.3} Hz (ask                  for at least {MIN_RATE_PER_CROSSOVER}×)",
+                "{rate_hz} Hz is only {:.1}× the loop's crossover at {crossover_hz:.3} Hz (ask for at least {MIN_RATE_PER_CROSSOVER}×)",
                 rate_hz / crossover_hz
             ),
             RateWarning::SampledLoopUnstable => {
@@ -902,7 +902,7 @@ impl RateWarning {
                 continuous_deg,
                 sampled_deg,
             } => format!(
-                "sampling costs the {} axis {:.1}° of phase margin ({continuous_deg:.1}° →                  {sampled_deg:.1}°)",
+                "sampling costs the {} axis {:.1}° of phase margin ({continuous_deg:.1}° → {sampled_deg:.1}°)",
                 name(axis),
                 continuous_deg - sampled_deg
             ),
@@ -911,7 +911,7 @@ impl RateWarning {
                 continuous_db,
                 sampled_db,
             } => format!(
-                "sampling brings the {} axis's gain margin from {continuous_db:.1} dB to                  {sampled_db:.1} dB",
+                "sampling brings the {} axis's gain margin from {continuous_db:.1} dB to {sampled_db:.1} dB",
                 name(axis)
             ),
         }

@@ -289,7 +289,7 @@ fn table_5_6_checks() -> Result<Vec<ReproductionItem>> {
             (
                 si.settling_time_s.unwrap_or(f64::INFINITY),
                 format!(
-                    "2% settling of the X axis alone; overshoot {:.0}%, peak deflection {:.1} mm                      for 0.03 N",
+                    "2% settling of the X axis alone; overshoot {:.0}%, peak deflection {:.1} mm for 0.03 N",
                     si.overshoot_pct,
                     peak_m * 1e3
                 ),
@@ -304,7 +304,7 @@ fn table_5_6_checks() -> Result<Vec<ReproductionItem>> {
             )
         };
         let note = format!(
-            "{detail}. The two-axis loop of figure 5.7 with the eq 5.13 decoupler is {mimo};              without the decoupler it is {plain_word}. Loop reading: G in mm per A of control              current, controller on metres giving a current demand through the coil lag              (ARCHITECTURE.md)."
+            "{detail}. The two-axis loop of figure 5.7 with the eq 5.13 decoupler is {mimo}; without the decoupler it is {plain_word}. Loop reading: G in mm per A of control current, controller on metres giving a current demand through the coil lag (ARCHITECTURE.md)."
         );
         out.push(item(
             "Table 5.6",

@@ -93,7 +93,8 @@ fn on_worker(live: Live, msg: FromWorker) {
         | FromWorker::FitProgress(_)
         | FromWorker::CompareProgress(_)
         | FromWorker::Parsed(..)
-        | FromWorker::ParseFailed(_) => {}
+        | FromWorker::ParseFailed(_)
+        | FromWorker::Bench(_) => {}
     }
 }
 

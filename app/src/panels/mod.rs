@@ -3,6 +3,7 @@
 pub mod accelerometer;
 pub mod analysis;
 pub mod beam;
+pub mod bench;
 pub mod control;
 pub mod decouple;
 pub mod identify;
