@@ -1,7 +1,8 @@
 //! A virtual jig: experiments generated the way the thesis ran them (section 5.1.1: a step
 //! current held 30 s, then released; a 0.1 s pulse as an impulse; nine step levels per
 //! electromagnet, section 5.1.6), from a plant model, recorded through the position sensor
-//! (sampling, 10-bit quantisation, noise). Every file it writes is labelled synthetic.
+//! (sampling, 10-bit quantisation, noise), and a logarithmic sine sweep for identification in
+//! the frequency domain (`identify::sweep`). Every file it writes is labelled synthetic.
 
 use super::data::{Experiment, InputKind};
 use crate::closed_loop::ThesisLoop;
@@ -13,6 +14,7 @@ use crate::sim::SimWorkspace;
 use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
 
 /// The shape of the commanded current.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -31,6 +33,95 @@ pub enum Excitation {
         /// Width, s.
         width_s: f64,
     },
+    /// A logarithmic (exponential) sine sweep of amplitude `level_a` from `f0_hz` to `f1_hz`
+    /// over `duration_s`, then zero: i(t) = level·sin φ(t) with the instantaneous frequency
+    /// f(t) = f₀(f₁/f₀)^{t/T}, so φ(t) = 2π f₀ T (exp(t ln(f₁/f₀)/T) − 1)/ln(f₁/f₀). A log
+    /// sweep spends the same time in every octave, so the low frequencies that fix the
+    /// static gain are excited as long as the decade around the resonance. `f0_hz == f1_hz`
+    /// is a sine held for `duration_s`.
+    Chirp {
+        /// Amplitude, A.
+        level_a: f64,
+        /// Start frequency, Hz.
+        f0_hz: f64,
+        /// End frequency, Hz (below the sensor's Nyquist frequency).
+        f1_hz: f64,
+        /// Length of the sweep, s (the record may go on: the tip then rings down).
+        duration_s: f64,
+    },
+}
+
+impl Excitation {
+    /// The commanded current at `t_s`, A.
+    pub fn current_a(&self, t_s: f64) -> f64 {
+        match *self {
+            Excitation::Step { level_a, hold_s } => {
+                if t_s < hold_s - 1e-9 {
+                    level_a
+                } else {
+                    0.0
+                }
+            }
+            Excitation::Pulse { level_a, width_s } => {
+                if t_s < width_s - 1e-9 {
+                    level_a
+                } else {
+                    0.0
+                }
+            }
+            Excitation::Chirp {
+                level_a,
+                f0_hz,
+                f1_hz,
+                duration_s,
+            } => {
+                if !(0.0..duration_s - 1e-9).contains(&t_s) {
+                    return 0.0;
+                }
+                let rate = (f1_hz / f0_hz).ln() / duration_s;
+                // φ(t) = 2π f₀ (e^{rate·t} − 1)/rate, written with exp_m1 so that rate → 0
+                // (a held sine) loses no digits.
+                let phase = if rate.abs() < 1e-12 {
+                    TAU * f0_hz * t_s
+                } else {
+                    TAU * f0_hz * (rate * t_s).exp_m1() / rate
+                };
+                level_a * phase.sin()
+            }
+        }
+    }
+
+    /// Checks the numbers against the driver (|i| ≤ 1 A) and the sample interval `dt_s`.
+    fn validate(&self, dt_s: f64) -> Result<()> {
+        let (level, until) = match *self {
+            Excitation::Step { level_a, hold_s } => (level_a, hold_s),
+            Excitation::Pulse { level_a, width_s } => (level_a, width_s),
+            Excitation::Chirp {
+                level_a,
+                f0_hz,
+                f1_hz,
+                duration_s,
+            } => {
+                crate::error::ensure_finite("sweep", [f0_hz, f1_hz].iter())?;
+                let nyquist_hz = 0.5 / dt_s;
+                if !(f0_hz > 0.0 && f0_hz <= f1_hz && f1_hz < nyquist_hz) {
+                    return Err(SimError::InvalidArgument(format!(
+                        "a sweep needs 0 < f0 ≤ f1 < {nyquist_hz} Hz (the sensor's Nyquist \
+                         frequency); got {f0_hz} Hz to {f1_hz} Hz"
+                    )));
+                }
+                (level_a, duration_s)
+            }
+        };
+        crate::error::ensure_finite("excitation", [level, until].iter())?;
+        if until <= 0.0 || level.abs() > 1.0 {
+            return Err(SimError::InvalidArgument(
+                "the excitation needs a positive length and at most 1 A (the driver's limit)"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The damping ratio of the first mode of the "first principles" string: that of eq 5.5,
@@ -181,17 +272,7 @@ impl Jig {
                 "the duration must cover at least two samples and at most 10⁷".into(),
             ));
         }
-        let (level, until) = match excitation {
-            Excitation::Step { level_a, hold_s } => (level_a, hold_s),
-            Excitation::Pulse { level_a, width_s } => (level_a, width_s),
-        };
-        crate::error::ensure_finite("excitation", [level, until].iter())?;
-        if until <= 0.0 || level.abs() > 1.0 {
-            return Err(SimError::InvalidArgument(
-                "the excitation needs a positive length and at most 1 A (the driver's limit)"
-                    .into(),
-            ));
-        }
+        excitation.validate(dt)?;
         // The coil lag, exactly discretised with the plant: plant input = lagged current.
         let sys = if self.coil_lag {
             let coil = Coil::thesis_table_3_1()[if axis_x { 0 } else { 2 }];
@@ -224,7 +305,7 @@ impl Jig {
         let mut input = Vec::with_capacity(steps);
         for k in 0..steps {
             let t = k as f64 * dt;
-            let i = if t < until - 1e-9 { level } else { 0.0 };
+            let i = excitation.current_a(t);
             let u = if axis_x { [i, 0.0] } else { [0.0, i] };
             let y = ws.step(&d, &u);
             let r = self.sensor.read((y[0], y[1]), (0.0, 0.0), &mut noise);
