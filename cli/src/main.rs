@@ -47,6 +47,8 @@ macro_rules! errln {
     }};
 }
 
+mod sweep;
+
 const CSV_FORMAT: &str = "\
 DATA FORMAT (CSV)
   # FOA Lab experiment            lines starting with # are comments
@@ -98,6 +100,8 @@ enum Kind {
     Pulse,
     /// Nine step levels (section 5.1.6), one file each.
     Levels,
+    /// A logarithmic sine sweep from --f0-hz to --f1-hz (for `identify --frequency-domain`).
+    Sweep,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -154,12 +158,16 @@ enum Command {
         /// The coil pair driven.
         #[arg(long, value_enum, default_value = "x")]
         axis: Axis,
-        /// Current, A (for levels: the largest of the nine).
-        #[arg(long, default_value_t = 0.2)]
-        level_a: f64,
-        /// Hold time of a step, s (pulse width for a pulse: 0.1 s by default).
+        /// Current, A (for levels: the largest of the nine; a sweep's amplitude). Default 0.2 A,
+        /// 0.05 A for a sweep (the printed plant's resonance amplifies 27×).
+        #[arg(long)]
+        level_a: Option<f64>,
+        /// Hold time of a step, s (pulse width for a pulse: 0.1 s by default; a sweep's length:
+        /// the record less 10 s of ring-down by default).
         #[arg(long)]
         hold_s: Option<f64>,
+        #[command(flatten)]
+        sweep: sweep::SweepArgs,
         /// Record length, s.
         #[arg(long, default_value_t = 60.0)]
         duration_s: f64,
@@ -197,6 +205,8 @@ enum Command {
         /// Write time, measured, fitted and residual per sample of every fit to this CSV.
         #[arg(long)]
         residuals_csv: Option<PathBuf>,
+        #[command(flatten)]
+        frequency: sweep::FrequencyArgs,
         /// Machine-readable output.
         #[arg(long)]
         json: bool,
@@ -420,8 +430,9 @@ fn generate(
     preset: PresetArg,
     kind: Kind,
     axis: Axis,
-    level_a: f64,
+    level_a: Option<f64>,
     hold_s: Option<f64>,
+    sweep: sweep::SweepArgs,
     duration_s: f64,
     noise_mm: f64,
     seed: u64,
@@ -437,7 +448,11 @@ fn generate(
     .map_err(|e| e.to_string())?;
     let x = matches!(axis, Axis::X);
     let tag = if x { "X" } else { "Y" };
+    let level_a = level_a.unwrap_or(if let Kind::Sweep = kind { 0.05 } else { 0.2 });
     let exps = match kind {
+        Kind::Sweep => vec![sweep::generate(
+            &jig, x, level_a, hold_s, sweep, duration_s,
+        )?],
         Kind::Step => vec![jig
             .run(
                 &format!("{tag} step {level_a} A"),
@@ -1150,12 +1165,35 @@ fn main() -> ExitCode {
             axis,
             level_a,
             hold_s,
+            sweep,
             duration_s,
             noise_mm,
             seed,
             out,
         } => generate(
-            preset, kind, axis, level_a, hold_s, duration_s, noise_mm, seed, out,
+            preset, kind, axis, level_a, hold_s, sweep, duration_s, noise_mm, seed, out,
+        ),
+        Command::Identify {
+            files,
+            model,
+            method,
+            output,
+            input,
+            unit,
+            raw_m_per_unit,
+            residuals_csv,
+            frequency,
+            json,
+        } if frequency.frequency_domain => sweep::identify(
+            &files,
+            &model,
+            &method,
+            (output, input),
+            unit,
+            raw_m_per_unit,
+            residuals_csv,
+            &frequency,
+            json,
         ),
         Command::Identify {
             files,
@@ -1167,6 +1205,7 @@ fn main() -> ExitCode {
             raw_m_per_unit,
             residuals_csv,
             json,
+            ..
         } => identify(
             &files,
             &model,

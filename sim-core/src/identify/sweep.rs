@@ -547,11 +547,27 @@ pub struct SweepFit {
     /// Fit in the frequency domain, 100·(1 − ‖Ĝ − G_d‖_w/‖Ĝ‖_w) over the used bins with the
     /// fit's weights: 100 when the model passes through every used point.
     pub freq_fit_percent: f64,
-    /// |G_d| of the fitted model at every point of `etfe`, m per input unit.
+    /// |G_d| of the fitted model (the plant it gives) at every point of `etfe`, m per
+    /// input unit.
     pub fitted_magnitude: Vec<f64>,
     /// arg G_d of the fitted model at every point of `etfe`, degrees, unwrapped along the
     /// points from the principal value at the first.
     pub fitted_phase_deg: Vec<f64>,
+    /// The fitted model's simulated output through the same estimator, S_uŷ/S_uu, at every
+    /// point of `etfe`: what the fit compared with each point, so what the points scatter
+    /// about (near a sharp resonance it differs from `fitted_magnitude` by the window's
+    /// leakage), m per input unit.
+    pub fitted_etfe_magnitude: Vec<f64>,
+    /// Its phase, degrees, unwrapped as `fitted_phase_deg`.
+    pub fitted_etfe_phase_deg: Vec<f64>,
+}
+
+/// Unwraps degrees along a sequence, from the principal value at the first.
+fn unwrap_deg(phase: &mut [f64]) {
+    for k in 1..phase.len() {
+        let prev = phase[k - 1];
+        phase[k] -= 360.0 * ((phase[k] - prev) / 360.0).round();
+    }
 }
 
 /// Fits G(s) = k/(s² + c s + ωₙ²) to a sweep experiment in the frequency domain (see the
@@ -600,15 +616,20 @@ pub fn fit_sweep_observed(
     let fitted_g = second_order_zoh_response(&theta, est.dt_s, &all_f)?;
     let fitted_magnitude = fitted_g.iter().map(|g| g.norm()).collect();
     let mut fitted_phase_deg: Vec<f64> = fitted_g.iter().map(|g| g.arg().to_degrees()).collect();
-    for k in 1..fitted_phase_deg.len() {
-        let prev = fitted_phase_deg[k - 1];
-        fitted_phase_deg[k] -= 360.0 * ((fitted_phase_deg[k] - prev) / 360.0).round();
-    }
+    unwrap_deg(&mut fitted_phase_deg);
     // The time domain: the fitted model driven by the record's input from rest.
     let mut td = ExperimentFit::new(model, props, exp, opts.output_x, opts.input_x)?;
     let n = td.w_m.len();
     let mut fitted = vec![0.0; n];
     td.simulate(&theta, &mut fitted)?;
+    let model_etfe = etfe_of(td.u, &fitted, est.dt_s, opts)?;
+    let fitted_etfe_magnitude = model_etfe.points.iter().map(|p| p.magnitude).collect();
+    let mut fitted_etfe_phase_deg: Vec<f64> = model_etfe
+        .points
+        .iter()
+        .map(|p| p.im.atan2(p.re).to_degrees())
+        .collect();
+    unwrap_deg(&mut fitted_etfe_phase_deg);
     let residuals: Vec<f64> = td.w_m.iter().zip(&fitted).map(|(w, f)| w - f).collect();
     let td_ssr: f64 = residuals.iter().map(|r| r * r).sum();
     let mean = td.w_m.iter().sum::<f64>() / n as f64;
@@ -653,6 +674,8 @@ pub fn fit_sweep_observed(
         freq_fit_percent,
         fitted_magnitude,
         fitted_phase_deg,
+        fitted_etfe_magnitude,
+        fitted_etfe_phase_deg,
     })
 }
 
@@ -771,6 +794,21 @@ mod tests {
         let g = second_order_tf(&fit.report).unwrap();
         assert!((g.eval_at(Complex64::new(0.0, 0.0)).re - TRUTH[0] / TRUTH[2]).abs() < 1e-4);
         assert_eq!(fit.fitted_magnitude.len(), fit.etfe.points.len());
+        // Seen through the estimator the fitted model lies on the points (noise-free); its
+        // own response is off them near the resonance by the leakage.
+        let on_points = fit
+            .etfe
+            .used()
+            .zip(
+                fit.etfe
+                    .points
+                    .iter()
+                    .zip(&fit.fitted_etfe_magnitude)
+                    .filter(|(p, _)| p.used),
+            )
+            .map(|(p, (_, m))| (p.magnitude - m).abs() / p.magnitude)
+            .fold(0.0f64, f64::max);
+        assert!(on_points < 1e-3, "{on_points}");
     }
 
     #[test]

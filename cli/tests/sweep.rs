@@ -1,0 +1,172 @@
+//! `foa generate --kind sweep` and `foa identify --frequency-domain` end to end.
+
+use std::process::Command;
+
+fn foa(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_foa"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run foa");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_generated_sweep_is_identified_in_the_frequency_domain() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = foa(
+        &[
+            "generate", "--kind", "sweep", "--out", "s.csv", "--seed", "4",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(dir.path().join("s.csv")).unwrap();
+    assert!(
+        csv.contains("# name: X sweep 0.05 A 0.2 to 10 Hz (synthetic)"),
+        "{csv:.200}"
+    );
+    assert_eq!(csv.lines().filter(|l| !l.starts_with('#')).count(), 6002);
+    let (code, out, err) = foa(
+        &[
+            "identify",
+            "s.csv",
+            "--frequency-domain",
+            "--json",
+            "--etfe-points",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let fit = &v["fits"][0];
+    assert_eq!(fit["model"], "second-order");
+    assert_eq!(fit["domain"], "frequency");
+    let f = fit["natural_freq_hz"].as_f64().unwrap();
+    let want = 171.2f64.sqrt() / std::f64::consts::TAU;
+    assert!((f - want).abs() < 0.005 * want, "{f} Hz");
+    let z = fit["damping_ratio"].as_f64().unwrap();
+    assert!(
+        (z - 0.4902 / (2.0 * 171.2f64.sqrt())).abs() < 0.15 * z,
+        "ζ {z}"
+    );
+    for (p, truth) in fit["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([3.197, 0.4902, 171.2])
+    {
+        let (lo, hi, val) = (
+            p["ci95_low"].as_f64().unwrap(),
+            p["ci95_high"].as_f64().unwrap(),
+            p["value"].as_f64().unwrap(),
+        );
+        assert!(lo < val && val < hi, "{p}");
+        assert!((val - truth).abs() < 0.05 * truth, "{p}");
+    }
+    assert!(fit["freq_fit_percent"].as_f64().unwrap() > 90.0, "{fit}");
+    assert!(fit["bins_used"].as_u64().unwrap() > 50, "{fit}");
+    let points = fit["etfe"].as_array().unwrap();
+    assert_eq!(points.len(), 1024);
+    let used: Vec<_> = points.iter().filter(|p| p["used"] == true).collect();
+    assert_eq!(used.len() as u64, fit["bins_used"].as_u64().unwrap());
+    for p in &used {
+        let c = p["coherence"].as_f64().unwrap();
+        assert!((0.8..=1.0).contains(&c), "{p}");
+        assert!(p["magnitude"].as_f64().unwrap() > 0.0, "{p}");
+        assert!(p["fitted_etfe_magnitude"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    // Without --etfe-points the points are left out; the text form names the fit.
+    let (code, out, _) = foa(
+        &["identify", "s.csv", "--frequency-domain", "--json"],
+        dir.path(),
+    );
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["fits"][0]["etfe"].is_null());
+    let (code, out, err) = foa(
+        &[
+            "identify",
+            "s.csv",
+            "--frequency-domain",
+            "--segments",
+            "3",
+            "--residuals-csv",
+            "r.csv",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("fitted in the frequency domain") && out.contains("95% CI"),
+        "{out}"
+    );
+    let r = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
+    assert_eq!(r.lines().count(), 6002);
+}
+
+#[test]
+fn bad_sweep_requests_are_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    // Too much current at the resonance; a band above the Nyquist frequency: usage (2).
+    let (code, _, err) = foa(
+        &["generate", "--kind", "sweep", "--level-a", "0.3"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("aperture"), "{err}");
+    let (code, _, err) = foa(
+        &["generate", "--kind", "sweep", "--f1-hz", "60"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("Nyquist"), "{err}");
+    foa(
+        &["generate", "--kind", "sweep", "--out", "s.csv"],
+        dir.path(),
+    );
+    for args in [
+        &[
+            "identify",
+            "s.csv",
+            "--frequency-domain",
+            "--model",
+            "nlink-2",
+        ][..],
+        &["identify", "s.csv", "--frequency-domain", "--method", "nm"],
+        &["identify", "s.csv", "--frequency-domain", "--segments", "1"],
+        &[
+            "identify",
+            "s.csv",
+            "--frequency-domain",
+            "--min-coherence",
+            "2",
+        ],
+        &["identify", "s.csv", "--etfe-points"],
+    ] {
+        let (code, _, err) = foa(args, dir.path());
+        assert_eq!(code, 2, "{args:?}: {err}");
+    }
+    // A step record has too little coherent power to fit in the frequency domain: data (3).
+    foa(
+        &[
+            "generate",
+            "--out",
+            "x.csv",
+            "--duration-s",
+            "10",
+            "--hold-s",
+            "5",
+        ],
+        dir.path(),
+    );
+    let (code, _, err) = foa(
+        &["identify", "x.csv", "--frequency-domain", "--input", "y"],
+        dir.path(),
+    );
+    assert_eq!(code, 3, "{err}");
+}
