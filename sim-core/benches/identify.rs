@@ -6,6 +6,7 @@ use sim_core::identify::data::Experiment;
 use sim_core::identify::fit::{fit_experiment, fit_models, FitOptions};
 use sim_core::identify::jig::{Excitation, Jig};
 use sim_core::identify::models::ModelKind;
+use sim_core::identify::sweep::{fit_sweep, SweepOptions};
 use sim_core::physics::sensor::PositionSensor;
 use sim_core::TransferFunction;
 use std::hint::black_box;
@@ -45,6 +46,26 @@ fn benches(c: &mut Criterion) {
     c.bench_function("second-order step fit, 6001 samples (LM)", |b| {
         b.iter(|| black_box(fit_experiment(&step, ModelKind::SecondOrder, &opts).expect("fit")))
     });
+    // A 60 s logarithmic sweep (0.2–10 Hz over 50 s, 0.05 A) on the printed jig, fitted in
+    // the frequency domain: ETFE, start from its peak, LM through the same estimator.
+    let sweep = Jig::thesis(5e-5, 7)
+        .expect("jig")
+        .run(
+            "X sweep",
+            true,
+            Excitation::Chirp {
+                level_a: 0.05,
+                f0_hz: 0.2,
+                f1_hz: 10.0,
+                duration_s: 50.0,
+            },
+            60.0,
+        )
+        .expect("sweep");
+    c.bench_function(
+        "second-order sweep fit, 60 s at 100 Hz (LM, frequency domain)",
+        |b| b.iter(|| black_box(fit_sweep(&sweep, &SweepOptions::default()).expect("fit"))),
+    );
     let levels = Jig::thesis(5e-5, 3)
         .expect("jig")
         .levels(true, 0.4, 20.0, 25.0)
