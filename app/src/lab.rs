@@ -78,7 +78,36 @@ pub fn fit_watched(
     observer: &mut impl Observer,
 ) -> Result<FitReport, String> {
     let model = ModelKind::parse(model).map_err(|e| e.to_string())?;
+    if method == SWEEP {
+        if model != ModelKind::SecondOrder {
+            return Err(
+                "the frequency-domain fit is of the second-order channel: pick that model".into(),
+            );
+        }
+        return fit_sweep_watched(exp, observer);
+    }
     fit_kind_watched(exp, model, method, observer)
+}
+
+/// The estimator name of the frequency-domain fit (a sine-sweep experiment: the ETFE with
+/// coherence, then the second-order channel fitted to it, `identify::sweep`).
+pub const SWEEP: &str = "sweep";
+
+/// The frequency-domain fit of the channel a sweep experiment drives (its axes as
+/// [`options`] chooses them).
+pub fn fit_sweep_watched(exp: &Experiment, observer: &mut impl Observer) -> Result<FitReport, String> {
+    let o = options(exp, "lm")?;
+    sim_core::identify::sweep::fit_sweep_observed(
+        exp,
+        &sim_core::identify::sweep::SweepOptions {
+            output_x: o.output_x,
+            input_x: o.input_x,
+            ..Default::default()
+        },
+        observer,
+    )
+    .map(|f| f.report)
+    .map_err(|e| e.to_string())
 }
 
 /// As [`fit_watched`], for a model already parsed.
@@ -158,7 +187,12 @@ pub struct CompareProgress {
 
 /// The fit options for an experiment: the axis with an input drives the axis with data.
 pub fn options(exp: &Experiment, method: &str) -> Result<FitOptions, String> {
-    let method = Method::parse(method).map_err(|e| e.to_string())?;
+    // The sweep fit chooses its axes the same way.
+    let method = if method == SWEEP {
+        Method::LevenbergMarquardt
+    } else {
+        Method::parse(method).map_err(|e| e.to_string())?
+    };
     let input_x = exp.input_x.is_some() || exp.input_y.is_none();
     let output_x = if input_x {
         exp.x_m.is_some()

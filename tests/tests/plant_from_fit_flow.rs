@@ -141,3 +141,48 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     assert!(close(input_value(&c, "model-gxx-gain").await, gain));
     c.close().await.expect("close");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plant() {
+    let server = StaticServer::start(dist_dir());
+    let driver = Driver::start();
+    let c = driver.browser(1280, 900).await;
+    c.goto(&server.url()).await.expect("open the app");
+    control_idle(&c).await;
+    look_at(&c, "ident-title").await;
+    set_value(&c, "ident-sample", "x-sweep-0.05A.csv").await;
+    wait_for("the sweep", T, || async {
+        testid_text(&c, "ident-loaded")
+            .await
+            .filter(|t| t.contains("sweep"))
+    })
+    .await;
+    set_value(&c, "ident-method", "sweep").await;
+    click(&c, "ident-run").await;
+    let f = wait_for("the frequency-domain fit", T, || testid_value(&c, "ident-fn-hz")).await;
+    // sim-core natively on the same file.
+    let text = std::fs::read_to_string(workspace_root().join("public/data/x-sweep-0.05A.csv"))
+        .expect("sample");
+    let exp = app::lab::load_file(&text, "x-sweep-0.05A.csv")
+        .expect("native read")
+        .experiment;
+    let native = app::lab::fit_sweep_watched(&exp, &mut sim_core::identify::solve::Silent)
+        .expect("native sweep fit");
+    let want = native.natural_freq_hz.expect("fₙ");
+    println!("sweep fit in the browser: fₙ = {f} Hz (sim-core natively {want} Hz)");
+    assert!((f - want).abs() <= 1e-9 * want, "{f} vs {want}");
+    // The printed channel is 2.08 Hz.
+    assert!((f - 2.08).abs() < 0.01, "{f}");
+    click(&c, "ident-use-channel").await;
+    let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
+    assert!(status.contains("G_XX"), "{status}");
+    let kind = exp.input_x.as_ref().expect("an X input").0;
+    let model = app::lab::with_fitted_channels(&app::model::ModelParams::thesis(), &native, kind, &[0])
+        .expect("the plant");
+    let gain = input_value(&c, "model-gxx-w2").await;
+    assert!(
+        (gain - model.channels[0].stiffness_per_s2).abs() <= 1e-6 * model.channels[0].stiffness_per_s2,
+        "{gain}"
+    );
+    c.close().await.expect("close");
+}

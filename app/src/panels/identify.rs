@@ -18,8 +18,12 @@ use sim_core::identify::models::ModelKind;
 use wasm_bindgen::JsCast;
 
 /// The synthetic sample files shipped in `public/data/`.
-pub const SAMPLES: [(&str, &str); 3] = [
+pub const SAMPLES: [(&str, &str); 4] = [
     ("x-step-0.2A.csv", "X step, 0.2 A held 30 s (synthetic)"),
+    (
+        "x-sweep-0.05A.csv",
+        "X sine sweep, 0.05 A, 0.2 to 10 Hz over 50 s (synthetic)",
+    ),
     ("y-step-0.2A.csv", "Y step, 0.2 A held 30 s (synthetic)"),
     ("x-pulse-0.5A.csv", "X pulse, 0.5 A for 0.1 s (synthetic)"),
 ];
@@ -403,6 +407,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <select id="ident-method" data-testid="ident-method" on:change=move |ev| set_method.set(event_target_value(&ev))>
                     <option value="lm">"Levenberg–Marquardt"</option>
                     <option value="nm">"Nelder–Mead (thesis)"</option>
+                    <option value="sweep">"frequency domain (a sine sweep; second order)"</option>
                 </select>
                 <button data-testid="ident-run" on:click=run disabled=move || experiment.get().is_none() || fitting.get()>"Identify"</button>
                 <button data-testid="ident-compare" disabled=move || experiment.get().is_none() || fitting.get() on:click=move |_| {
