@@ -84,7 +84,7 @@ pub fn fit_watched(
                 "the frequency-domain fit is of the second-order channel: pick that model".into(),
             );
         }
-        return fit_sweep_watched(exp, observer);
+        return fit_sweep_watched(exp, observer).map(|(r, _)| r);
     }
     fit_kind_watched(exp, model, method, observer)
 }
@@ -93,11 +93,33 @@ pub fn fit_watched(
 /// coherence, then the second-order channel fitted to it, `identify::sweep`).
 pub const SWEEP: &str = "sweep";
 
+/// What the frequency-domain fit saw: the ETFE's bins, band and coherence.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepSummary {
+    /// Bins of the ETFE the fit used (input power and coherence high enough).
+    pub bins_used: usize,
+    /// Bins in all.
+    pub bins: usize,
+    /// Lowest and highest frequency used, Hz.
+    pub band_hz: (f64, f64),
+    /// Mean coherence γ² over the bins used.
+    pub mean_coherence: f64,
+    /// Segments averaged (Hann window, 50 % overlap).
+    pub segments: usize,
+    /// Bin spacing, Hz.
+    pub bin_hz: f64,
+    /// Frequency-domain fit, %: 100·(1 − ‖Ĝ − Ĝ_model‖_w / ‖Ĝ‖_w).
+    pub freq_fit_percent: f64,
+}
+
 /// The frequency-domain fit of the channel a sweep experiment drives (its axes as
-/// [`options`] chooses them).
-pub fn fit_sweep_watched(exp: &Experiment, observer: &mut impl Observer) -> Result<FitReport, String> {
+/// [`options`] chooses them), with what its ETFE looked like.
+pub fn fit_sweep_watched(
+    exp: &Experiment,
+    observer: &mut impl Observer,
+) -> Result<(FitReport, SweepSummary), String> {
     let o = options(exp, "lm")?;
-    sim_core::identify::sweep::fit_sweep_observed(
+    let f = sim_core::identify::sweep::fit_sweep_observed(
         exp,
         &sim_core::identify::sweep::SweepOptions {
             output_x: o.output_x,
@@ -106,8 +128,23 @@ pub fn fit_sweep_watched(exp: &Experiment, observer: &mut impl Observer) -> Resu
         },
         observer,
     )
-    .map(|f| f.report)
-    .map_err(|e| e.to_string())
+    .map_err(|e| e.to_string())?;
+    let used: Vec<_> = f.etfe.used().collect();
+    let summary = SweepSummary {
+        bins_used: used.len(),
+        bins: f.etfe.points.len(),
+        band_hz: (
+            used.iter().map(|p| p.freq_hz).fold(f64::INFINITY, f64::min),
+            used.iter()
+                .map(|p| p.freq_hz)
+                .fold(f64::NEG_INFINITY, f64::max),
+        ),
+        mean_coherence: used.iter().map(|p| p.coherence).sum::<f64>() / used.len().max(1) as f64,
+        segments: f.etfe.segments,
+        bin_hz: f.etfe.bin_hz,
+        freq_fit_percent: f.freq_fit_percent,
+    };
+    Ok((f.report, summary))
 }
 
 /// As [`fit_watched`], for a model already parsed.

@@ -187,6 +187,8 @@ pub enum FromWorker {
     Parsed(Box<crate::lab::LoadedFile>, f64),
     /// A file that could not be read.
     ParseFailed(String),
+    /// What a frequency-domain fit's ETFE looked like (sent before its `Fitted`).
+    SweepSeen(Box<crate::lab::SweepSummary>),
     /// The bench step, or why it could not be computed.
     Bench(Result<Box<crate::lab::BenchView>, String>),
 }
@@ -200,6 +202,7 @@ impl FromWorker {
                 | FromWorker::Progress { .. }
                 | FromWorker::FitProgress(_)
                 | FromWorker::CompareProgress(_)
+                | FromWorker::SweepSeen(_)
         )
     }
 }
@@ -424,8 +427,15 @@ impl TuneWorker {
             } => {
                 let t0 = now_ms();
                 let mut reporter = FitReporter { job, last_ms: None };
-                let out = match crate::lab::fit_watched(&experiment, &model, &method, &mut reporter)
-                {
+                let fitted = if method == crate::lab::SWEEP && model == "second-order" {
+                    crate::lab::fit_sweep_watched(&experiment, &mut reporter).map(|(r, s)| {
+                        post(job, FromWorker::SweepSeen(Box::new(s)));
+                        r
+                    })
+                } else {
+                    crate::lab::fit_watched(&experiment, &model, &method, &mut reporter)
+                };
+                let out = match fitted {
                     Ok(r) => {
                         post(job, FromWorker::FitProgress(crate::lab::final_progress(&r)));
                         FromWorker::Fitted(Box::new(r), now_ms() - t0)

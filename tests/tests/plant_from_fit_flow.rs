@@ -159,29 +159,40 @@ async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plan
     .await;
     set_value(&c, "ident-method", "sweep").await;
     click(&c, "ident-run").await;
-    let f = wait_for("the frequency-domain fit", T, || testid_value(&c, "ident-fn-hz")).await;
+    let f = wait_for("the frequency-domain fit", T, || {
+        testid_value(&c, "ident-fn-hz")
+    })
+    .await;
     // sim-core natively on the same file.
     let text = std::fs::read_to_string(workspace_root().join("public/data/x-sweep-0.05A.csv"))
         .expect("sample");
     let exp = app::lab::load_file(&text, "x-sweep-0.05A.csv")
         .expect("native read")
         .experiment;
-    let native = app::lab::fit_sweep_watched(&exp, &mut sim_core::identify::solve::Silent)
+    let (native, seen) = app::lab::fit_sweep_watched(&exp, &mut sim_core::identify::solve::Silent)
         .expect("native sweep fit");
     let want = native.natural_freq_hz.expect("fₙ");
     println!("sweep fit in the browser: fₙ = {f} Hz (sim-core natively {want} Hz)");
     assert!((f - want).abs() <= 1e-9 * want, "{f} vs {want}");
     // The printed channel is 2.08 Hz.
     assert!((f - 2.08).abs() < 0.01, "{f}");
+    let bins = testid_attr(&c, "ident-etfe", "data-bins-used").await;
+    assert_eq!(bins, Some(seen.bins_used.to_string()));
+    println!(
+        "ETFE: {}",
+        testid_text(&c, "ident-etfe").await.unwrap_or_default()
+    );
     click(&c, "ident-use-channel").await;
     let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
     assert!(status.contains("G_XX"), "{status}");
     let kind = exp.input_x.as_ref().expect("an X input").0;
-    let model = app::lab::with_fitted_channels(&app::model::ModelParams::thesis(), &native, kind, &[0])
-        .expect("the plant");
+    let model =
+        app::lab::with_fitted_channels(&app::model::ModelParams::thesis(), &native, kind, &[0])
+            .expect("the plant");
     let gain = input_value(&c, "model-gxx-w2").await;
     assert!(
-        (gain - model.channels[0].stiffness_per_s2).abs() <= 1e-6 * model.channels[0].stiffness_per_s2,
+        (gain - model.channels[0].stiffness_per_s2).abs()
+            <= 1e-6 * model.channels[0].stiffness_per_s2,
         "{gain}"
     );
     c.close().await.expect("close");

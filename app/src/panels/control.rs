@@ -94,7 +94,8 @@ fn on_worker(live: Live, msg: FromWorker) {
         | FromWorker::CompareProgress(_)
         | FromWorker::Parsed(..)
         | FromWorker::ParseFailed(_)
-        | FromWorker::Bench(_) => {}
+        | FromWorker::Bench(_)
+        | FromWorker::SweepSeen(_) => {}
     }
 }
 

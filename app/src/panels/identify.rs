@@ -91,6 +91,8 @@ pub fn IdentifyPanel() -> impl IntoView {
     let progress_updates = RwSignal::new(0usize);
     let compare_progress = RwSignal::new(None::<CompareProgress>);
     let (notes, set_notes) = signal(Vec::<String>::new());
+    // The last frequency-domain fit's ETFE, while its report is shown.
+    let sweep = RwSignal::new(None::<crate::lab::SweepSummary>);
     // The file being read in the worker, if any.
     let (loading, set_loading) = signal(None::<String>);
     // True while the job is a model comparison (it stops between fits when cancelled).
@@ -104,6 +106,10 @@ pub fn IdentifyPanel() -> impl IntoView {
             }
             FromWorker::CompareProgress(p) => {
                 compare_progress.set(Some(p));
+                return;
+            }
+            FromWorker::SweepSeen(s) => {
+                sweep.set(Some(*s));
                 return;
             }
             _ => {}
@@ -237,6 +243,7 @@ pub fn IdentifyPanel() -> impl IntoView {
         set_error.set(None);
         set_fitting.set(true);
         fit_progress.set(None);
+        sweep.set(None);
         progress_updates.set(0);
         let (m, me) = (model.get_untracked(), method.get_untracked());
         if !ensure_worker() {
@@ -526,6 +533,17 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <dd data-testid="ident-fit-pct">{move || report.get().map(|r| format!("{} %", sig(r.fit_percent, 4))).unwrap_or_else(|| "—".into())}</dd>
                 <dt>"e = ‖W − Ŵ‖₂ (eq 5.4)"</dt>
                 <dd>{move || report.get().map(|r| format!("{} mm", sig(r.error_norm_m * 1e3, 4))).unwrap_or_else(|| "—".into())}</dd>
+                <Show when=move || sweep.get().is_some()>
+                    <dt>"Frequency response (ETFE)"</dt>
+                    <dd data-testid="ident-etfe" data-bins-used=move || sweep.get().map(|s| s.bins_used.to_string()).unwrap_or_default()
+                        data-coherence=move || sweep.get().map(|s| s.mean_coherence.to_string()).unwrap_or_default()
+                        data-freq-fit=move || sweep.get().map(|s| s.freq_fit_percent.to_string()).unwrap_or_default()>
+                        {move || sweep.get().map(|s| format!(
+                            "{} of {} bins used, {}–{} Hz (every {} Hz), mean coherence γ² = {}; {} segments, Hann window; frequency-domain fit {} %",
+                            s.bins_used, s.bins, sig(s.band_hz.0, 3), sig(s.band_hz.1, 3), sig(s.bin_hz, 3),
+                            sig(s.mean_coherence, 3), s.segments, sig(s.freq_fit_percent, 4)))}
+                    </dd>
+                </Show>
                 <dt>"Sample grid used"</dt>
                 <dd data-testid="ident-grid" data-dt-s=move || report.get().map(|r| r.grid.dt_s.to_string()).unwrap_or_default()
                     data-samples=move || report.get().map(|r| r.grid.samples.to_string()).unwrap_or_default()>
