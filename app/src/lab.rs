@@ -322,7 +322,7 @@ pub fn with_fitted_channels(
     ) else {
         return Err("the fit has no k, c and ωn²".into());
     };
-    if !(w2 > 0.0) {
+    if w2.is_nan() || w2 <= 0.0 {
         return Err(format!(
             "the fitted ωn² = {w2} s⁻² is not a stiffness (it must be positive)"
         ));
