@@ -601,6 +601,18 @@ struct ParamJson<'a> {
     ci95_high: Option<f64>,
 }
 
+impl<'a> From<&'a sim_core::identify::solve::ParamEstimate> for ParamJson<'a> {
+    fn from(p: &'a sim_core::identify::solve::ParamEstimate) -> Self {
+        ParamJson {
+            name: &p.name,
+            value: p.value,
+            std_err: p.std_err,
+            ci95_low: p.ci95.map(|c| c.0),
+            ci95_high: p.ci95.map(|c| c.1),
+        }
+    }
+}
+
 fn all_models() -> Vec<ModelKind> {
     vec![
         ModelKind::SecondOrder,
@@ -690,17 +702,7 @@ fn identify(
                 residual_rms_m: f.error_norm_m / (f.residuals.len().max(1) as f64).sqrt(),
                 residual_max_m: f.residuals.iter().fold(0.0f64, |a, r| a.max(r.abs())),
                 converged: f.converged,
-                parameters: f
-                    .params
-                    .iter()
-                    .map(|p| ParamJson {
-                        name: &p.name,
-                        value: p.value,
-                        std_err: p.std_err,
-                        ci95_low: p.ci95.map(|c| c.0),
-                        ci95_high: p.ci95.map(|c| c.1),
-                    })
-                    .collect(),
+                parameters: f.params.iter().map(ParamJson::from).collect(),
                 grid: f.grid,
                 import_notes: imp.report.notes(),
             })

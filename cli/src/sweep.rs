@@ -122,17 +122,7 @@ fn to_json<'a>(f: &'a SweepFit, notes: Vec<String>, points: bool) -> SweepJson<'
         natural_freq_hz: r.natural_freq_hz,
         damping_ratio: r.damping_ratio,
         eigenvalue: r.eigenvalue,
-        parameters: r
-            .params
-            .iter()
-            .map(|p| ParamJson {
-                name: &p.name,
-                value: p.value,
-                std_err: p.std_err,
-                ci95_low: p.ci95.map(|c| c.0),
-                ci95_high: p.ci95.map(|c| c.1),
-            })
-            .collect(),
+        parameters: r.params.iter().map(ParamJson::from).collect(),
         freq_fit_percent: f.freq_fit_percent,
         bins_used: f.bins_used,
         segments: f.etfe.segments,

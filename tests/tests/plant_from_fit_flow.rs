@@ -24,6 +24,26 @@ async fn input_value(c: &fantoccini::Client, testid: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// Picks a sample file, waits until it is read, fits it by `method` and returns fₙ.
+async fn load_and_fit(c: &fantoccini::Client, sample: &str, method: &str) -> f64 {
+    look_at(c, "ident-title").await;
+    set_value(c, "ident-sample", sample).await;
+    wait_for("the loaded data", T, || async {
+        (testid_attr(c, "ident-state", "data-value").await? == "idle").then_some(())?;
+        testid_text(c, "ident-loaded")
+            .await
+            .filter(|t| t.starts_with("Loaded"))
+    })
+    .await;
+    set_value(c, "ident-method", method).await;
+    click(c, "ident-run").await;
+    wait_for("the fit", T, || async {
+        (testid_attr(c, "ident-state", "data-value").await? == "idle").then_some(())?;
+        testid_value(c, "ident-fn-hz").await
+    })
+    .await
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_fit_becomes_the_plant_every_panel_uses() {
     let server = StaticServer::start(dist_dir());
@@ -31,16 +51,7 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     let c = driver.browser(1280, 900).await;
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
-    look_at(&c, "ident-title").await;
-    set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
-    wait_for("the loaded data", T, || async {
-        testid_text(&c, "ident-loaded")
-            .await
-            .filter(|t| t.starts_with("Loaded"))
-    })
-    .await;
-    click(&c, "ident-run").await;
-    wait_for("the fit", T, || testid_value(&c, "ident-fn-hz")).await;
+    load_and_fit(&c, "x-step-0.2A.csv", "lm").await;
 
     // The same fit natively, and the model it makes.
     let text = std::fs::read_to_string(workspace_root().join("public/data/x-step-0.2A.csv"))
@@ -107,18 +118,38 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
         "{gain_after} vs {gain}"
     );
 
-    // Undo (in the same visit): the model before.
-    look_at(&c, "ident-title").await;
-    set_value(&c, "ident-sample", "x-step-0.2A.csv").await;
-    wait_for("the loaded data", T, || async {
-        (testid_attr(&c, "ident-state", "data-value").await? == "idle").then_some(())?;
-        testid_text(&c, "ident-loaded")
+    // The link carries the identified plant into a fresh profile: the same plant, decoupler
+    // and loop numbers there.
+    click(&c, "share-copy").await;
+    let link = wait_for("the link", T, || async {
+        c.find(Locator::Css("[data-testid='share-url']"))
             .await
-            .filter(|t| t.starts_with("Loaded"))
+            .ok()?
+            .prop("value")
+            .await
+            .ok()
+            .flatten()
+            .filter(|v| v.contains("#v1."))
     })
     .await;
-    click(&c, "ident-run").await;
-    wait_for("the fit", T, || testid_value(&c, "ident-fn-hz")).await;
+    let other = driver.browser(1280, 900).await;
+    other.goto(&link).await.expect("open the link");
+    control_idle(&other).await;
+    let gain_there = input_value(&other, "model-gxx-gain").await;
+    assert!(
+        (gain_there - gain).abs() <= 1e-9 * gain.abs(),
+        "{gain_there} vs {gain}"
+    );
+    look_at(&other, "ctl-title").await;
+    wait_for("the loop in the fresh profile", T, || async {
+        let v = testid_value(&other, "ctl-cost-value").await?;
+        close(v, native.evaluation.cost).then_some(())
+    })
+    .await;
+    other.close().await.expect("close the fresh profile");
+
+    // Undo (in the same visit): the model before.
+    load_and_fit(&c, "x-step-0.2A.csv", "lm").await;
     click(&c, "ident-use-both").await;
     wait_for("both axes", T, || async {
         testid_text(&c, "ident-use-status")
@@ -149,20 +180,7 @@ async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plan
     let c = driver.browser(1280, 900).await;
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
-    look_at(&c, "ident-title").await;
-    set_value(&c, "ident-sample", "x-sweep-0.05A.csv").await;
-    wait_for("the sweep", T, || async {
-        testid_text(&c, "ident-loaded")
-            .await
-            .filter(|t| t.contains("sweep"))
-    })
-    .await;
-    set_value(&c, "ident-method", "sweep").await;
-    click(&c, "ident-run").await;
-    let f = wait_for("the frequency-domain fit", T, || {
-        testid_value(&c, "ident-fn-hz")
-    })
-    .await;
+    let f = load_and_fit(&c, "x-sweep-0.05A.csv", "sweep").await;
     // sim-core natively on the same file.
     let text = std::fs::read_to_string(workspace_root().join("public/data/x-sweep-0.05A.csv"))
         .expect("sample");
