@@ -3,36 +3,56 @@
 //! fits with progress, the model comparison). Panels draw and hold UI state; the worker runs
 //! these; neither imports the other.
 
-use crate::model::ModelParams;
+use sim_core::control::tune::{TuneSpec, Tuner};
 use sim_core::control::CostKind;
 use sim_core::identify::data::Experiment;
 use sim_core::identify::fit::{
     fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
 };
 use sim_core::identify::models::ModelKind;
-use sim_core::identify::solve::{Observer, Silent};
-use sim_core::tune::{TuneSpec, Tuner};
+use sim_core::jig::model::{ChannelFit, ChannelId, Estimator, Identification, Origin, Provenance};
+use sim_core::jig::{DecouplerChoice, JigModel};
+use sim_core::numerics::optimise::{Observer, Silent};
 
 /// The benign, stabilising lead-lag the panel starts from.
 pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 
-/// The cost named by the picker.
-pub fn cost_kind(name: &str) -> CostKind {
-    match name {
-        "ise" => CostKind::Ise,
-        "itse" => CostKind::Itse,
-        "itae" => CostKind::Itae,
-        "hinf" => CostKind::Hinf,
-        _ => CostKind::Iae,
-    }
+/// The costs the picker offers, with the ids links and the picker's options use.
+pub const COSTS: [(CostKind, &str, &str); 5] = [
+    (CostKind::Ise, "ise", "ISE"),
+    (CostKind::Iae, "iae", "IAE"),
+    (CostKind::Itse, "itse", "ITSE"),
+    (CostKind::Itae, "itae", "ITAE"),
+    (CostKind::Hinf, "hinf", "H∞"),
+];
+
+/// The id of a cost ("iae"), as links and the picker write it.
+pub fn cost_id(cost: CostKind) -> &'static str {
+    COSTS
+        .iter()
+        .find(|(k, _, _)| *k == cost)
+        .map_or("iae", |(_, id, _)| id)
+}
+
+/// The cost of a picker id, or a message naming the known ones.
+pub fn parse_cost(id: &str) -> Result<CostKind, String> {
+    COSTS
+        .iter()
+        .find(|(_, i, _)| *i == id.trim())
+        .map(|(k, _, _)| *k)
+        .ok_or_else(|| format!("unknown cost “{}” (ise, iae, itse, itae, hinf)", id.trim()))
 }
 
 /// The panel's tuner for a cost and decoupler (10 s horizon, 1 ms step, 0.03 N on X).
-pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, String> {
+pub fn tuner(
+    model: &JigModel,
+    cost: CostKind,
+    decoupler: DecouplerChoice,
+) -> Result<Tuner, String> {
     Tuner::new(
-        model.loop_template(decoupler)?,
+        model.loop_template(decoupler).map_err(|e| e.to_string())?,
         TuneSpec {
-            cost: cost_kind(cost),
+            cost,
             bias_a: model.bias_current_a,
             max_current_a: model.driver_max_current_a,
             ..TuneSpec::default()
@@ -43,12 +63,13 @@ pub fn tuner(model: &ModelParams, cost: &str, decoupler: &str) -> Result<Tuner, 
 
 /// The five-cost comparison (Table 5.6) for a decoupler and start point.
 pub fn compare(
-    model: &ModelParams,
-    decoupler: &str,
+    model: &JigModel,
+    decoupler: DecouplerChoice,
     theta: &[f64; 4],
-) -> Result<Vec<sim_core::tune::ComparisonRow>, String> {
-    let tuner = tuner(model, "iae", decoupler)?;
-    sim_core::tune::table_5_6(&tuner.template, theta, tuner.spec).map_err(|e| e.to_string())
+) -> Result<Vec<sim_core::control::tune::ComparisonRow>, String> {
+    let tuner = tuner(model, CostKind::Iae, decoupler)?;
+    sim_core::control::tune::table_5_6(&tuner.template, theta, tuner.spec)
+        .map_err(|e| e.to_string())
 }
 
 /// Models offered, by their `ModelKind::parse` labels.
@@ -273,19 +294,15 @@ pub fn compare_models_reporting(
     .map_err(|e| e.to_string())
 }
 
-/// Which of the four channels (G_XX, G_YX, G_XY, G_YY: the order of
-/// [`ModelParams::channels`]) a fit of `output_x` driven by `input_x` identifies.
-pub fn channel_index(input_x: bool, output_x: bool) -> usize {
+/// Which of the four channels a fit of `output_x` driven by `input_x` identifies.
+pub fn channel_of(input_x: bool, output_x: bool) -> ChannelId {
     match (input_x, output_x) {
-        (true, true) => 0,
-        (true, false) => 1,
-        (false, true) => 2,
-        (false, false) => 3,
+        (true, true) => ChannelId::Gxx,
+        (true, false) => ChannelId::Gyx,
+        (false, true) => ChannelId::Gxy,
+        (false, false) => ChannelId::Gyy,
     }
 }
-
-/// Channel names in the order of [`ModelParams::channels`].
-pub const CHANNEL_NAMES: [&str; 4] = ["G_XX", "G_YX", "G_XY", "G_YY"];
 
 /// The jig's model with a second-order fit put in as the plant's channel(s): `channels` lists
 /// which of G_XX, G_YX, G_XY, G_YY take the fitted k, c and ωn² (the fit's gain is m·s⁻² per
@@ -294,13 +311,19 @@ pub const CHANNEL_NAMES: [&str; 4] = ["G_XX", "G_YX", "G_XY", "G_YY"];
 /// a model other than second order, a fit that did not converge, a step input without a unit
 /// (the gain would not be per ampere) or a channel the model's limits do not allow
 /// (ωn² ≤ 0 is not a string).
+///
+/// The result's provenance says it was identified: from this fit for the channels set, and,
+/// when the model was already identified with the same kind and estimator, from the earlier
+/// fits for the channels kept (so an X experiment then a Y experiment make one 2×2 record).
 pub fn with_fitted_channels(
-    model: &ModelParams,
+    model: &JigModel,
     fit: &FitReport,
     input: sim_core::identify::data::InputKind,
-    channels: &[usize],
-) -> Result<ModelParams, String> {
-    if ModelKind::parse(&fit.model).ok() != Some(ModelKind::SecondOrder) {
+    estimator: Estimator,
+    channels: &[ChannelId],
+) -> Result<JigModel, String> {
+    let kind = ModelKind::parse(&fit.model).map_err(|e| e.to_string())?;
+    if kind != ModelKind::SecondOrder {
         return Err(format!(
             "only a second-order fit can be a channel of the plant (this is “{}”)",
             fit.model
@@ -331,19 +354,45 @@ pub fn with_fitted_channels(
         return Err(format!("the fitted damping c = {c} s⁻¹ is negative"));
     }
     let mut next = model.clone();
-    next.plant = crate::model::PlantKind::Printed;
+    next.plant = sim_core::jig::model::PlantKind::Printed;
     for &ch in channels {
-        let slot = next
-            .channels
-            .get_mut(ch)
-            .ok_or_else(|| format!("there is no channel {ch}"))?;
-        *slot = crate::model::Channel {
+        next.channels[ch.index()] = sim_core::jig::model::Channel {
             gain: k * 1e3,
             damping_per_s: c,
             stiffness_per_s2: w2,
         };
     }
-    next.validate()?;
+    let mut id = match &model.provenance.origin {
+        Origin::Identified(old) if old.model == kind && old.estimator == estimator => {
+            let mut old = old.clone();
+            old.channels.retain(|c| !channels.contains(&c.channel));
+            old
+        }
+        _ => Identification {
+            model: kind,
+            estimator,
+            experiments: Vec::new(),
+            channels: Vec::new(),
+        },
+    };
+    let name = fit.experiment.trim_end_matches(" (synthetic)").to_string();
+    for &ch in channels {
+        id.channels.push(ChannelFit {
+            channel: ch,
+            experiment: name.clone(),
+            fit_percent: fit.fit_percent,
+            params: fit.params.clone(),
+        });
+    }
+    id.channels.sort_by_key(|c| c.channel.index());
+    id.experiments = Vec::new();
+    for c in &id.channels {
+        if !id.experiments.contains(&c.experiment) {
+            id.experiments.push(c.experiment.clone());
+        }
+    }
+    next.provenance = Provenance::identified(id);
+    next.validate().map_err(|e| e.to_string())?;
     Ok(next)
 }
 
@@ -381,7 +430,7 @@ pub type BenchFile = (String, String, String);
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BenchView {
     /// The sampled-data report (difference equations, both loops' figures, warnings).
-    pub report: sim_core::closed_loop::SampledDataReport,
+    pub report: sim_core::control::closed_loop::SampledDataReport,
     /// The Q15 realisation's error, X and Y.
     pub q15: [sim_core::control::digital::Q15Report; 2],
     /// Sample rate, Hz.
@@ -397,8 +446,8 @@ pub const Q15_FULL_SCALE: (f64, f64) = (0.02, 1.0);
 
 /// The bench step for a model, decoupler and lead-lag at `rate_hz` (60 s settling horizon).
 pub fn bench(
-    model: &ModelParams,
-    decoupler: &str,
+    model: &JigModel,
+    decoupler: DecouplerChoice,
     coeffs: &[f64; 4],
     rate_hz: f64,
     method: BenchMethod,
@@ -407,14 +456,14 @@ pub fn bench(
     use sim_core::control::digital::Q15Controller;
     use sim_core::control::export::{c_files, python_script, rust_snippet, ExportInput};
     let e = |e: sim_core::SimError| e.to_string();
-    let mut lp = model.loop_template(decoupler)?;
-    let c = sim_core::tune::Structure::LeadLag
+    let mut lp = model.loop_template(decoupler).map_err(e)?;
+    let c = sim_core::control::tune::Structure::LeadLag
         .controller(coeffs)
         .map_err(e)?;
     lp.controllers = [c, c];
     let horizon_s = 60.0;
     let report = lp
-        .sampled_data(&sim_core::closed_loop::SampledDataOptions {
+        .sampled_data(&sim_core::control::closed_loop::SampledDataOptions {
             rate_hz,
             method: method.discretisation(),
             horizon_s,
@@ -460,12 +509,14 @@ mod tests {
     #[test]
     fn a_second_order_fit_becomes_the_channel_it_identified() {
         // The virtual jig's X step from the printed plant: the fit returns G_XX.
-        let jig = sim_core::identify::jig::Jig::thesis(0.0, 1).unwrap();
+        let jig =
+            sim_core::jig::virtual_jig::Jig::from_model(&sim_core::jig::JigModel::thesis(), 0.0, 1)
+                .unwrap();
         let exp = jig
             .run(
                 "x",
                 true,
-                sim_core::identify::jig::Excitation::Step {
+                sim_core::jig::virtual_jig::Excitation::Step {
                     level_a: 0.2,
                     hold_s: 20.0,
                 },
@@ -474,24 +525,81 @@ mod tests {
             .unwrap();
         let r = fit(&exp, "second-order", "lm").unwrap();
         let o = options(&exp, "lm").unwrap();
-        let ch = channel_index(o.input_x, o.output_x);
-        assert_eq!(ch, 0);
-        let m = ModelParams::thesis();
-        let next = with_fitted_channels(&m, &r, exp.input_x.as_ref().unwrap().0, &[ch]).unwrap();
+        let ch = channel_of(o.input_x, o.output_x);
+        assert_eq!(ch, ChannelId::Gxx);
+        let m = JigModel::thesis();
+        let step = Estimator::StepLeastSquares;
+        let input = exp.input_x.as_ref().unwrap().0;
+        let next = with_fitted_channels(&m, &r, input, step, &[ch]).unwrap();
         // The printed G_XX is 3197/(s² + 0.4902 s + 171.2) in mm/A.
         let g = next.channels[0];
         assert!((g.gain - 3197.0).abs() / 3197.0 < 0.01, "{g:?}");
         assert!((g.stiffness_per_s2 - 171.2).abs() / 171.2 < 0.01, "{g:?}");
         assert_eq!(next.channels[1..], m.channels[1..]);
+        // It says where it came from, with the fit's intervals.
+        assert_eq!(
+            next.provenance.describe(),
+            format!(
+                "Identified from x, second-order, fit G_XX {:.1} %",
+                r.fit_percent
+            )
+        );
+        let Origin::Identified(id) = &next.provenance.origin else {
+            panic!("{:?}", next.provenance)
+        };
+        assert_eq!(id.channels[0].params, r.params);
+        // A second fit for another channel joins the record; one for the same replaces it.
+        let again = with_fitted_channels(&next, &r, input, step, &[ChannelId::Gyy]).unwrap();
+        let Origin::Identified(id) = &again.provenance.origin else {
+            panic!()
+        };
+        assert_eq!(id.channels.len(), 2);
+        let same = with_fitted_channels(&again, &r, input, step, &[ChannelId::Gxx]).unwrap();
+        assert_eq!(same.provenance, again.provenance);
         // Both axes at once.
-        let both = with_fitted_channels(&m, &r, exp.input_x.as_ref().unwrap().0, &[0, 3]).unwrap();
+        let both =
+            with_fitted_channels(&m, &r, input, step, &[ChannelId::Gxx, ChannelId::Gyy]).unwrap();
         assert_eq!(both.channels[0], both.channels[3]);
         // A free-decay fit is not a channel; a dimensionless input has no ampere.
         let mut fd = r.clone();
         fd.model = "free-decay".into();
-        assert!(with_fitted_channels(&m, &fd, exp.input_x.as_ref().unwrap().0, &[0]).is_err());
-        assert!(
-            with_fitted_channels(&m, &r, sim_core::identify::data::InputKind::Step, &[0]).is_err()
-        );
+        assert!(with_fitted_channels(&m, &fd, input, step, &[ChannelId::Gxx]).is_err());
+        let dimensionless = sim_core::identify::data::InputKind::Step;
+        assert!(with_fitted_channels(&m, &r, dimensionless, step, &[ChannelId::Gxx]).is_err());
+    }
+
+    #[test]
+    fn every_field_at_either_end_of_its_range_gives_numbers_or_messages() {
+        // A user may push any number to its limit: the summary, the loop, its evaluation and
+        // the instrument either work or say why, and nothing they return is NaN.
+        for plant in [
+            sim_core::jig::PlantKind::Printed,
+            sim_core::jig::PlantKind::Physical,
+        ] {
+            for f in sim_core::jig::model::fields() {
+                for end in [f.min_si(), f.max_si()] {
+                    let mut m = JigModel::thesis();
+                    m.plant = plant;
+                    m.set(f.key, end);
+                    if m.validate().is_err() {
+                        continue; // e.g. a bias above the driver's limit: refused as typed
+                    }
+                    if let Ok(s) = m.summary() {
+                        assert!(!s.implied_stiffness_n_per_m.is_nan(), "{}", f.label);
+                    }
+                    let key = crate::LoopKey {
+                        model: m.clone(),
+                        ..crate::LoopKey::thesis(
+                            CostKind::Iae,
+                            DecouplerChoice::None,
+                            &crate::lab::START,
+                        )
+                    };
+                    if let Ok(l) = crate::LoopEval::compute(&key) {
+                        assert!(!l.evaluation.cost.is_nan(), "{} = {end}", f.label);
+                    }
+                }
+            }
+        }
     }
 }

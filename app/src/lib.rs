@@ -6,7 +6,7 @@ pub mod export;
 pub mod format;
 pub mod header;
 pub mod lab;
-pub mod model;
+
 pub mod panels;
 pub mod plots;
 pub mod pointer;
@@ -109,33 +109,25 @@ pub struct Shared {
     /// Length unit of the deflection plots.
     pub length_unit: RwSignal<plots::LengthUnit>,
     /// Cost function of the control panel.
-    pub cost: RwSignal<String>,
+    pub cost: RwSignal<sim_core::control::CostKind>,
     /// Decoupler of the control panel.
-    pub decoupler: RwSignal<String>,
+    pub decoupler: RwSignal<sim_core::jig::DecouplerChoice>,
     /// Lead-lag coefficients.
     pub coeffs: RwSignal<[f64; 4]>,
     /// The last identified model.
     pub model: RwSignal<Option<SharedModel>>,
     /// The jig's model every loop panel uses (the model panel edits it).
-    pub loop_model: RwSignal<model::ModelParams>,
+    pub loop_model: RwSignal<sim_core::jig::JigModel>,
 }
 
 impl Shared {
     fn new(s: &SharedState) -> Self {
         Self {
             damping: RwSignal::new(s.damping_coeff_per_s),
-            freq_unit: RwSignal::new(if s.freq_unit == "rad" {
-                FreqUnit::RadPerS
-            } else {
-                FreqUnit::Hz
-            }),
-            length_unit: RwSignal::new(if s.length_unit == "m" {
-                plots::LengthUnit::M
-            } else {
-                plots::LengthUnit::Mm
-            }),
-            cost: RwSignal::new(s.cost.clone()),
-            decoupler: RwSignal::new(s.decoupler.clone()),
+            freq_unit: RwSignal::new(s.freq_unit),
+            length_unit: RwSignal::new(s.length_unit),
+            cost: RwSignal::new(s.cost),
+            decoupler: RwSignal::new(s.decoupler),
             coeffs: RwSignal::new(s.coeffs),
             model: RwSignal::new(s.model.clone()),
             loop_model: RwSignal::new(s.loop_model.clone()),
@@ -164,24 +156,10 @@ impl Shared {
             }
         }
         put(self.damping, s.damping_coeff_per_s);
-        put(
-            self.freq_unit,
-            if s.freq_unit == "rad" {
-                FreqUnit::RadPerS
-            } else {
-                FreqUnit::Hz
-            },
-        );
-        put(
-            self.length_unit,
-            if s.length_unit == "m" {
-                plots::LengthUnit::M
-            } else {
-                plots::LengthUnit::Mm
-            },
-        );
-        put(self.cost, s.cost.clone());
-        put(self.decoupler, s.decoupler.clone());
+        put(self.freq_unit, s.freq_unit);
+        put(self.length_unit, s.length_unit);
+        put(self.cost, s.cost);
+        put(self.decoupler, s.decoupler);
         put(self.coeffs, s.coeffs);
         put(self.model, s.model.clone());
         put(self.loop_model, s.loop_model.clone());
@@ -191,11 +169,8 @@ impl Shared {
     pub fn snapshot(&self) -> SharedState {
         SharedState {
             damping_coeff_per_s: self.damping.get(),
-            freq_unit: match self.freq_unit.get() {
-                FreqUnit::Hz => "hz".into(),
-                FreqUnit::RadPerS => "rad".into(),
-            },
-            length_unit: self.length_unit.get().symbol().into(),
+            freq_unit: self.freq_unit.get(),
+            length_unit: self.length_unit.get(),
             cost: self.cost.get(),
             decoupler: self.decoupler.get(),
             coeffs: self.coeffs.get(),
@@ -212,18 +187,18 @@ pub struct LoopEval {
     /// Model, cost function, decoupler and coefficients this was computed for.
     pub key: LoopKey,
     /// The tuner of that setup (its template loop and spec).
-    pub tuner: sim_core::tune::Tuner,
+    pub tuner: sim_core::control::tune::Tuner,
     /// Metrics, poles and cost of the coefficients.
-    pub evaluation: sim_core::tune::Evaluation,
+    pub evaluation: sim_core::control::tune::Evaluation,
     /// The step-disturbance response (deflections and control currents); `None` for an
     /// unstable loop.
-    pub trajectory: Option<sim_core::tune::Trajectory>,
+    pub trajectory: Option<sim_core::control::tune::Trajectory>,
 }
 
 impl LoopEval {
     /// Evaluates the loop of a model, cost, decoupler and coefficients.
     pub fn compute(key: &LoopKey) -> Result<Self, String> {
-        let tuner = lab::tuner(&key.model, &key.cost, &key.decoupler)?;
+        let tuner = lab::tuner(&key.model, key.cost, key.decoupler)?;
         let (evaluation, trajectory) = tuner
             .evaluate_with_trajectory(&key.coeffs)
             .map_err(|e| e.to_string())?;
@@ -240,22 +215,26 @@ impl LoopEval {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoopKey {
     /// The jig's model.
-    pub model: model::ModelParams,
-    /// Cost function name.
-    pub cost: String,
-    /// Decoupler name.
-    pub decoupler: String,
+    pub model: sim_core::jig::JigModel,
+    /// Cost function.
+    pub cost: sim_core::control::CostKind,
+    /// Decoupler.
+    pub decoupler: sim_core::jig::DecouplerChoice,
     /// Lead-lag coefficients.
     pub coeffs: [f64; 4],
 }
 
 impl LoopKey {
     /// The key of the thesis's model (the default).
-    pub fn thesis(cost: &str, decoupler: &str, coeffs: &[f64; 4]) -> Self {
+    pub fn thesis(
+        cost: sim_core::control::CostKind,
+        decoupler: sim_core::jig::DecouplerChoice,
+        coeffs: &[f64; 4],
+    ) -> Self {
         Self {
-            model: model::ModelParams::thesis(),
-            cost: cost.into(),
-            decoupler: decoupler.into(),
+            model: sim_core::jig::JigModel::thesis(),
+            cost,
+            decoupler,
             coeffs: *coeffs,
         }
     }

@@ -1197,8 +1197,8 @@ mod tests {
     #[test]
     fn loop_plots_draw_marks_points_and_paths() {
         let v = crate::panels::analysis::analyse(&crate::LoopKey::thesis(
-            "iae",
-            "printed",
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
             &crate::lab::START,
         ))
         .unwrap();

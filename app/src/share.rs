@@ -11,7 +11,11 @@ use base64::Engine;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use crate::plots::{FreqUnit, LengthUnit};
 use crate::state::{DAMPING_MAX, DAMPING_MIN};
+use sim_core::control::CostKind;
+use sim_core::identify::models::ModelKind;
+use sim_core::jig::DecouplerChoice;
 
 /// Current link format version.
 pub const VERSION: u32 = 1;
@@ -26,8 +30,9 @@ pub const MAX_COEFF: f64 = 1e6;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SharedModel {
-    /// Model name, as sim-core reports it.
-    pub model: String,
+    /// The model kind, written as its label ("second-order", as links always have).
+    #[serde(with = "model_kind_label")]
+    pub model: ModelKind,
     /// Experiment it was fitted to.
     pub experiment: String,
     /// (name, value, unit) of each parameter, SI.
@@ -42,41 +47,103 @@ pub struct SharedModel {
 pub struct SharedState {
     /// Damping coefficient of the plant panel, s⁻¹.
     pub damping_coeff_per_s: f64,
-    /// Frequency unit of the plots: "hz" or "rad".
-    pub freq_unit: String,
-    /// Length unit of the deflection plots: "mm" or "m" (links made before it open in mm).
-    #[serde(default = "default_length_unit")]
-    pub length_unit: String,
-    /// Cost of the control panel: ise, iae, itse, itae or hinf.
-    pub cost: String,
-    /// Decoupler of the control panel: printed, simple or none.
-    pub decoupler: String,
+    /// Frequency unit of the plots, written "hz" or "rad".
+    #[serde(with = "freq_unit_name")]
+    pub freq_unit: FreqUnit,
+    /// Length unit of the deflection plots, written "mm" or "m" (links made before it open
+    /// in mm).
+    #[serde(default = "default_length_unit", with = "length_unit_name")]
+    pub length_unit: LengthUnit,
+    /// Cost of the control panel (written ise, iae, itse, itae or hinf).
+    pub cost: CostKind,
+    /// Decoupler of the control panel (written printed, simple or none).
+    pub decoupler: DecouplerChoice,
     /// Lead-lag coefficients α₁…α₄ (eq 4.4).
     pub coeffs: [f64; 4],
     /// The identified model, if any.
     pub model: Option<SharedModel>,
     /// The jig's model of the model panel (links made before it existed open the thesis's).
     #[serde(default)]
-    pub loop_model: crate::model::ModelParams,
+    pub loop_model: sim_core::jig::JigModel,
 }
 
 impl Default for SharedState {
     fn default() -> Self {
         Self {
             damping_coeff_per_s: crate::state::PlantParams::default().damping_coeff_per_s,
-            freq_unit: "hz".into(),
+            freq_unit: FreqUnit::Hz,
             length_unit: default_length_unit(),
-            cost: "iae".into(),
-            decoupler: "printed".into(),
+            cost: CostKind::Iae,
+            decoupler: DecouplerChoice::Printed,
             coeffs: crate::lab::START,
             model: None,
-            loop_model: crate::model::ModelParams::default(),
+            loop_model: sim_core::jig::JigModel::default(),
         }
     }
 }
 
-fn default_length_unit() -> String {
-    "mm".into()
+fn default_length_unit() -> LengthUnit {
+    LengthUnit::Mm
+}
+
+/// `FreqUnit` as links write it.
+mod freq_unit_name {
+    use crate::plots::FreqUnit;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(u: &FreqUnit, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(match u {
+            FreqUnit::Hz => "hz",
+            FreqUnit::RadPerS => "rad",
+        })
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<FreqUnit, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "hz" => Ok(FreqUnit::Hz),
+            "rad" => Ok(FreqUnit::RadPerS),
+            other => Err(serde::de::Error::custom(format!(
+                "unknown frequency unit “{}” (hz or rad)",
+                other.chars().take(20).collect::<String>()
+            ))),
+        }
+    }
+}
+
+/// `LengthUnit` as links write it.
+mod length_unit_name {
+    use crate::plots::LengthUnit;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(u: &LengthUnit, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(u.symbol())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<LengthUnit, D::Error> {
+        match String::deserialize(d)?.as_str() {
+            "mm" => Ok(LengthUnit::Mm),
+            "m" => Ok(LengthUnit::M),
+            other => Err(serde::de::Error::custom(format!(
+                "unknown length unit “{}” (mm or m)",
+                other.chars().take(20).collect::<String>()
+            ))),
+        }
+    }
+}
+
+/// `ModelKind` as its label ("second-order", "nlink-2", …), the spelling links have used.
+mod model_kind_label {
+    use serde::{Deserialize, Deserializer, Serializer};
+    use sim_core::identify::models::ModelKind;
+
+    pub fn serialize<S: Serializer>(m: &ModelKind, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&m.label())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ModelKind, D::Error> {
+        let text = String::deserialize(d)?;
+        ModelKind::parse(&text).map_err(serde::de::Error::custom)
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -95,18 +162,6 @@ impl SharedState {
                 "damping {d} is outside {DAMPING_MIN}…{DAMPING_MAX} s⁻¹"
             ));
         }
-        if !matches!(self.freq_unit.as_str(), "hz" | "rad") {
-            return Err("unknown frequency unit".into());
-        }
-        if !matches!(self.length_unit.as_str(), "mm" | "m") {
-            return Err("unknown length unit".into());
-        }
-        if !matches!(self.cost.as_str(), "ise" | "iae" | "itse" | "itae" | "hinf") {
-            return Err("unknown cost function".into());
-        }
-        if !matches!(self.decoupler.as_str(), "printed" | "simple" | "none") {
-            return Err("unknown decoupler".into());
-        }
         if let Some(k) = self
             .coeffs
             .iter()
@@ -122,7 +177,7 @@ impl SharedState {
             .validate()
             .map_err(|e| format!("the jig's model: {e}"))?;
         if let Some(m) = &self.model {
-            if m.model.len() > 64 || m.experiment.len() > 256 || m.params.len() > 32 {
+            if m.experiment.len() > 256 || m.params.len() > 32 {
                 return Err("the identified model is too large".into());
             }
             if !m.fit_percent.is_finite()
@@ -233,7 +288,10 @@ pub fn decode(fragment: &str) -> Result<Decoded, String> {
     let Some(Value::Object(s)) = env.get("s") else {
         return Err("the link's contents are not FOA Lab state (no state object)".into());
     };
-    Ok(decode_body(s))
+    let mut d = decode_body(s);
+    // Links made before models carried their provenance: name the preset a model equals.
+    d.state.loop_model = d.state.loop_model.with_inferred_provenance();
+    Ok(d)
 }
 
 /// Format 1 (every build so far: fields added later have defaults, so links and saved work from
@@ -245,8 +303,8 @@ fn decode_v1(s: &serde_json::Map<String, Value>) -> Decoded {
     if let Some(m @ Value::Object(_)) = fields.get("loop_model") {
         let model = merge_fields(
             m,
-            crate::model::ModelParams::default(),
-            &|m: &crate::model::ModelParams| m.validate(),
+            sim_core::jig::JigModel::default(),
+            &|m: &sim_core::jig::JigModel| m.validate().map_err(|e| e.to_string()),
             "loop_model.",
             &mut dropped,
         );
@@ -359,14 +417,14 @@ fn short(s: &str) -> String {
 pub enum Edit {
     /// The plant panel's damping coefficient, s⁻¹.
     Damping(f64),
-    /// The frequency unit: "hz" or "rad".
-    FreqUnit(String),
-    /// The length unit: "mm" or "m".
-    LengthUnit(String),
+    /// The frequency unit.
+    FreqUnit(FreqUnit),
+    /// The length unit.
+    LengthUnit(LengthUnit),
     /// The control panel's cost.
-    Cost(String),
+    Cost(CostKind),
     /// The control panel's decoupler.
-    Decoupler(String),
+    Decoupler(DecouplerChoice),
     /// One lead-lag coefficient (index 0…3) typed or slid.
     Coeff(usize, f64),
     /// All four coefficients (an optimiser's result).
@@ -374,9 +432,11 @@ pub enum Edit {
     /// The identified model (a fit), or none.
     IdentifiedModel(Option<SharedModel>),
     /// The jig's model (a field edit, a loaded model file).
-    LoopModel(Box<crate::model::ModelParams>),
+    LoopModel(Box<sim_core::jig::JigModel>),
     /// A preset: the jig's model and the decoupler that goes with it.
-    Preset(Box<crate::model::ModelParams>, String),
+    Preset(Box<sim_core::jig::JigModel>, DecouplerChoice),
+    /// A model file: its model, and the decoupler, controller and cost it carries.
+    ModelFile(Box<sim_core::jig::ModelFile>),
     /// A whole state (restoring earlier work, taking another tab's).
     Whole(Box<SharedState>),
 }
@@ -402,6 +462,18 @@ impl SharedState {
             Edit::Preset(m, d) => {
                 next.loop_model = *m;
                 next.decoupler = d;
+            }
+            Edit::ModelFile(f) => {
+                next.loop_model = f.model;
+                if let Some(d) = f.decoupler {
+                    next.decoupler = d;
+                }
+                if let Some(c) = f.controller {
+                    next.coeffs = c;
+                }
+                if let Some(c) = f.cost {
+                    next.cost = c;
+                }
             }
             Edit::Whole(s) => next = *s,
         }
@@ -434,6 +506,10 @@ pub const GOLDEN_TEXTS: &[(&str, &str)] = &[
         "f08bb4d (the defaults)",
         "v1.rVFbjpwwELyLvxHyg4eHq0SR5YABa02b2GaVzWjunrbZzOYxUiLt8tGC6q5quupKnsnAKhLJcCWT3nYLixq9mWe1m6AQpnVzobwiczBf1QE2kYGs30lFnIElrT-hbUNo9DG_W23wYzKjP3ZnAiJ7sJDMVEZQG2U_cVrTitFcm7Ng_VyRzU_GkQEO53CH97t6Ra5kdxrS72qrBjAu613Joi2QQbBLj3L3Y_44IyY7z2BiPBscr-9ZzW_Vv_lt-5AvJK-b_-AL3j-ic9HV8t3r0bgvRm_ZpRd_wBKza4c7cE7jDvr2FHGrN5NQYMvKCMp7nAVhPMcH0aYX9bSoTZCh79tCTRYD0bj_aTm5zYlZMCFZXcZ56dzejgg6WV9AJnvBBWuolJKyvHf09jW_YKKNScNolF_xPy51T4WoiIXpGE98LSL80kneZs_-pnS8e0iRVH4Yo21E_5DBRN_mKGYfEM0JjR5S8E6NRwgGkoKC6jLfdBia1fHeLHC2PtjnHI7-9muLoaW32w8",
     ),
+    (
+        "the typed model (models carry their sensor and provenance; edited fields named)",
+        "v1.lVRbktsgELwL31jLQxKS__YcLpeKlbBNWQIFkLOOy5faI-zJMiDZ3kqcVKIvNMP0NN0DF3RCa4qRR-sL6uQwarNvWqt2u2ZUroEwy_KaMIx2Tn1rJqMDWiMnO4RRr8w-HG6xASKt9XGpg1Tw16nWTmOvHIS8HmCVtgA2wG5YkdU54bSsOa-FwJTkZVYyXjJWUFbXZYHzKhOEFyznnFLBS0wzQgpSkhrKSi7UqtpiNNhO9ZH-skAe-ppuZV0HrTFS73ASPSgTqb2vfFDjimTsNWv9CdKjdHKIhDboiDCntcgo43lRiqoG8Bf_-fHyirZ4g1qESRIj5TGiLz7FvzOEqaAZI4RAKiU-P9AWuO10iDq2qXldZ5Uoi_wK0lk7NnfiYy8TufFw9rqVfZTpII1RfeR1QXupDVonagTfXVr8IYs_Pujdzijv5wQDWyOnK77VR9ZZOlZcPcMpiqc4vIIZeOD8kQdn4lk5WJpV_1D-9_Yg5puSQ5TrbCez91G-qZ9gn4Qe5PElcC0HFQBgiMgQrO7jmiJ3hxcplPE6nJvjvhk4WgtRJJSgwSQJVI77GSafY9ooF7RM21nKXB_ncTJom4K0EpxxmpOqqgiNFFqrF0ud8toHaVrV2ANQquOkw-ho003tHD8kEFaXFSuifL-XlKx8WlKR6v8q-EOP53VFzsXTTpSLInqzszDkyTK4e8HZvmkn52DsG5OiMu3Pxa0RuKmlv29KaXC_c_oUXZPvX1M0muHBI-ui_17GtyQKDTx-QHr2_E0HH38wktAxTE41v4wB2Ges9qrxoVtCcSy6Jthmhl-iYOfo7EmZeNbY0jq9j8N7QUcQIV5V0EiF-HzMizVcdefDanTatBroeQQgqtNBwfbNMnwIxH2ICGP75XZebyKCgFH8gLZX-H4C",
+    ),
 ];
 
 #[cfg(test)]
@@ -443,10 +519,10 @@ mod tests {
     fn full() -> SharedState {
         SharedState {
             damping_coeff_per_s: 2.4902,
-            freq_unit: "rad".into(),
-            length_unit: "m".into(),
-            cost: "itae".into(),
-            decoupler: "simple".into(),
+            freq_unit: FreqUnit::RadPerS,
+            length_unit: LengthUnit::M,
+            cost: CostKind::Itae,
+            decoupler: DecouplerChoice::Simple,
             coeffs: [
                 25.940316933977,
                 1046.6236225129965,
@@ -454,7 +530,7 @@ mod tests {
                 1.0050609316637e-8,
             ],
             model: Some(SharedModel {
-                model: "second-order".into(),
+                model: ModelKind::SecondOrder,
                 experiment: "x-step-0.2A.csv".into(),
                 params: vec![
                     ("k".into(), 3197.123456789, "m/s²/A".into()),
@@ -465,11 +541,21 @@ mod tests {
             }),
             loop_model: {
                 // An edited physical model: every number a full-precision double.
-                let (mut m, _) = crate::model::ModelParams::preset("first-principles").unwrap();
+                let (mut m, _) =
+                    sim_core::jig::JigModel::preset(sim_core::jig::PresetId::FirstPrinciples);
                 m.beam.length_m = 0.1234567891234;
                 m.coils[2].inductance_h = 0.031234567891;
                 m.channels[1].gain = 1234.567891234;
                 m.force_per_control_current_n_per_a = 0.04712345678;
+                use sim_core::jig::model::FieldKey;
+                for k in [
+                    FieldKey::Length,
+                    FieldKey::Inductance(2),
+                    FieldKey::Gain(1),
+                    FieldKey::ForceConstant,
+                ] {
+                    m.provenance.mark_edited(k);
+                }
                 m
             },
         }
@@ -566,12 +652,12 @@ mod tests {
             ))
         );
         let d = decode(&f).unwrap();
-        assert_eq!(d.state.cost, "ise");
+        assert_eq!(d.state.cost, CostKind::Ise);
         assert_eq!(d.dropped.len(), 1);
         assert!(d.dropped[0].contains("tuner_seed"), "{:?}", d.dropped);
         // One bad number inside the jig's model: that number is dropped, its neighbours
         // (a bias that only fits beside the raised driver limit) are kept.
-        let mut m = crate::model::ModelParams::thesis();
+        let mut m = sim_core::jig::JigModel::thesis();
         m.driver_max_current_a = 0.5;
         m.bias_current_a = 0.45;
         let s = SharedState {
@@ -619,9 +705,6 @@ mod tests {
             Edit::Coeff(1, f64::NAN),
             Edit::Coeff(4, 1.0),
             Edit::Damping(0.0),
-            Edit::Cost("fastest".into()),
-            Edit::Decoupler("".into()),
-            Edit::FreqUnit("kHz".into()),
             Edit::Coeffs([1.0, 2.0, f64::INFINITY, 3.0]),
         ] {
             let err = s.apply(e.clone()).expect_err(&format!("{e:?}"));
@@ -637,13 +720,17 @@ mod tests {
     /// The state the golden texts of every build carry (what each build could express).
     fn golden_state(build: &str) -> SharedState {
         let mut s = full();
+        if build != "typed-model" {
+            // Before models carried their provenance.
+            s.loop_model.provenance = Default::default();
+        }
         match build {
             // Before the m/mm toggle: length in mm.
-            "cec6eef" => s.length_unit = "mm".into(),
+            "cec6eef" => s.length_unit = LengthUnit::Mm,
             // Before the model panel too: the thesis's model.
             "b5ec70c" => {
-                s.length_unit = "mm".into();
-                s.loop_model = crate::model::ModelParams::default();
+                s.length_unit = LengthUnit::Mm;
+                s.loop_model = sim_core::jig::JigModel::default();
             }
             _ => {}
         }
@@ -652,7 +739,13 @@ mod tests {
 
     #[test]
     fn golden_texts_of_every_build_open() {
-        let builds = ["b5ec70c", "cec6eef", "f08bb4d", "f08bb4d-default"];
+        let builds = [
+            "b5ec70c",
+            "cec6eef",
+            "f08bb4d",
+            "f08bb4d-default",
+            "typed-model",
+        ];
         assert_eq!(GOLDEN_TEXTS.len(), builds.len());
         for ((label, text), build) in GOLDEN_TEXTS.iter().zip(builds) {
             let d = decode(text).unwrap_or_else(|e| panic!("{label}: {e}"));
@@ -665,7 +758,7 @@ mod tests {
             assert_eq!(d.state, want, "{label}");
         }
         // Today's encoder still writes today's text.
-        assert_eq!(encode(&full()), GOLDEN_TEXTS[2].1);
+        assert_eq!(encode(&full()), GOLDEN_TEXTS[4].1);
     }
 
     /// How the golden texts were made: each build's `SharedState` had the fields below (in
@@ -678,21 +771,21 @@ mod tests {
         #[derive(Serialize)]
         struct V0 {
             damping_coeff_per_s: f64,
-            freq_unit: String,
-            cost: String,
-            decoupler: String,
+            freq_unit: Value,
+            cost: Value,
+            decoupler: Value,
             coeffs: [f64; 4],
             model: Option<SharedModel>,
         }
         #[derive(Serialize)]
         struct V1 {
             damping_coeff_per_s: f64,
-            freq_unit: String,
-            cost: String,
-            decoupler: String,
+            freq_unit: Value,
+            cost: Value,
+            decoupler: Value,
             coeffs: [f64; 4],
             model: Option<SharedModel>,
-            loop_model: crate::model::ModelParams,
+            loop_model: Value,
         }
         #[derive(Serialize)]
         struct Env<T> {
@@ -707,13 +800,21 @@ mod tests {
             )
         }
         let f = full();
+        // Today's spelling of each field, and the model as those builds wrote it (before it
+        // carried its sensor and provenance).
+        let now = serde_json::to_value(&f).unwrap();
+        let mut old_model = now["loop_model"].clone();
+        if let Some(m) = old_model.as_object_mut() {
+            m.remove("sensor");
+            m.remove("provenance");
+        }
         println!(
             "b5ec70c {}",
             text(V0 {
                 damping_coeff_per_s: f.damping_coeff_per_s,
-                freq_unit: f.freq_unit.clone(),
-                cost: f.cost.clone(),
-                decoupler: f.decoupler.clone(),
+                freq_unit: now["freq_unit"].clone(),
+                cost: now["cost"].clone(),
+                decoupler: now["decoupler"].clone(),
                 coeffs: f.coeffs,
                 model: f.model.clone(),
             })
@@ -722,15 +823,15 @@ mod tests {
             "cec6eef {}",
             text(V1 {
                 damping_coeff_per_s: f.damping_coeff_per_s,
-                freq_unit: f.freq_unit.clone(),
-                cost: f.cost.clone(),
-                decoupler: f.decoupler.clone(),
+                freq_unit: now["freq_unit"].clone(),
+                cost: now["cost"].clone(),
+                decoupler: now["decoupler"].clone(),
                 coeffs: f.coeffs,
                 model: f.model.clone(),
-                loop_model: f.loop_model.clone(),
+                loop_model: old_model.clone(),
             })
         );
-        println!("f08bb4d {}", encode(&f));
+        println!("typed-model {}", encode(&f));
         println!("f08bb4d-default {}", encode(&SharedState::default()));
     }
 
@@ -803,8 +904,8 @@ mod tests {
 #[cfg(all(test, not(target_arch = "wasm32")))]
 mod edit_properties {
     use super::*;
-    use crate::model::{fields, ModelParams, PRESETS};
     use proptest::prelude::*;
+    use sim_core::jig::model::{fields, JigModel, PresetId};
 
     /// A number as a person might type it: often inside a field's range, sometimes anywhere.
     fn number(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
@@ -812,17 +913,6 @@ mod edit_properties {
             4 => (0.0..=1.0f64).prop_map(move |u| lo + u * (hi - lo)),
             1 => any::<f64>(),
             1 => prop::sample::select(vec![0.0, -0.0, 1e-300, -1e6, 1e6, 2e6, f64::MIN_POSITIVE]),
-        ]
-    }
-
-    fn text() -> impl Strategy<Value = String> {
-        prop_oneof![
-            prop::sample::select(vec![
-                "hz", "rad", "mm", "m", "ise", "iae", "itse", "itae", "hinf", "printed", "simple",
-                "none"
-            ])
-            .prop_map(String::from),
-            ".{0,12}",
         ]
     }
 
@@ -844,24 +934,28 @@ mod edit_properties {
             number(0.0, 100.0),
         )
             .prop_map(|(model, experiment, params, fit_percent)| SharedModel {
-                model,
+                model: ModelKind::parse(&model).unwrap_or(ModelKind::SecondOrder),
                 experiment,
                 params,
                 fit_percent,
             });
         prop_oneof![
             number(0.0, 31.0).prop_map(|v| Action::Plain(Edit::Damping(v))),
-            text().prop_map(|u| Action::Plain(Edit::FreqUnit(u))),
-            text().prop_map(|u| Action::Plain(Edit::LengthUnit(u))),
-            text().prop_map(|c| Action::Plain(Edit::Cost(c))),
-            text().prop_map(|d| Action::Plain(Edit::Decoupler(d))),
+            prop::sample::select(vec![FreqUnit::Hz, FreqUnit::RadPerS])
+                .prop_map(|u| Action::Plain(Edit::FreqUnit(u))),
+            prop::sample::select(vec![LengthUnit::Mm, LengthUnit::M])
+                .prop_map(|u| Action::Plain(Edit::LengthUnit(u))),
+            prop::sample::select(crate::lab::COSTS.map(|c| c.0).to_vec())
+                .prop_map(|c| Action::Plain(Edit::Cost(c))),
+            prop::sample::select(DecouplerChoice::ALL.to_vec())
+                .prop_map(|d| Action::Plain(Edit::Decoupler(d))),
             (0usize..5, number(-1e5, 1e5)).prop_map(|(k, v)| Action::Plain(Edit::Coeff(k, v))),
             prop::array::uniform4(number(1e-2, 1e5)).prop_map(|c| Action::Plain(Edit::Coeffs(c))),
             prop::option::of(model).prop_map(|m| Action::Plain(Edit::IdentifiedModel(m))),
             (0..n_fields, any::<u64>())
                 .prop_map(|(k, bits)| Action::ModelField(k, f64::from_bits(bits))),
             (0..n_fields, 0.0..=1.0f64).prop_map(|(k, u)| Action::ModelField(k, -u)),
-            (0..PRESETS.len()).prop_map(Action::Preset),
+            (0..PresetId::ALL.len()).prop_map(Action::Preset),
         ]
     }
 
@@ -878,12 +972,13 @@ mod edit_properties {
                 };
                 let mut m = state.loop_model.clone();
                 m.set(f.key, v_si);
+                m.provenance.mark_edited(f.key);
                 Edit::LoopModel(Box::new(m))
             }
-            Action::Preset(k) => match ModelParams::preset(PRESETS[k].0) {
-                Ok((m, d)) => Edit::Preset(Box::new(m), d.to_string()),
-                Err(_) => Edit::Cost("unreachable".into()),
-            },
+            Action::Preset(k) => {
+                let (m, d) = JigModel::preset(PresetId::ALL[k]);
+                Edit::Preset(Box::new(m), d)
+            }
         }
     }
 

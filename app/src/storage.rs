@@ -323,7 +323,7 @@ mod tests {
 
     fn work() -> SharedState {
         SharedState {
-            cost: "itae".into(),
+            cost: sim_core::control::CostKind::Itae,
             coeffs: [25.0, 1000.0, 48.0, 3.0],
             ..SharedState::default()
         }
@@ -367,7 +367,7 @@ mod tests {
     fn a_good_link_keeps_the_saved_work_for_restore() {
         let store = store_with(&work());
         let theirs = SharedState {
-            cost: "ise".into(),
+            cost: sim_core::control::CostKind::Ise,
             ..SharedState::default()
         };
         let s = start(&format!("#{}", encode(&theirs)), &store);
@@ -410,7 +410,7 @@ mod tests {
         bad.coeffs[0] = 2e6; // what an old build let through
         let store = store_with(&bad);
         let s = start("", &store);
-        assert_eq!(s.state.cost, "itae");
+        assert_eq!(s.state.cost, sim_core::control::CostKind::Itae);
         assert_eq!(s.state.coeffs, SharedState::default().coeffs);
         assert!(
             s.messages.iter().any(|(_, m)| m.contains("coeffs")),

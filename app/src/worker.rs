@@ -2,7 +2,7 @@
 //! optimiser, a fit or a big file. This module holds the messages both sides speak and the
 //! worker's side; the page's side (spawn, watchdog, restart) is [`crate::worker_client`].
 //!
-//! The worker runs a resumable Nelder–Mead search ([`sim_core::tune::TuneRun`]) or a model
+//! The worker runs a resumable Nelder–Mead search ([`sim_core::control::tune::TuneRun`]) or a model
 //! comparison in chunks of about [`CHUNK_MS`] (one model per chunk), reporting progress after
 //! each and yielding to its event loop between chunks (a `MessageChannel` round trip), so a
 //! `Cancel` that arrives mid-search is seen within one chunk. A single fit or a parse runs in
@@ -17,9 +17,9 @@
 
 use bincode::Options;
 use serde::{Deserialize, Serialize};
+use sim_core::control::tune::TuneRun;
 use sim_core::identify::models::ModelKind;
-use sim_core::identify::solve::RunState;
-use sim_core::tune::TuneRun;
+use sim_core::numerics::optimise::RunState;
 
 /// Time budget of one chunk of iterations inside the worker, ms.
 pub const CHUNK_MS: f64 = 25.0;
@@ -79,11 +79,11 @@ pub enum ToWorker {
     /// Start a search (a running one is replaced).
     Tune {
         /// The jig's model.
-        model: Box<crate::model::ModelParams>,
-        /// Cost name (ise, iae, itse, itae, hinf).
-        cost: String,
-        /// Decoupler name (printed, simple, none).
-        decoupler: String,
+        model: Box<sim_core::jig::JigModel>,
+        /// Cost.
+        cost: sim_core::control::CostKind,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
         /// Start point.
         theta: [f64; 4],
     },
@@ -93,9 +93,9 @@ pub enum ToWorker {
     /// evaluated, in the loop with this decoupler (answered when all five are done).
     Compare {
         /// The jig's model.
-        model: Box<crate::model::ModelParams>,
-        /// Decoupler name (printed, simple, none).
-        decoupler: String,
+        model: Box<sim_core::jig::JigModel>,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
         /// Start point of every search.
         theta: [f64; 4],
     },
@@ -125,9 +125,9 @@ pub enum ToWorker {
     /// The bench step: the controller at a sample rate and its exports.
     Bench {
         /// The jig's model.
-        model: Box<crate::model::ModelParams>,
-        /// Decoupler name.
-        decoupler: String,
+        model: Box<sim_core::jig::JigModel>,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
         /// Lead-lag coefficients.
         coeffs: [f64; 4],
         /// Sample rate, Hz.
@@ -182,7 +182,7 @@ pub enum FromWorker {
         done: usize,
     },
     /// The five-cost comparison, with its time inside the worker (ms).
-    Compared(Vec<sim_core::tune::ComparisonRow>, f64),
+    Compared(Vec<sim_core::control::tune::ComparisonRow>, f64),
     /// A file read, with its import notes and the time inside the worker (ms).
     Parsed(Box<crate::lab::LoadedFile>, f64),
     /// A file that could not be read.
@@ -219,13 +219,13 @@ struct FitReporter {
     last_ms: Option<f64>,
 }
 
-impl sim_core::identify::solve::Observer for FitReporter {
+impl sim_core::numerics::optimise::Observer for FitReporter {
     fn observe(
         &mut self,
         iteration: usize,
         cost: f64,
         theta: &[f64],
-    ) -> sim_core::identify::solve::Flow {
+    ) -> sim_core::numerics::optimise::Flow {
         let now = now_ms();
         if self.last_ms.is_none_or(|t| now - t >= PROGRESS_MS) {
             self.last_ms = Some(now);
@@ -238,7 +238,7 @@ impl sim_core::identify::solve::Observer for FitReporter {
                 }),
             );
         }
-        sim_core::identify::solve::Flow::Continue
+        sim_core::numerics::optimise::Flow::Continue
     }
 }
 
@@ -386,7 +386,7 @@ impl TuneWorker {
                 decoupler,
                 theta,
             } => {
-                let started = crate::lab::tuner(&model, &cost, &decoupler)
+                let started = crate::lab::tuner(&model, cost, decoupler)
                     .and_then(|t| t.start(&theta).map_err(|e| e.to_string()));
                 match started {
                     Ok(run) => self.start(Active::Tune(Box::new(run)), job),
@@ -414,7 +414,7 @@ impl TuneWorker {
                 theta,
             } => {
                 let t0 = now_ms();
-                let out = match crate::lab::compare(&model, &decoupler, &theta) {
+                let out = match crate::lab::compare(&model, decoupler, &theta) {
                     Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
                     Err(e) => FromWorker::Failed(e),
                 };
@@ -476,7 +476,7 @@ impl TuneWorker {
             } => post(
                 job,
                 FromWorker::Bench(
-                    crate::lab::bench(&model, &decoupler, &coeffs, rate_hz, method, word)
+                    crate::lab::bench(&model, decoupler, &coeffs, rate_hz, method, word)
                         .map(Box::new),
                 ),
             ),

@@ -14,15 +14,17 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use serde::Serialize;
+use sim_core::control::decouple::{
+    relative_gain_array, residual_coupling, static_decoupler, StaticForm,
+};
 use sim_core::csv_text::fmt_sig;
-use sim_core::decouple::{relative_gain_array, residual_coupling, static_decoupler, StaticForm};
 use sim_core::identify::data::{
     parse_experiment_report, Experiment, ImportOptions, ImportReport, LengthUnit, SampleGrid,
     MAX_FILE_BYTES,
 };
 use sim_core::identify::fit::{fit_models, identify_cross_coupling, FitOptions, Method};
-use sim_core::identify::jig::{Excitation, Jig};
 use sim_core::identify::models::ModelKind;
+use sim_core::jig::virtual_jig::{Excitation, Jig};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -520,8 +522,14 @@ fn generate(
         return Err("--noise-mm must be ≥ 0".into());
     }
     let jig = match preset {
-        PresetArg::ThesisAsPrinted => Jig::thesis(noise_mm * 1e-3, seed),
-        PresetArg::FirstPrinciples => Jig::first_principles(noise_mm * 1e-3, seed),
+        PresetArg::ThesisAsPrinted => {
+            Jig::from_model(&sim_core::jig::JigModel::thesis(), noise_mm * 1e-3, seed)
+        }
+        PresetArg::FirstPrinciples => Jig::from_model(
+            &sim_core::jig::JigModel::first_principles(),
+            noise_mm * 1e-3,
+            seed,
+        ),
     }
     .map_err(|e| e.to_string())?;
     let x = matches!(axis, Axis::X);
@@ -601,8 +609,8 @@ struct ParamJson<'a> {
     ci95_high: Option<f64>,
 }
 
-impl<'a> From<&'a sim_core::identify::solve::ParamEstimate> for ParamJson<'a> {
-    fn from(p: &'a sim_core::identify::solve::ParamEstimate) -> Self {
+impl<'a> From<&'a sim_core::numerics::optimise::ParamEstimate> for ParamJson<'a> {
+    fn from(p: &'a sim_core::numerics::optimise::ParamEstimate) -> Self {
         ParamJson {
             name: &p.name,
             value: p.value,
@@ -814,10 +822,12 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
             )
         }
         _ => {
-            let lp = sim_core::closed_loop::ThesisLoop::thesis(
-                sim_core::control::thesis_table_5_6()[0].controller,
-            )
-            .map_err(|e| e.to_string())?;
+            let lp = sim_core::jig::JigModel::thesis()
+                .thesis_loop(
+                    sim_core::jig::DecouplerChoice::Printed,
+                    sim_core::control::thesis_table_5_6()[0].controller,
+                )
+                .map_err(|e| e.to_string())?;
             (
                 lp.plant_ss().map_err(|e| e.to_string())?,
                 "printed (eqs 5.5–5.8)",
@@ -825,7 +835,7 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
         }
     };
     let rga = relative_gain_array(&g).map_err(|e| e.to_string())?;
-    let grid = sim_core::freq::logspace(-1.0, 2.0, 300);
+    let grid = sim_core::lti::freq::logspace(-1.0, 2.0, 300);
     let mut forms = Vec::new();
     for form in StaticForm::ALL {
         match static_decoupler(form, &g) {
@@ -858,7 +868,7 @@ fn decouple(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> Cli
             )),
         }
     }
-    let printed = sim_core::presets::PRINTED_DECOUPLER;
+    let printed = sim_core::jig::presets::PRINTED_DECOUPLER;
     let pdc = residual_coupling(&g, &printed, &[0.0]).map_err(|e| e.to_string())?[0];
     if json {
         let doc = serde_json::json!({
@@ -956,15 +966,17 @@ fn four_numbers(text: &str) -> CliResult<Vec<f64>> {
 fn template(
     preset: PresetArg,
     decoupler: DecouplerArg,
-) -> CliResult<sim_core::closed_loop::ThesisLoop> {
+) -> CliResult<sim_core::control::closed_loop::ThesisLoop> {
     let c = sim_core::control::thesis_table_5_6()[0].controller;
     if let PresetArg::FirstPrinciples = preset {
         // Its axes are uncoupled: no decoupler to choose.
-        return Ok(
-            sim_core::closed_loop::ThesisLoop::first_principles(c).map_err(|e| e.to_string())?
-        );
+        return Ok(sim_core::jig::JigModel::first_principles()
+            .thesis_loop(sim_core::jig::DecouplerChoice::None, c)
+            .map_err(|e| e.to_string())?);
     }
-    let mut lp = sim_core::closed_loop::ThesisLoop::thesis(c).map_err(|e| e.to_string())?;
+    let mut lp = sim_core::jig::JigModel::thesis()
+        .thesis_loop(sim_core::jig::DecouplerChoice::Printed, c)
+        .map_err(|e| e.to_string())?;
     match decoupler {
         DecouplerArg::Printed => {}
         DecouplerArg::None => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
@@ -976,14 +988,14 @@ fn template(
     Ok(lp)
 }
 
-fn structure_of(s: StructureArg) -> sim_core::tune::Structure {
+fn structure_of(s: StructureArg) -> sim_core::control::tune::Structure {
     match s {
-        StructureArg::LeadLag => sim_core::tune::Structure::LeadLag,
-        StructureArg::Pid => sim_core::tune::Structure::Pid,
+        StructureArg::LeadLag => sim_core::control::tune::Structure::LeadLag,
+        StructureArg::Pid => sim_core::control::tune::Structure::Pid,
     }
 }
 
-fn print_evaluation(ev: &sim_core::tune::Evaluation, names: [&str; 4]) -> CliResult<()> {
+fn print_evaluation(ev: &sim_core::control::tune::Evaluation, names: [&str; 4]) -> CliResult<()> {
     for (n, v) in names.iter().zip(&ev.theta) {
         outln!("  {n:<14} {v:>14.6}");
     }
@@ -1047,7 +1059,7 @@ fn tune(
 ) -> CliResult<()> {
     use sim_core::control::CostKind;
     let theta0 = four_numbers(start)?;
-    let spec = sim_core::tune::TuneSpec {
+    let spec = sim_core::control::tune::TuneSpec {
         cost: match cost {
             CostArg::Ise => CostKind::Ise,
             CostArg::Iae => CostKind::Iae,
@@ -1061,11 +1073,12 @@ fn tune(
         current_penalty: penalties.0,
         aperture_penalty: penalties.1,
         max_iterations,
-        ..sim_core::tune::TuneSpec::default()
+        ..sim_core::control::tune::TuneSpec::default()
     };
     let lp = template(preset, decoupler)?;
     if compare {
-        let rows = sim_core::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
+        let rows =
+            sim_core::control::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
         if json {
             outln!(
                 "{}",
@@ -1084,7 +1097,7 @@ fn tune(
             "t_s (s)"
         );
         for r in &rows {
-            let fmt = |e: &sim_core::tune::Evaluation| {
+            let fmt = |e: &sim_core::control::tune::Evaluation| {
                 (
                     e.theta
                         .iter()
@@ -1116,7 +1129,7 @@ fn tune(
         }
         return Ok(());
     }
-    let mut tuner = sim_core::tune::Tuner::new(lp, spec).map_err(|e| e.to_string())?;
+    let mut tuner = sim_core::control::tune::Tuner::new(lp, spec).map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let result = tuner
         .tune(&theta0, restarts, seed, |p| {
@@ -1128,7 +1141,7 @@ fn tune(
                     p.best_cost
                 );
             }
-            sim_core::identify::solve::Flow::Continue
+            sim_core::numerics::optimise::Flow::Continue
         })
         .map_err(|e| e.to_string())?;
     let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -1169,22 +1182,22 @@ fn simulate(
     let theta = four_numbers(controller)?;
     let structure = structure_of(structure);
     let lp = template(preset, decoupler)?;
-    let spec = sim_core::tune::TuneSpec {
+    let spec = sim_core::control::tune::TuneSpec {
         structure,
         horizon_s: duration_s,
         disturbance_n: disturbance,
-        ..sim_core::tune::TuneSpec::default()
+        ..sim_core::control::tune::TuneSpec::default()
     };
-    let tuner = sim_core::tune::Tuner::new(lp.clone(), spec).map_err(|e| e.to_string())?;
+    let tuner = sim_core::control::tune::Tuner::new(lp.clone(), spec).map_err(|e| e.to_string())?;
     let ev = tuner.evaluate(&theta).map_err(|e| e.to_string())?;
     let mut nl = lp;
     let c = structure.controller(&theta).map_err(|e| e.to_string())?;
     nl.controllers = [c, c];
     let run = nl
-        .run(&sim_core::closed_loop::RunOptions {
+        .run(&sim_core::control::closed_loop::RunOptions {
             duration_s,
             disturbance_n: disturbance,
-            ..sim_core::closed_loop::RunOptions::default()
+            ..sim_core::control::closed_loop::RunOptions::default()
         })
         .map_err(|e| e.to_string())?;
     let peak = run
@@ -1272,7 +1285,7 @@ fn export(
     out: &Path,
     json: bool,
 ) -> CliResult<()> {
-    use sim_core::closed_loop::{SampledDataOptions, ThesisLoop};
+    use sim_core::control::closed_loop::SampledDataOptions;
     use sim_core::control::digital::{CoefficientWord, Discretisation, Q15Controller};
     use sim_core::control::export::{c_files, python_script, rust_snippet, ExportInput};
     let theta = four_numbers(controller)?;
@@ -1292,9 +1305,10 @@ fn export(
     let mut lp = match &model {
         Some(path) => {
             let text = read_text(path)?;
-            let p = sim_core::presets::Preset::from_json(&text)
+            let f = sim_core::jig::ModelFile::from_json(&text)
                 .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
-            ThesisLoop::from_preset(&p, c)
+            f.model
+                .thesis_loop(sim_core::jig::DecouplerChoice::Printed, c)
                 .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?
         }
         None => template(preset, decoupler)?,

@@ -6,8 +6,8 @@ use super::{
 use clap::Args;
 use serde::Serialize;
 use sim_core::identify::data::{Experiment, ImportOptions, LengthUnit, SampleGrid};
-use sim_core::identify::jig::{Excitation, Jig};
 use sim_core::identify::sweep::{fit_sweep, SweepFit, SweepOptions};
+use sim_core::jig::virtual_jig::{Excitation, Jig};
 use std::io::Write;
 use std::path::PathBuf;
 

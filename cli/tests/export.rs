@@ -3,7 +3,6 @@
 //! whose error against floating point stays within the reported bound); the Rust and Python
 //! exports are written; the sampled-data report and rate warnings reach the JSON.
 
-use sim_core::closed_loop::ThesisLoop;
 use sim_core::control::digital::{
     CoefficientWord, DiscreteController, Discretisation, Q15Controller,
 };
@@ -121,13 +120,17 @@ fn generated_c_matches_the_discrete_simulation() {
             serde_json::from_value(v["report"]["controllers"][0].clone()).unwrap();
         // The JSON's controller is sim-core's.
         let theta = [-534.0980, 952.1692, 16.1885, 5.2866];
-        let lp = ThesisLoop::thesis(sim_core::control::LeadLag {
-            a1: theta[0],
-            a2: theta[1],
-            a3: theta[2],
-            a4: theta[3],
-        })
-        .unwrap();
+        let lp = sim_core::jig::JigModel::thesis()
+            .thesis_loop(
+                sim_core::jig::DecouplerChoice::Printed,
+                sim_core::control::LeadLag {
+                    a1: theta[0],
+                    a2: theta[1],
+                    a3: theta[2],
+                    a4: theta[3],
+                },
+            )
+            .unwrap();
         let m = match (method, extra.is_empty()) {
             ("zoh", _) => Discretisation::Zoh,
             (_, true) => Discretisation::Tustin { prewarp_hz: None },
@@ -218,8 +221,7 @@ fn rust_and_python_exports_and_rate_warnings() {
     let py = std::fs::read_to_string(dir.path().join("loop.py")).unwrap();
     assert!(py.contains("import control as ct"));
     // A model file: the printed preset as JSON builds the same loop as --preset.
-    let preset = sim_core::presets::Preset::thesis_as_printed()
-        .unwrap()
+    let preset = sim_core::jig::ModelFile::new(sim_core::jig::JigModel::thesis())
         .to_json()
         .unwrap();
     std::fs::write(dir.path().join("m.json"), preset).unwrap();

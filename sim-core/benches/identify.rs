@@ -4,9 +4,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use sim_core::identify::data::Experiment;
 use sim_core::identify::fit::{fit_experiment, fit_models, FitOptions};
-use sim_core::identify::jig::{Excitation, Jig};
 use sim_core::identify::models::ModelKind;
 use sim_core::identify::sweep::{fit_sweep, SweepOptions};
+use sim_core::jig::virtual_jig::{Excitation, Jig};
 use sim_core::physics::sensor::PositionSensor;
 use sim_core::TransferFunction;
 use std::hint::black_box;
@@ -48,7 +48,7 @@ fn benches(c: &mut Criterion) {
     });
     // A 60 s logarithmic sweep (0.2–10 Hz over 50 s, 0.05 A) on the printed jig, fitted in
     // the frequency domain: ETFE, start from its peak, LM through the same estimator.
-    let sweep = Jig::thesis(5e-5, 7)
+    let sweep = Jig::from_model(&sim_core::jig::JigModel::thesis(), 5e-5, 7)
         .expect("jig")
         .run(
             "X sweep",
@@ -66,7 +66,7 @@ fn benches(c: &mut Criterion) {
         "second-order sweep fit, 60 s at 100 Hz (LM, frequency domain)",
         |b| b.iter(|| black_box(fit_sweep(&sweep, &SweepOptions::default()).expect("fit"))),
     );
-    let levels = Jig::thesis(5e-5, 3)
+    let levels = Jig::from_model(&sim_core::jig::JigModel::thesis(), 5e-5, 3)
         .expect("jig")
         .levels(true, 0.4, 20.0, 25.0)
         .expect("levels");

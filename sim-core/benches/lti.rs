@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sim_core::fixtures::two_axis_benchmark_loop;
-use sim_core::{freq::logspace, hinf_norm, Lti, SimWorkspace};
+use sim_core::{hinf_norm, lti::freq::logspace, Lti, SimWorkspace};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
@@ -25,7 +25,7 @@ fn benches(c: &mut Criterion) {
             black_box(acc)
         })
     });
-    let modal = sim_core::modal::ModalForm::new(&cl).expect("diagonalisable");
+    let modal = sim_core::sim::modal::ModalForm::new(&cl).expect("diagonalisable");
     let mut fast = modal.discretise(dt).expect("modal c2d");
     c.bench_function("sim 10 s at 1 kHz, 16 states, modal stepper", |b| {
         b.iter(|| {
@@ -39,7 +39,7 @@ fn benches(c: &mut Criterion) {
     });
     c.bench_function("modal form + discretisation, 16 states", |b| {
         b.iter(|| {
-            let m = sim_core::modal::ModalForm::new(&cl).expect("modal");
+            let m = sim_core::sim::modal::ModalForm::new(&cl).expect("modal");
             black_box(m.discretise(dt).expect("c2d"))
         })
     });
@@ -55,7 +55,7 @@ fn benches(c: &mut Criterion) {
     });
     let h32 = nalgebra::DMatrix::from_fn(32, 32, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
     c.bench_function("eigenvalues of a 32x32 matrix", |b| {
-        b.iter(|| black_box(sim_core::linalg::eigenvalues(&h32).expect("eig")))
+        b.iter(|| black_box(sim_core::numerics::linalg::eigenvalues(&h32).expect("eig")))
     });
     c.bench_function("hinf norm, 2x2, 16 states", |b| {
         b.iter(|| black_box(hinf_norm(&cl, 1e-8).expect("hinf")))

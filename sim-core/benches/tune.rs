@@ -2,16 +2,20 @@
 //! 1 kHz per evaluation. Run: `cargo bench -p sim-core --bench tune`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sim_core::closed_loop::ThesisLoop;
+use sim_core::control::tune::{TuneSpec, Tuner};
 use sim_core::control::{thesis_table_5_6, CostKind};
-use sim_core::identify::solve::Flow;
-use sim_core::tune::{TuneSpec, Tuner};
+use sim_core::numerics::optimise::Flow;
 use std::hint::black_box;
 
 const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 
 fn benches(c: &mut Criterion) {
-    let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).expect("loop");
+    let lp = sim_core::jig::JigModel::thesis()
+        .thesis_loop(
+            sim_core::jig::DecouplerChoice::Printed,
+            thesis_table_5_6()[0].controller,
+        )
+        .expect("loop");
     let tuner = Tuner::new(lp.clone(), TuneSpec::default()).expect("tuner");
     c.bench_function("one cost evaluation (IAE, 10 s at 1 kHz, 16 states)", |b| {
         b.iter(|| black_box(tuner.cost(&START)))

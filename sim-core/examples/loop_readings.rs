@@ -4,7 +4,6 @@
 //! or "unstable". Run: `cargo run -p sim-core --example loop_readings`.
 
 use sim_core::analysis::{step_info, StepInfoOptions};
-use sim_core::closed_loop::ThesisLoop;
 use sim_core::control::thesis_table_5_6;
 use sim_core::Lti;
 
@@ -27,7 +26,8 @@ fn main() -> Result<(), sim_core::SimError> {
                 );
                 print!("{label:<46}");
                 for row in thesis_table_5_6() {
-                    let mut lp = ThesisLoop::thesis(row.controller)?;
+                    let mut lp = sim_core::jig::JigModel::thesis()
+                        .thesis_loop(sim_core::jig::DecouplerChoice::Printed, row.controller)?;
                     lp.reading.plant_output_per_m = per_m;
                     lp.reading.coil_lag = coil_lag;
                     match mode {

@@ -1,7 +1,7 @@
 //! Prints the reproduction report: `cargo run -p sim-core --example reproduction`.
 
 fn main() {
-    match sim_core::reproduction::reproduction_report() {
+    match sim_core::report::reproduction::reproduction_report() {
         Ok(items) => {
             println!(
                 "{:<18} {:<58} {:>12} {:>14} {:>9}  verdict",

@@ -1,6 +1,6 @@
 //! Delimited text as data loggers and spreadsheets write it, shared by every file reader of
 //! sim-core (experiments in [`crate::identify::data`], acceleration profiles in
-//! [`crate::accelerometer`]).
+//! [`crate::instrument::accelerometer`]).
 //!
 //! - A UTF-8 byte-order mark at the start is skipped ([`strip_bom`]).
 //! - Lines end in LF or CRLF; [`Records`] numbers them from 1 as an editor does.

@@ -1,19 +1,19 @@
 //! Reference systems used by benchmarks, tests and examples.
 
 use crate::error::{Result, SimError};
-use crate::interconnect::Interconnect;
+use crate::lti::interconnect::Interconnect;
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::TransferFunction;
 use crate::lti::{Continuous, Lti};
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
 use nalgebra::DMatrix;
 
 /// A 2×2 reference system from the printed plants (eqs 5.5–5.8) realised entry by entry (8
 /// states, not minimal: two entries share a denominator), wired as the golden reference
 /// script wires it: output X sums G_XX·u_X + G_YX·u_Y, output Y sums G_XY·u_X + G_YY·u_Y.
-/// This is a numerical fixture; the physical loop in [`crate::closed_loop`] uses the thesis's
+/// This is a numerical fixture; the physical loop in [`crate::control::closed_loop`] uses the thesis's
 /// eq 2.10 convention (G_XY from input Y to output X) instead.
 pub fn thesis_plant_block_form() -> Result<StateSpace<Continuous>> {
-    let [gxx, gyx, gxy, gyy] = crate::presets::printed_plants()?;
+    let [gxx, gyx, gxy, gyy] = crate::jig::presets::printed_plants()?;
     let mut ic = Interconnect::new(Continuous);
     ic.input("u_x")?.input("u_y")?;
     ic.block("Gxx", gxx.to_ss()?, &["u_x"], &["xx"])?;
@@ -45,7 +45,7 @@ pub fn two_axis_benchmark_loop() -> Result<StateSpace<Continuous>> {
     ic.sum("e_y", &[("y_y", -1.0)])?;
     ic.block("C_x", c.clone(), &["e_x"], &["v_x"])?;
     ic.block("C_y", c, &["e_y"], &["v_y"])?;
-    let d = crate::presets::PRINTED_DECOUPLER;
+    let d = crate::jig::presets::PRINTED_DECOUPLER;
     let dec = DMatrix::from_fn(2, 2, |i, j| d[i][j]);
     ic.gain("Dec", dec, &["v_x", "v_y"], &["w_x", "w_y"])?;
     ic.sum("vn_x", &[("w_x", -1.0)])?;

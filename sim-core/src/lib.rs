@@ -11,53 +11,36 @@
 //! Equation numbers in the docs refer to the thesis in `shared/thesis/foa-thesis.md`.
 #![deny(missing_docs)]
 
-pub mod accelerometer;
+// The floors, lowest first: each module imports only those above it in this list.
 pub mod analysis;
-pub mod closed_loop;
 pub mod control;
 pub mod csv_text;
-pub mod decouple;
-pub mod discrete;
 pub mod error;
 pub mod fixtures;
-pub mod freq;
-pub mod hess;
-pub mod hinf;
-pub mod hqr;
 pub mod identify;
-pub mod interconnect;
-pub mod linalg;
+pub mod instrument;
+pub mod jig;
 pub mod lti;
-pub mod margins;
-pub mod modal;
-pub mod ode;
+pub mod numerics;
 pub mod physics;
-pub mod poly;
-pub mod presets;
-pub mod reproduction;
+pub mod report;
 pub mod sim;
-pub mod spectrum;
-pub mod ss;
-pub mod step_sums;
-pub mod tf;
-pub mod tfm;
-pub mod tune;
 
+pub use analysis::hinf::{hinf_norm, HinfNorm};
+pub use analysis::margins::{margins, Margins};
 pub use analysis::{
     siso_overview, step_info, CostIntegrals, SisoOverview, StepInfo, StepInfoOptions,
 };
 pub use error::{Result, SimError};
-pub use freq::{Bode, FreqResponse};
-pub use hinf::{hinf_norm, HinfNorm};
-pub use interconnect::Interconnect;
+pub use lti::freq::{Bode, FreqResponse};
+pub use lti::interconnect::Interconnect;
+pub use lti::poly::Polynomial;
+pub use lti::ss::StateSpace;
+pub use lti::tf::{PeakGain, TransferFunction};
+pub use lti::tfm::TransferMatrix;
 pub use lti::{Continuous, Discrete, Lti, TimeDomain};
-pub use margins::{margins, Margins};
 pub use num_complex::Complex64;
-pub use poly::Polynomial;
 pub use sim::{impulse_response, lsim, step_response, SimResult, SimWorkspace};
-pub use ss::StateSpace;
-pub use tf::{PeakGain, TransferFunction};
-pub use tfm::TransferMatrix;
 
 /// The thesis's identified open-loop plant G_XX(s) = 3197 / (s² + c s + 171.2) (eq 5.5), with
 /// the printed damping coefficient c = 0.4902 s⁻¹ unless another is given.

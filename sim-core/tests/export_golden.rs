@@ -6,12 +6,17 @@
 //! export_loop_iae_100hz.json` in `tests/golden` with those packages installed.
 
 use serde_json::Value;
-use sim_core::closed_loop::{LoopFigures, SampledDataOptions, ThesisLoop};
+use sim_core::control::closed_loop::{LoopFigures, SampledDataOptions, ThesisLoop};
 use sim_core::control::digital::Discretisation;
 use sim_core::control::export::python_script;
 
 fn setup() -> (ThesisLoop, SampledDataOptions) {
-    let mut lp = ThesisLoop::thesis(sim_core::control::thesis_table_5_6()[1].controller).unwrap();
+    let mut lp = sim_core::jig::JigModel::thesis()
+        .thesis_loop(
+            sim_core::jig::DecouplerChoice::Printed,
+            sim_core::control::thesis_table_5_6()[1].controller,
+        )
+        .unwrap();
     lp.decoupler = [[1.0, 0.0], [0.0, 1.0]];
     let opts = SampledDataOptions {
         rate_hz: 100.0,

@@ -400,7 +400,7 @@ fn margins_match_exact_reference() {
         };
         let (_, tf) = build(&case);
         let g = tf.expect("margins cases are transfer functions");
-        let m = sim_core::margins(&g).expect("margins");
+        let m = sim_core::analysis::margins::margins(&g).expect("margins");
         let close = |what: &str, got: f64, want: f64| {
             let ok = if want.is_infinite() {
                 got.is_infinite()

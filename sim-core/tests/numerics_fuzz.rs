@@ -17,13 +17,12 @@
 //! `FOA_FUZZ_CASES=1000000 cargo test -p sim-core --release --test numerics_fuzz -- --nocapture hinf`
 
 use nalgebra::DMatrix;
+use sim_core::analysis::hinf::{hinf_norm, hinf_norm_modal};
+use sim_core::analysis::margins::{margins, margins_ss};
 use sim_core::analysis::{step_info, suggest_horizon_s, StepInfoOptions};
-use sim_core::closed_loop::ThesisLoop;
+use sim_core::control::tune::{Structure, TuneSpec, Tuner};
 use sim_core::control::{CostKind, LeadLag, Pid};
-use sim_core::hinf::{hinf_norm, hinf_norm_modal};
-use sim_core::margins::{margins, margins_ss};
-use sim_core::modal::ModalForm;
-use sim_core::tune::{Structure, TuneSpec, Tuner};
+use sim_core::sim::modal::ModalForm;
 use sim_core::{Complex64, Lti, Polynomial, SimError, StateSpace, TransferFunction};
 use std::time::Instant;
 
@@ -877,19 +876,25 @@ fn stepinfo_of_random_systems() {
 fn tuner_evaluates_random_coefficients() {
     let template = |pid: bool| {
         if pid {
-            ThesisLoop::thesis(Pid {
-                kp: 100.0,
-                ki: 10.0,
-                kd: 1.0,
-                filter_s: 0.01,
-            })
+            sim_core::jig::JigModel::thesis().thesis_loop(
+                sim_core::jig::DecouplerChoice::Printed,
+                Pid {
+                    kp: 100.0,
+                    ki: 10.0,
+                    kd: 1.0,
+                    filter_s: 0.01,
+                },
+            )
         } else {
-            ThesisLoop::thesis(LeadLag {
-                a1: 2.0,
-                a2: 1.0,
-                a3: 2000.0,
-                a4: 1e6,
-            })
+            sim_core::jig::JigModel::thesis().thesis_loop(
+                sim_core::jig::DecouplerChoice::Printed,
+                LeadLag {
+                    a1: 2.0,
+                    a2: 1.0,
+                    a3: 2000.0,
+                    a4: 1e6,
+                },
+            )
         }
         .expect("thesis loop")
     };

@@ -113,7 +113,7 @@ proptest! {
         let h = sim_core::hinf_norm(&ss, 1e-9).unwrap();
         let pk = g.peak_gain().unwrap();
         prop_assert!((h.norm - pk.gain).abs() <= 1e-6 * pk.gain, "{:?} vs {:?}", h, pk);
-        for w in sim_core::freq::logspace(-3.0, 3.0, 300) {
+        for w in sim_core::lti::freq::logspace(-3.0, 3.0, 300) {
             prop_assert!(g.eval_at(Complex64::new(0.0, w)).norm() <= h.norm * (1.0 + 1e-8));
         }
     }
@@ -127,7 +127,7 @@ proptest! {
         let (gs, hs, ks) = (g.to_ss().unwrap(), h.to_ss().unwrap(), k.to_ss().unwrap());
         let (ng, nh, nk) = (gs.nstates(), hs.nstates(), ks.nstates());
         let n = ng + nh + nk;
-        let a = sim_core::ss::block_diag(&sim_core::ss::block_diag(gs.a(), hs.a()), ks.a());
+        let a = sim_core::lti::ss::block_diag(&sim_core::lti::ss::block_diag(gs.a(), hs.a()), ks.a());
         let mut b = nalgebra::DMatrix::zeros(n, 2);
         let mut c = nalgebra::DMatrix::zeros(2, n);
         for i in 0..ng {
@@ -154,21 +154,21 @@ proptest! {
         let sys: StateSpace = StateSpace::new(a, b, c, d).unwrap();
         let hn = sim_core::hinf_norm(&sys, 1e-9).unwrap();
         let mut scan_max = 0.0f64;
-        for w in sim_core::freq::logspace(-3.0, 3.0, 2000) {
-            let s = sim_core::hinf::sigma_max(&sys, w).unwrap();
+        for w in sim_core::lti::freq::logspace(-3.0, 3.0, 2000) {
+            let s = sim_core::analysis::hinf::sigma_max(&sys, w).unwrap();
             prop_assert!(s <= hn.norm * (1.0 + 1e-8), "σ({w}) = {s} > {:?}", hn);
             scan_max = scan_max.max(s);
         }
         // The norm is attained (σ at the reported peak equals it) and no sample exceeds it;
         // the scan itself may miss a sharp peak, so it bounds from below only.
         prop_assert!(scan_max <= hn.norm * (1.0 + 1e-8));
-        let at_peak = sim_core::hinf::sigma_max(&sys, hn.peak_omega_rad_s.unwrap()).unwrap();
+        let at_peak = sim_core::analysis::hinf::sigma_max(&sys, hn.peak_omega_rad_s.unwrap()).unwrap();
         prop_assert!(
             hn.peak_omega_rad_s == Some(f64::INFINITY) || (at_peak - hn.norm).abs() <= 1e-9 * hn.norm,
             "{:?}: σ at the peak {at_peak}", hn
         );
-        if let Ok(m) = sim_core::modal::ModalForm::new(&sys) {
-            let hm = sim_core::hinf::hinf_norm_modal(&sys, &m, 1e-9).unwrap();
+        if let Ok(m) = sim_core::sim::modal::ModalForm::new(&sys) {
+            let hm = sim_core::analysis::hinf::hinf_norm_modal(&sys, &m, 1e-9).unwrap();
             prop_assert!((hm.norm - hn.norm).abs() <= 1e-7 * hn.norm, "{:?} vs {:?}", hm, hn);
         }
     }
@@ -188,7 +188,7 @@ proptest! {
     #[test]
     fn modal_form_agrees_with_dense(g in stable_tf(), h in stable_tf(), w in 0.0f64..100.0) {
         let sys: StateSpace = g.to_ss().unwrap().series(&h.to_ss().unwrap()).unwrap();
-        if let Ok(m) = sim_core::modal::ModalForm::new(&sys) {
+        if let Ok(m) = sim_core::sim::modal::ModalForm::new(&sys) {
             let s = Complex64::new(0.0, w);
             let mut out = nalgebra::DMatrix::zeros(1, 1);
             m.eval_into(s, &mut out);
@@ -213,7 +213,7 @@ proptest! {
             let v = seed[i * 24 + j];
             if (i + j) % 5 < zeros { 0.0 } else { v * scale * (1.0 + (i as f64 - j as f64).abs()) }
         });
-        let ev = sim_core::linalg::eigenvalues(&a).unwrap();
+        let ev = sim_core::numerics::linalg::eigenvalues(&a).unwrap();
         prop_assert_eq!(ev.len(), n);
         let norm = a.norm().max(f64::MIN_POSITIVE);
         let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
@@ -238,7 +238,7 @@ proptest! {
             if let Ok(ss) = g.to_ss() {
                 let _ = sim_core::hinf_norm(&ss, 1e-8);
                 let _ = sim_core::step_response(&ss, 0, 1.0, 50);
-                let _ = sim_core::margins(&g);
+                let _ = sim_core::analysis::margins::margins(&g);
             }
         }
     }

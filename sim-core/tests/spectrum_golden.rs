@@ -1,9 +1,9 @@
-//! `sim_core::spectrum::amplitude_spectrum` against scipy.signal.periodogram: reference values
+//! `sim_core::numerics::spectrum::amplitude_spectrum` against scipy.signal.periodogram: reference values
 //! computed once by `tests/golden/make_spectrum_golden.py` and committed as
 //! `tests/golden/spectrum.json` (no Python in CI).
 
 use serde_json::Value;
-use sim_core::spectrum::{amplitude_spectrum, Window};
+use sim_core::numerics::spectrum::{amplitude_spectrum, Window};
 
 fn floats(v: &Value) -> Vec<f64> {
     v.as_array()

@@ -23,7 +23,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     let c = driver.browser(1280, 1000).await;
     c.goto(&server.url()).await.expect("open the app");
     // The string from first principles, picked in the model panel as a person would.
-    let (fp, _) = app::model::ModelParams::preset("first-principles").expect("preset");
+    let (fp, _) = sim_core::jig::JigModel::preset(sim_core::jig::PresetId::FirstPrinciples);
     look_at(&c, "model-title").await;
     set_value(&c, "model-preset", "first-principles").await;
     let fp_mode = fp
@@ -37,7 +37,8 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     .await;
     let mut m = MotionInput::default();
     for step in 0..2 {
-        let (ins, run) = simulate(&fp, "none", &START, &m).expect("native run");
+        let (ins, run) =
+            simulate(&fp, sim_core::jig::DecouplerChoice::None, &START, &m).expect("native run");
         look_at(&c, "acc-title").await;
         wait_for("the instrument's numbers", T, || async {
             let s = testid_value(&c, "acc-scale").await?;
@@ -63,10 +64,18 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     let text = std::fs::read_to_string(&sample).expect("sample profile");
     let profile_input = MotionInput {
         kind: "profile".into(),
-        profile: Some(sim_core::accelerometer::Profile::parse_csv(&text).expect("parses")),
+        profile: Some(
+            sim_core::instrument::accelerometer::Profile::parse_csv(&text).expect("parses"),
+        ),
         ..m.clone()
     };
-    let (_, want) = simulate(&fp, "none", &START, &profile_input).expect("native run");
+    let (_, want) = simulate(
+        &fp,
+        sim_core::jig::DecouplerChoice::None,
+        &START,
+        &profile_input,
+    )
+    .expect("native run");
     foa_tests::pick_file(&c, "acc-profile-file", &sample).await;
     wait_for("the profile's run", T, || async {
         let e = testid_value(&c, "acc-rms-error").await?;

@@ -24,8 +24,12 @@ async fn margins_follow_the_controller() {
     c.goto(&server.url()).await.expect("open the app");
     let mut theta = START;
     for step in 0..2 {
-        let want =
-            analyse(&app::LoopKey::thesis("iae", "printed", &theta)).expect("native analysis");
+        let want = analyse(&app::LoopKey::thesis(
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
+            &theta,
+        ))
+        .expect("native analysis");
         look_at(&c, "ana-title").await;
         wait_for(&format!("the margins of {theta:?}"), T, || async {
             let pm = testid_value(&c, "ana-pm").await?;
@@ -62,7 +66,12 @@ async fn margins_follow_the_controller() {
         .unwrap_or(0);
     assert!(nyquist >= 2, "Nyquist plot drawn {nyquist} times");
     // The peak control force is sim-core's for the last coefficients.
-    let want = analyse(&app::LoopKey::thesis("iae", "printed", &theta)).expect("native analysis");
+    let want = analyse(&app::LoopKey::thesis(
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::Printed,
+        &theta,
+    ))
+    .expect("native analysis");
     let force = testid_value(&c, "ana-peak-force-n").await.expect("force");
     assert!(
         same(force, want.peak_control_force_n.expect("stable")),
@@ -85,7 +94,12 @@ async fn margins_follow_the_controller() {
         tokio::time::sleep(std::time::Duration::from_millis(300)).await;
         assert_eq!(draws_of().await, draws, "redrawn while off screen");
     }
-    let want = analyse(&app::LoopKey::thesis("iae", "printed", &theta)).expect("native analysis");
+    let want = analyse(&app::LoopKey::thesis(
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::Printed,
+        &theta,
+    ))
+    .expect("native analysis");
     look_at(&c, "ana-title").await;
     wait_for("the margins after scrolling back", T, || async {
         let pm = testid_value(&c, "ana-pm").await?;

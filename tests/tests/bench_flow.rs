@@ -60,14 +60,19 @@ async fn the_controller_at_100_hz_matches_sim_core_and_exports() {
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
     look_at(&c, "bench-title").await;
-    let model = app::model::ModelParams::thesis();
+    let model = sim_core::jig::JigModel::thesis();
     let word = sim_core::control::digital::CoefficientWord::I32;
     // A tuned controller (IAE, no decoupler), typed into the control panel.
-    let tuner = app::lab::tuner(&model, "iae", "none").expect("tuner");
+    let tuner = app::lab::tuner(
+        &model,
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::None,
+    )
+    .expect("tuner");
     let theta: [f64; 4] = tuner
         .start(&app::lab::START)
         .and_then(|mut run| {
-            while run.advance(200) == sim_core::identify::solve::RunState::Running {}
+            while run.advance(200) == sim_core::numerics::optimise::RunState::Running {}
             run.finish(false)
         })
         .expect("native tuning")
@@ -81,7 +86,7 @@ async fn the_controller_at_100_hz_matches_sim_core_and_exports() {
     }
     let native = app::lab::bench(
         &model,
-        "none",
+        sim_core::jig::DecouplerChoice::None,
         &theta,
         100.0,
         app::lab::BenchMethod::TustinPrewarp(2.0),
@@ -152,8 +157,15 @@ async fn the_controller_at_100_hz_matches_sim_core_and_exports() {
     let (rate, slow) = [10.0, 5.0, 3.0, 2.0, 1.0]
         .into_iter()
         .find_map(|r| {
-            let b = app::lab::bench(&model, "none", &theta, r, app::lab::BenchMethod::Zoh, word)
-                .ok()?;
+            let b = app::lab::bench(
+                &model,
+                sim_core::jig::DecouplerChoice::None,
+                &theta,
+                r,
+                app::lab::BenchMethod::Zoh,
+                word,
+            )
+            .ok()?;
             (!b.report.warnings.is_empty()).then_some((r, b))
         })
         .expect("a rate with a warning");

@@ -103,7 +103,7 @@ async fn slider_redraws_plots_with_sim_core_numbers() {
     assert!(text.contains("Hz"), "peak read-out without unit: {text}");
 
     // The reproduction table lists every check sim-core makes, with our values.
-    let report = sim_core::reproduction::reproduction_report().expect("report");
+    let report = sim_core::report::reproduction::reproduction_report().expect("report");
     // (It is computed after the first paint, so wait for its rows.)
     wait_for("the reproduction table", T, || async {
         let rows = c

@@ -7,7 +7,7 @@ use foa_tests::{
     artifacts_dir, control_idle, dist_dir, look_at, set_value, testid_attr, wait_for, Driver,
     StaticServer,
 };
-use sim_core::identify::solve::RunState;
+use sim_core::numerics::optimise::RunState;
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(60);
@@ -50,10 +50,14 @@ async fn timed_moves(
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn optimise_ise_then_cancel_a_search() {
     // Native reference: the same tuner and start, run to the end.
-    let mut run = tuner(&app::model::ModelParams::thesis(), "ise", "printed")
-        .expect("tuner")
-        .start(&START)
-        .expect("start");
+    let mut run = tuner(
+        &sim_core::jig::JigModel::thesis(),
+        sim_core::control::CostKind::Ise,
+        sim_core::jig::DecouplerChoice::Printed,
+    )
+    .expect("tuner")
+    .start(&START)
+    .expect("start");
     while run.advance(50) == RunState::Running {}
     let native = run.finish(false).expect("finish").best;
 
@@ -289,10 +293,14 @@ async fn coefficient_slider_re_evaluates_live() {
         .and_then(|s| s.parse().ok())
         .expect("number");
     assert!(a1 > START[0], "the slider moved α1 up: {a1}");
-    let want = tuner(&app::model::ModelParams::thesis(), "iae", "printed")
-        .expect("tuner")
-        .evaluate(&[a1, START[1], START[2], START[3]])
-        .expect("evaluate");
+    let want = tuner(
+        &sim_core::jig::JigModel::thesis(),
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::Printed,
+    )
+    .expect("tuner")
+    .evaluate(&[a1, START[1], START[2], START[3]])
+    .expect("evaluate");
     let cost = wait_for("the cost", T, || {
         attr_f64(&c, "ctl-cost-value", "data-value")
     })
@@ -307,11 +315,15 @@ async fn coefficient_slider_re_evaluates_live() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn five_cost_comparison_table() {
-    let template = app::model::ModelParams::thesis()
-        .loop_template("printed")
+    let template = sim_core::jig::JigModel::thesis()
+        .loop_template(sim_core::jig::DecouplerChoice::Printed)
         .expect("template");
-    let native = sim_core::tune::table_5_6(&template, &START, sim_core::tune::TuneSpec::default())
-        .expect("native table");
+    let native = sim_core::control::tune::table_5_6(
+        &template,
+        &START,
+        sim_core::control::tune::TuneSpec::default(),
+    )
+    .expect("native table");
     let server = StaticServer::start(dist_dir());
     let driver = Driver::start();
     let c = driver.browser(1280, 1100).await;

@@ -21,7 +21,11 @@ async fn decoupler_choices_show_sim_core_numbers() {
     let c = driver.browser(1280, 1000).await;
     c.goto(&server.url()).await.expect("open the app");
     for form in ["simple", "none", "inverse", "printed"] {
-        let want = analyse(&app::model::ModelParams::thesis(), form).expect("native analysis");
+        let (kind, _, _) = app::panels::decouple::FORMS
+            .iter()
+            .find(|(_, id, _)| *id == form)
+            .expect("a form the page offers");
+        let want = analyse(&sim_core::jig::JigModel::thesis(), *kind).expect("native analysis");
         c.find(Locator::Css("[data-testid='dec-form']"))
             .await
             .expect("decoupler picker")

@@ -120,10 +120,14 @@ async fn exports_carry_sim_core_numbers() {
     let (name, json) = last_download(&c).await;
     assert_eq!(name, "foa-controller.json");
     let v: serde_json::Value = serde_json::from_str(&json).expect("JSON");
-    let want = app::lab::tuner(&app::model::ModelParams::thesis(), "iae", "printed")
-        .expect("tuner")
-        .evaluate(&app::lab::START)
-        .expect("evaluate");
+    let want = app::lab::tuner(
+        &sim_core::jig::JigModel::thesis(),
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::Printed,
+    )
+    .expect("tuner")
+    .evaluate(&app::lab::START)
+    .expect("evaluate");
     let cost = v["evaluation"]["cost"].as_f64().expect("cost");
     assert!(
         (cost - want.cost).abs() <= 1e-12 * want.cost,

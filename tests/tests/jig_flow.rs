@@ -15,8 +15,13 @@ async fn num(c: &Client, id: &str, attr: &str) -> Option<f64> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn play_pause_and_the_tip_is_sim_core_s() {
-    let run =
-        jig_run(&app::model::ModelParams::thesis(), "printed", &START, "x").expect("native run");
+    let run = jig_run(
+        &sim_core::jig::JigModel::thesis(),
+        sim_core::jig::DecouplerChoice::Printed,
+        &START,
+        "x",
+    )
+    .expect("native run");
     let server = StaticServer::start(dist_dir());
     let driver = Driver::start();
     let c = driver.browser(1280, 1000).await;

@@ -3,13 +3,13 @@
 //! number is a message and changes nothing; a preset switch changes the plant and the
 //! decoupler; a bad model file is a message.
 
-use app::model::ModelParams;
 use app::LoopKey;
 use fantoccini::{Client, Locator};
 use foa_tests::{
     artifacts_dir, control_idle, dist_dir, look_at, set_value, testid_value, wait_for, Driver,
     StaticServer,
 };
+use sim_core::jig::JigModel;
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(60);
@@ -29,7 +29,7 @@ async fn value_of(c: &Client, testid: &str) -> Option<String> {
 }
 
 /// Waits until the panel's read-outs are those of `m`.
-async fn shows(c: &Client, m: &ModelParams, what: &str) {
+async fn shows(c: &Client, m: &JigModel, what: &str) {
     let s = m.summary().expect("native summary");
     wait_for(what, T, || async {
         let f = testid_value(c, "model-first-mode-hz").await?;
@@ -63,10 +63,18 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
     look_at(&c, "model-title").await;
-    let mut m = ModelParams::thesis();
+    let mut m = JigModel::thesis();
     shows(&c, &m, "the thesis model's read-outs").await;
     let start = app::lab::START;
-    loop_cost_is(&c, &LoopKey::thesis("iae", "printed", &start)).await;
+    loop_cost_is(
+        &c,
+        &LoopKey::thesis(
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
+            &start,
+        ),
+    )
+    .await;
 
     // Edit G_XX's ωn² and coil E₁'s inductance (typed in mH): the model and the loop follow.
     set_value(&c, "model-gxx-w2", "300").await;
@@ -76,7 +84,11 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     shows(&c, &m, "the edited model's read-outs").await;
     let edited = LoopKey {
         model: m.clone(),
-        ..LoopKey::thesis("iae", "printed", &start)
+        ..LoopKey::thesis(
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
+            &start,
+        )
     };
     loop_cost_is(&c, &edited).await;
     assert_eq!(
@@ -105,12 +117,15 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
 
     // A preset: the string from first principles, with no decoupler.
     set_value(&c, "model-preset", "first-principles").await;
-    let (fp, dec) = ModelParams::preset("first-principles").expect("preset");
+    let (fp, dec) = JigModel::preset(sim_core::jig::PresetId::FirstPrinciples);
     shows(&c, &fp, "the first-principles read-outs").await;
-    assert_eq!(value_of(&c, "ctl-decoupler").await.as_deref(), Some(dec));
+    assert_eq!(
+        value_of(&c, "ctl-decoupler").await.as_deref(),
+        Some(dec.id())
+    );
     let key = LoopKey {
         model: fp.clone(),
-        ..LoopKey::thesis("iae", dec, &start)
+        ..LoopKey::thesis(sim_core::control::CostKind::Iae, dec, &start)
     };
     loop_cost_is(&c, &key).await;
     // Eq 5.13 with the uncoupled string is allowed, and the panel says what it does.
@@ -124,7 +139,7 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
             .filter(|t| t.contains("eq 5.13"))
     })
     .await;
-    set_value(&c, "ctl-decoupler", dec).await;
+    set_value(&c, "ctl-decoupler", dec.id()).await;
     // Its string can now be edited: a longer string is softer.
     set_value(&c, "model-length", "150").await;
     let mut longer = fp.clone();
@@ -153,18 +168,18 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     let good = dir.join("thesis.json");
     std::fs::write(
         &good,
-        serde_json::to_string(&ModelParams::thesis()).expect("json"),
+        serde_json::to_string(&JigModel::thesis()).expect("json"),
     )
     .expect("write");
     foa_tests::pick_file(&c, "model-import", &good).await;
-    shows(&c, &ModelParams::thesis(), "the loaded model").await;
+    shows(&c, &JigModel::thesis(), "the loaded model").await;
     // The same file picked again (after an edit) loads again.
     set_value(&c, "model-gxx-w2", "250").await;
-    let mut edited = ModelParams::thesis();
+    let mut edited = JigModel::thesis();
     edited.channels[0].stiffness_per_s2 = 250.0;
     shows(&c, &edited, "the edit after loading").await;
     foa_tests::pick_file(&c, "model-import", &good).await;
-    shows(&c, &ModelParams::thesis(), "the same file loaded again").await;
+    shows(&c, &JigModel::thesis(), "the same file loaded again").await;
 
     look_at(&c, "model-title").await;
     let panel = c

@@ -61,8 +61,15 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
         .experiment;
     let fit = app::lab::fit(&exp, "second-order", "lm").expect("native fit");
     let kind = exp.input_x.as_ref().expect("an X input").0;
-    let thesis = app::model::ModelParams::thesis();
-    let want = app::lab::with_fitted_channels(&thesis, &fit, kind, &[0]).expect("the plant");
+    let thesis = sim_core::jig::JigModel::thesis();
+    let want = app::lab::with_fitted_channels(
+        &thesis,
+        &fit,
+        kind,
+        sim_core::jig::model::Estimator::StepLeastSquares,
+        &[sim_core::jig::model::ChannelId::Gxx],
+    )
+    .expect("the plant");
 
     click(&c, "ident-use-channel").await;
     let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
@@ -81,8 +88,8 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     // The control loop runs on it: the cost the page shows is sim-core's on that model.
     let native = app::LoopEval::compute(&app::LoopKey {
         model: want.clone(),
-        cost: "iae".into(),
-        decoupler: "simple".into(),
+        cost: sim_core::control::CostKind::Iae,
+        decoupler: sim_core::jig::DecouplerChoice::Simple,
         coeffs: app::lab::START,
     })
     .expect("native loop");
@@ -187,8 +194,9 @@ async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plan
     let exp = app::lab::load_file(&text, "x-sweep-0.05A.csv")
         .expect("native read")
         .experiment;
-    let (native, seen) = app::lab::fit_sweep_watched(&exp, &mut sim_core::identify::solve::Silent)
-        .expect("native sweep fit");
+    let (native, seen) =
+        app::lab::fit_sweep_watched(&exp, &mut sim_core::numerics::optimise::Silent)
+            .expect("native sweep fit");
     let want = native.natural_freq_hz.expect("fₙ");
     println!("sweep fit in the browser: fₙ = {f} Hz (sim-core natively {want} Hz)");
     assert!((f - want).abs() <= 1e-9 * want, "{f} vs {want}");
@@ -204,9 +212,14 @@ async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plan
     let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
     assert!(status.contains("G_XX"), "{status}");
     let kind = exp.input_x.as_ref().expect("an X input").0;
-    let model =
-        app::lab::with_fitted_channels(&app::model::ModelParams::thesis(), &native, kind, &[0])
-            .expect("the plant");
+    let model = app::lab::with_fitted_channels(
+        &sim_core::jig::JigModel::thesis(),
+        &native,
+        kind,
+        sim_core::jig::model::Estimator::FrequencyDomain,
+        &[sim_core::jig::model::ChannelId::Gxx],
+    )
+    .expect("the plant");
     let gain = input_value(&c, "model-gxx-w2").await;
     assert!(
         (gain - model.channels[0].stiffness_per_s2).abs()

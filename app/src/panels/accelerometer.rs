@@ -9,7 +9,9 @@ use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::accelerometer::{instrument, run, AccelRun, FrameMotion, Instrument, Profile};
+use sim_core::instrument::accelerometer::{
+    instrument, run, AccelRun, FrameMotion, Instrument, Profile,
+};
 
 /// Samples of a run (the step is the duration over this).
 pub const RUN_SAMPLES: usize = 4000;
@@ -47,16 +49,16 @@ impl Default for MotionInput {
 /// Runs the instrument: the model panel's loop with the decoupler and the controller θ,
 /// under the motion.
 pub fn simulate(
-    model: &crate::model::ModelParams,
-    decoupler: &str,
+    model: &sim_core::jig::JigModel,
+    decoupler: sim_core::jig::DecouplerChoice,
     theta: &[f64; 4],
     m: &MotionInput,
 ) -> Result<(Instrument, AccelRun), String> {
     let e = |e: sim_core::SimError| e.to_string();
-    let c = sim_core::tune::Structure::LeadLag
+    let c = sim_core::control::tune::Structure::LeadLag
         .controller(theta)
         .map_err(e)?;
-    let mut lp = model.loop_template(decoupler)?;
+    let mut lp = model.loop_template(decoupler).map_err(e)?;
     lp.controllers = [c, c];
     let duration_s = match (&m.kind[..], &m.profile) {
         ("profile", Some(p)) => p.end_s(),
@@ -118,7 +120,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
     });
     let result = Memo::new(move |_| match key.get() {
         None => Err(crate::PENDING.to_string()),
-        Some((p, d, c, m)) => crate::timing::timed("accelerometer", || simulate(&p, &d, &c, &m)),
+        Some((p, d, c, m)) => crate::timing::timed("accelerometer", || simulate(&p, d, &c, &m)),
     });
     let canvas = NodeRef::<html::Canvas>::new();
     let readout = crate::pointer::Readout::new();
@@ -264,7 +266,7 @@ mod tests {
     #[test]
     fn runs_and_reports_bad_input() {
         let theta = crate::lab::START;
-        let (fp, none) = crate::model::ModelParams::preset("first-principles").unwrap();
+        let (fp, none) = sim_core::jig::JigModel::preset(sim_core::jig::PresetId::FirstPrinciples);
         let (ins, r) = simulate(&fp, none, &theta, &MotionInput::default()).unwrap();
         assert!(ins.scale_factor.is_finite());
         assert_eq!(r.t_s.len(), RUN_SAMPLES + 1);
@@ -278,8 +280,8 @@ mod tests {
             ..MotionInput::default()
         };
         assert!(simulate(
-            &crate::model::ModelParams::thesis(),
-            "printed",
+            &sim_core::jig::JigModel::thesis(),
+            sim_core::jig::DecouplerChoice::Printed,
             &theta,
             &nan
         )

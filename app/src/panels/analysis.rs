@@ -12,8 +12,8 @@ use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::freq::logspace;
-use sim_core::margins::{margins_ss, Margins};
+use sim_core::analysis::margins::{margins_ss, Margins};
+use sim_core::lti::freq::logspace;
 use sim_core::{Bode, Complex64, Continuous, Lti, StateSpace};
 
 /// Points of the Bode grid (0.1 to 1000 rad/s).
@@ -57,7 +57,7 @@ pub const SPECTRUM_MAX_HZ: f64 = 50.0;
 
 /// The spectra of the X and Y responses (mm, sampled every `dt_s`) and the X peak.
 fn spectra(x_mm: &[f64], y_mm: &[f64], dt_s: f64) -> ([Vec<f64>; 3], Option<f64>) {
-    use sim_core::spectrum::{amplitude_spectrum, Window};
+    use sim_core::numerics::spectrum::{amplitude_spectrum, Window};
     let (Ok(sx), Ok(sy)) = (
         amplitude_spectrum(x_mm, dt_s, Window::Hann, 1),
         amplitude_spectrum(y_mm, dt_s, Window::Hann, 1),
@@ -399,8 +399,8 @@ mod tests {
     #[test]
     fn the_start_controller_is_analysed_consistently() {
         let v = analyse(&crate::LoopKey::thesis(
-            "iae",
-            "printed",
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
             &crate::lab::START,
         ))
         .unwrap();
@@ -432,8 +432,8 @@ mod tests {
         assert!(!v.portrait.0.is_empty() || !stable);
         // The time responses are the shared evaluation's, the force k_F times the peak current.
         let le = crate::LoopEval::compute(&crate::LoopKey::thesis(
-            "iae",
-            "printed",
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
             &crate::lab::START,
         ))
         .unwrap();
@@ -447,8 +447,12 @@ mod tests {
         assert!((fx[500] - kf * tr.control_current_a.0[500]).abs() <= 1e-15);
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
         // The Nyquist points are L(jω) on the Bode grid.
-        let tuner =
-            crate::lab::tuner(&crate::model::ModelParams::thesis(), "iae", "printed").unwrap();
+        let tuner = crate::lab::tuner(
+            &sim_core::jig::JigModel::thesis(),
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
+        )
+        .unwrap();
         let mut lp = tuner.template.clone();
         let c = tuner.spec.structure.controller(&crate::lab::START).unwrap();
         lp.controllers = [c, c];

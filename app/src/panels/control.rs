@@ -15,9 +15,10 @@ use leptos::prelude::LocalStorage;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
+use sim_core::control::tune::{ComparisonRow, Evaluation, TuneRun};
 use sim_core::control::CostKind;
-use sim_core::identify::solve::RunState;
-use sim_core::tune::{ComparisonRow, Evaluation, TuneRun};
+use sim_core::jig::DecouplerChoice;
+use sim_core::numerics::optimise::RunState;
 
 /// Time budget of one chunk of iterations, ms.
 const CHUNK_MS: f64 = 12.0;
@@ -237,7 +238,7 @@ pub fn ControlPanel() -> impl IntoView {
             shared_loop.with(|r| {
                 let Ok(l) = r else { return Ok(()) };
                 let ev = &l.evaluation;
-                let Some(sim_core::tune::Trajectory {
+                let Some(sim_core::control::tune::Trajectory {
                     t_s: ts, x_m: x, ..
                 }) = &l.trajectory
                 else {
@@ -297,8 +298,8 @@ pub fn ControlPanel() -> impl IntoView {
         }
         match tuner(
             &shared.loop_model.get_untracked(),
-            &cost.get_untracked(),
-            &decoupler.get_untracked(),
+            cost.get_untracked(),
+            decoupler.get_untracked(),
         )
         .and_then(|t| {
             t.start(&live.coeffs.get_untracked())
@@ -356,18 +357,23 @@ pub fn ControlPanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="ctl-cost">"Cost"</label>
-                <select id="ctl-cost" data-testid="ctl-cost" on:change=move |ev| if let Err(e) = shared.apply(Edit::Cost(event_target_value(&ev))) { live.error.set(Some(e)) }>
-                    <option value="iae" selected=move || cost.get() == "iae">"IAE"</option>
-                    <option value="ise" selected=move || cost.get() == "ise">"ISE"</option>
-                    <option value="itse" selected=move || cost.get() == "itse">"ITSE"</option>
-                    <option value="itae" selected=move || cost.get() == "itae">"ITAE"</option>
-                    <option value="hinf" selected=move || cost.get() == "hinf">"H∞"</option>
+                <select id="ctl-cost" data-testid="ctl-cost" on:change=move |ev| {
+                    let r = crate::lab::parse_cost(&event_target_value(&ev)).and_then(|c| shared.apply(Edit::Cost(c)));
+                    if let Err(e) = r { live.error.set(Some(e)) }
+                }>
+                    {[CostKind::Iae, CostKind::Ise, CostKind::Itse, CostKind::Itae, CostKind::Hinf].into_iter().map(|k| {
+                        let label = crate::lab::COSTS.iter().find(|c| c.0 == k).map_or("", |c| c.2);
+                        view! { <option value=crate::lab::cost_id(k) selected=move || cost.get() == k>{label}</option> }
+                    }).collect_view()}
                 </select>
                 <label for="ctl-decoupler">"Decoupler"</label>
-                <select id="ctl-decoupler" data-testid="ctl-decoupler" on:change=move |ev| if let Err(e) = shared.apply(Edit::Decoupler(event_target_value(&ev))) { live.error.set(Some(e)) }>
-                    <option value="printed" selected=move || decoupler.get() == "printed">"eq 5.13 as printed"</option>
-                    <option value="simple" selected=move || decoupler.get() == "simple">"eq 2.10 from the plant"</option>
-                    <option value="none" selected=move || decoupler.get() == "none">"none"</option>
+                <select id="ctl-decoupler" data-testid="ctl-decoupler" on:change=move |ev| {
+                    let r = DecouplerChoice::parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|d| shared.apply(Edit::Decoupler(d)));
+                    if let Err(e) = r { live.error.set(Some(e)) }
+                }>
+                    <option value="printed" selected=move || decoupler.get() == DecouplerChoice::Printed>"eq 5.13 as printed"</option>
+                    <option value="simple" selected=move || decoupler.get() == DecouplerChoice::Simple>"eq 2.10 from the plant"</option>
+                    <option value="none" selected=move || decoupler.get() == DecouplerChoice::None>"none"</option>
                 </select>
                 {(0..4)
                     .map(|k| {
@@ -488,7 +494,7 @@ pub fn ControlPanel() -> impl IntoView {
                         });
                     } else {
                         let t0 = now_ms();
-                        let out = match crate::lab::compare(&model, &d, &th) {
+                        let out = match crate::lab::compare(&model, d, &th) {
                             Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
                             Err(e) => FromWorker::Failed(e),
                         };
@@ -534,8 +540,8 @@ pub fn ControlPanel() -> impl IntoView {
                     let doc = ev().map(|e| serde_json::json!({
                         "structure": "lead-lag (eq 4.4): C(s) = (s² + α₁s + α₂)/(s² + α₃s + α₄)",
                         "coefficients": e.theta,
-                        "cost_function": cost.get_untracked(),
-                        "decoupler": decoupler.get_untracked(),
+                        "cost_function": crate::lab::cost_id(cost.get_untracked()),
+                        "decoupler": decoupler.get_untracked().id(),
                         "model": shared.loop_model.get_untracked(),
                         "evaluation": e,
                     }));

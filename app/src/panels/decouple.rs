@@ -3,14 +3,16 @@
 //! printed), the relative gain array, and how much cross-coupling is left at each frequency.
 
 use crate::format::sig;
-use crate::model::ModelParams;
 use crate::plots::{draw_coupling, CouplingCurves};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::decouple::{relative_gain_array, residual_coupling, static_decoupler, StaticForm};
-use sim_core::freq::logspace;
+use sim_core::control::decouple::{
+    relative_gain_array, residual_coupling, static_decoupler, StaticForm,
+};
+use sim_core::jig::JigModel;
+use sim_core::lti::freq::logspace;
 use sim_core::{Continuous, Lti, StateSpace};
 
 /// Points of the coupling plot's frequency grid (0.1 to 1000 rad/s).
@@ -33,22 +35,61 @@ pub struct DecoupleView {
     pub dc_after: (f64, f64),
 }
 
-/// The decoupler named by the picker, for the plant `g`.
-pub fn decoupler_for(g: &StateSpace<Continuous>, form: &str) -> Result<[[f64; 2]; 2], String> {
-    let f = match form {
-        "printed" => return Ok(sim_core::presets::PRINTED_DECOUPLER),
-        "none" => return Ok([[1.0, 0.0], [0.0, 1.0]]),
-        "variant-a" => StaticForm::VariantA,
-        "variant-b" => StaticForm::VariantB,
-        "inverse" => StaticForm::Inverse,
-        _ => StaticForm::Simple,
-    };
-    static_decoupler(f, g).map_err(|e| e.to_string())
+/// The decouplers this panel compares: the thesis's static forms computed from the plant,
+/// eq 5.13 as printed, or none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DecoupleForm {
+    /// A static form of section 2.3 computed from the model's plant.
+    Computed(StaticForm),
+    /// Eq 5.13 as printed.
+    Printed,
+    /// None (the identity).
+    None,
+}
+
+/// The picker's options: (form, option value, label).
+pub const FORMS: [(DecoupleForm, &str, &str); 6] = [
+    (
+        DecoupleForm::Computed(StaticForm::Simple),
+        "simple",
+        "eq 2.10 (simple)",
+    ),
+    (
+        DecoupleForm::Computed(StaticForm::VariantA),
+        "variant-a",
+        "variant A",
+    ),
+    (
+        DecoupleForm::Computed(StaticForm::VariantB),
+        "variant-b",
+        "variant B",
+    ),
+    (
+        DecoupleForm::Computed(StaticForm::Inverse),
+        "inverse",
+        "G(0)⁻¹·diag G(0) (eq 2.11 at DC)",
+    ),
+    (DecoupleForm::Printed, "printed", "eq 5.13 as printed"),
+    (DecoupleForm::None, "none", "none"),
+];
+
+/// The decoupler of `form` for the plant `g`.
+pub fn decoupler_for(
+    g: &StateSpace<Continuous>,
+    form: DecoupleForm,
+) -> Result<[[f64; 2]; 2], String> {
+    match form {
+        DecoupleForm::Printed => Ok(sim_core::jig::presets::PRINTED_DECOUPLER),
+        DecoupleForm::None => Ok([[1.0, 0.0], [0.0, 1.0]]),
+        DecoupleForm::Computed(f) => static_decoupler(f, g).map_err(|e| e.to_string()),
+    }
 }
 
 /// The analysis of the model's plant with the decoupler `form`.
-pub fn analyse(model: &ModelParams, form: &str) -> Result<DecoupleView, String> {
-    let lp = model.loop_template("none")?;
+pub fn analyse(model: &JigModel, form: DecoupleForm) -> Result<DecoupleView, String> {
+    let lp = model
+        .loop_template(sim_core::jig::DecouplerChoice::None)
+        .map_err(|e| e.to_string())?;
     let g = lp.plant_ss().map_err(|e| e.to_string())?;
     let d = decoupler_for(&g, form)?;
     let g0 = g.dc_gain().map_err(|e| e.to_string())?;
@@ -103,13 +144,13 @@ fn matrix_view(
 #[component]
 pub fn DecouplePanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
-    let (form, set_form) = signal("simple".to_string());
+    let (form, set_form) = signal(DecoupleForm::Computed(StaticForm::Simple));
     let ready = crate::after_first_paint();
     let analysis = Memo::new(move |_| {
         if !ready.get() {
             return Err(crate::PENDING.to_string());
         }
-        analyse(&shared.loop_model.get(), &form.get())
+        analyse(&shared.loop_model.get(), form.get())
     });
     let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
@@ -152,13 +193,16 @@ pub fn DecouplePanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="dec-form">"Decoupler"</label>
-                <select id="dec-form" data-testid="dec-form" on:change=move |ev| set_form.set(event_target_value(&ev))>
-                    <option value="simple" selected=true>"eq 2.10 (simple)"</option>
-                    <option value="variant-a">"variant A"</option>
-                    <option value="variant-b">"variant B"</option>
-                    <option value="inverse">"G(0)⁻¹·diag G(0) (eq 2.11 at DC)"</option>
-                    <option value="printed">"eq 5.13 as printed"</option>
-                    <option value="none">"none"</option>
+                <select id="dec-form" data-testid="dec-form" on:change=move |ev| {
+                    let v = event_target_value(&ev);
+                    if let Some((f, _, _)) = FORMS.iter().find(|(_, id, _)| *id == v) {
+                        set_form.set(*f);
+                    }
+                }>
+                    {FORMS.iter().map(|(f, id, label)| {
+                        let f = *f;
+                        view! { <option value=*id selected=move || form.get() == f>{*label}</option> }
+                    }).collect_view()}
                 </select>
             </div>
             <Show when=move || err().is_some()>
@@ -193,17 +237,20 @@ mod tests {
 
     #[test]
     fn each_static_form_cancels_the_dc_coupling_it_targets() {
-        let none = analyse(&ModelParams::thesis(), "none").unwrap();
+        let none = analyse(&JigModel::thesis(), DecoupleForm::None).unwrap();
         assert!(
             none.dc_before.0 > 0.01 || none.dc_before.1 > 0.01,
             "the printed plant is coupled"
         );
         assert_eq!(none.dc_before, none.dc_after);
-        for form in ["simple", "inverse"] {
-            let v = analyse(&ModelParams::thesis(), form).unwrap();
+        for form in [
+            DecoupleForm::Computed(StaticForm::Simple),
+            DecoupleForm::Computed(StaticForm::Inverse),
+        ] {
+            let v = analyse(&JigModel::thesis(), form).unwrap();
             assert!(
                 v.dc_after.0 < 1e-9 && v.dc_after.1 < 1e-9,
-                "{form}: {:?}",
+                "{form:?}: {:?}",
                 v.dc_after
             );
             // Away from DC a static decoupler leaves coupling.

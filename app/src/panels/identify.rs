@@ -121,7 +121,8 @@ pub fn IdentifyPanel() -> impl IntoView {
             FromWorker::Fitted(r, ms) => {
                 set_elapsed_ms.set(Some(ms));
                 let kept = shared.apply(Edit::IdentifiedModel(Some(crate::share::SharedModel {
-                    model: r.model.clone(),
+                    model: sim_core::identify::models::ModelKind::parse(&r.model)
+                        .unwrap_or(sim_core::identify::models::ModelKind::SecondOrder),
                     experiment: r.experiment.clone(),
                     params: r
                         .params
@@ -298,7 +299,10 @@ pub fn IdentifyPanel() -> impl IntoView {
 
     // "Use as the plant": the fit becomes the channel it identified (or both direct
     // channels); the model before is kept for Undo.
-    let undo = RwSignal::new(Vec::<(crate::model::ModelParams, String)>::new());
+    let undo = RwSignal::new(Vec::<(
+        sim_core::jig::JigModel,
+        sim_core::jig::DecouplerChoice,
+    )>::new());
     let use_status = RwSignal::new(None::<Result<String, String>>);
     // Which channel the current fit identifies, and of what kind its input is.
     let identified = move || {
@@ -307,27 +311,31 @@ pub fn IdentifyPanel() -> impl IntoView {
         let o = crate::lab::options(&e, &method.get()).ok()?;
         let input = if o.input_x { &e.input_x } else { &e.input_y };
         let kind = input.as_ref().map(|(k, _)| *k)?;
-        (r.model == "second-order")
-            .then_some((crate::lab::channel_index(o.input_x, o.output_x), kind))
+        (r.model == "second-order").then_some((crate::lab::channel_of(o.input_x, o.output_x), kind))
     };
-    let use_fit = move |channels: Vec<usize>| {
+    let use_fit = move |channels: Vec<sim_core::jig::model::ChannelId>| {
         let (Some(r), Some((_, kind))) = (report.get_untracked(), untrack(identified)) else {
             return;
         };
         let before = shared.loop_model.get_untracked();
         let decoupler_before = shared.decoupler.get_untracked();
-        let next = crate::lab::with_fitted_channels(&before, &r, kind, &channels);
-        // The decoupler follows the identified plant (eq 2.10) rather than the printed numbers.
-        let decoupler = if decoupler_before == "printed" {
-            "simple".to_string()
+        let estimator = if method.get_untracked() == crate::lab::SWEEP {
+            sim_core::jig::model::Estimator::FrequencyDomain
         } else {
-            decoupler_before.clone()
+            sim_core::jig::model::Estimator::StepLeastSquares
         };
-        let result = next.and_then(|m| shared.apply(Edit::Preset(Box::new(m), decoupler.clone())));
+        let next = crate::lab::with_fitted_channels(&before, &r, kind, estimator, &channels);
+        // The decoupler follows the identified plant (eq 2.10) rather than the printed numbers.
+        let decoupler = if decoupler_before == sim_core::jig::DecouplerChoice::Printed {
+            sim_core::jig::DecouplerChoice::Simple
+        } else {
+            decoupler_before
+        };
+        let result = next.and_then(|m| shared.apply(Edit::Preset(Box::new(m), decoupler)));
         use_status.set(Some(match result {
             Ok(()) => {
-                undo.update(|u| u.push((before, decoupler_before.clone())));
-                let names: Vec<&str> = channels.iter().map(|&c| crate::lab::CHANNEL_NAMES[c]).collect();
+                undo.update(|u| u.push((before, decoupler_before)));
+                let names: Vec<&str> = channels.iter().map(|c| c.name()).collect();
                 Ok(format!(
                     "The plant's {} {} now the fit to {} (k = {} mm·s⁻²/A, c = {} s⁻¹, ωn² = {} s⁻²); every loop panel uses it.{}",
                     names.join(" and "),
@@ -555,12 +563,13 @@ pub fn IdentifyPanel() -> impl IntoView {
             <Show when=move || identified().is_some() || !undo.get().is_empty()>
                 <div class="controls" data-testid="ident-use">
                     {move || identified().map(|(ch, _)| {
-                        let name = crate::lab::CHANNEL_NAMES[ch];
-                        let direct = ch == 0 || ch == 3;
+                        use sim_core::jig::model::ChannelId;
+                        let name = ch.name();
+                        let direct = matches!(ch, ChannelId::Gxx | ChannelId::Gyy);
                         view! {
                             <button data-testid="ident-use-channel" on:click=move |_| use_fit(vec![ch])>{format!("Use as the plant's {name}")}</button>
                             {direct.then(|| view! {
-                                <button data-testid="ident-use-both" on:click=move |_| use_fit(vec![0, 3])>"Use for both axes (G_XX and G_YY)"</button>
+                                <button data-testid="ident-use-both" on:click=move |_| use_fit(vec![ChannelId::Gxx, ChannelId::Gyy])>"Use for both axes (G_XX and G_YY)"</button>
                             })}
                         }
                     })}
@@ -597,7 +606,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                     <p class="explain">
                         {move || shared.model.get().map(|m| format!(
                             "Kept from your last session or a shared link: model “{}” fitted to {} ({} % fit). Load the data and run the fit again to see the overlay and intervals.",
-                            m.model, m.experiment, sig(m.fit_percent, 4)
+                            m.model.label(), m.experiment, sig(m.fit_percent, 4)
                         ))}
                     </p>
                     <table class="repro">

@@ -10,7 +10,7 @@ use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::closed_loop::{LoopRun, RunOptions};
+use sim_core::control::closed_loop::{LoopRun, RunOptions};
 use sim_core::physics::beam::{cantilever_modes, BeamProperties};
 
 /// Length of the animated run, s.
@@ -32,16 +32,16 @@ pub struct JigRun {
 /// The run the panel animates: the model panel's loop with the controller θ and the
 /// decoupler, its bias current and driver limit, a 0.03 N step on X, Y or both.
 pub fn jig_run(
-    model: &crate::model::ModelParams,
-    decoupler: &str,
+    model: &sim_core::jig::JigModel,
+    decoupler: sim_core::jig::DecouplerChoice,
     theta: &[f64; 4],
     push: &str,
 ) -> Result<JigRun, String> {
     let e = |e: sim_core::SimError| e.to_string();
-    let c = sim_core::tune::Structure::LeadLag
+    let c = sim_core::control::tune::Structure::LeadLag
         .controller(theta)
         .map_err(e)?;
-    let mut lp = model.loop_template(decoupler)?;
+    let mut lp = model.loop_template(decoupler).map_err(e)?;
     lp.controllers = [c, c];
     let f = 0.03;
     let disturbance_n = match push {
@@ -108,7 +108,7 @@ pub fn JigPanel() -> impl IntoView {
     });
     let run = Memo::new(move |_| match key.get() {
         None => Err(crate::PENDING.to_string()),
-        Some((m, d, c, p)) => jig_run(&m, &d, &c, &p),
+        Some((m, d, c, p)) => jig_run(&m, d, &c, &p),
     });
     let playhead = RwSignal::new(0.0f64);
     let playing = RwSignal::new(false);
@@ -245,8 +245,14 @@ mod tests {
 
     #[test]
     fn frames_follow_the_run() {
-        let m = crate::model::ModelParams::thesis();
-        let r = jig_run(&m, "printed", &crate::lab::START, "both").unwrap();
+        let m = sim_core::jig::JigModel::thesis();
+        let r = jig_run(
+            &m,
+            sim_core::jig::DecouplerChoice::Printed,
+            &crate::lab::START,
+            "both",
+        )
+        .unwrap();
         assert!(r.run.t_s.len() > 100);
         let f = frame_at(&r, 1.0).unwrap();
         assert!(f.t_s <= 1.0 && f.t_s > 0.98, "{}", f.t_s);
@@ -254,13 +260,31 @@ mod tests {
         assert!(!f.trail_mm.is_empty());
         assert!(frame_at(&r, -1.0).is_none());
         // An unstable controller is animated, not refused: the drivers saturate.
-        let bad = jig_run(&m, "printed", &[1.0, 1.0, -1.0, 1.0], "x").unwrap();
+        let bad = jig_run(
+            &m,
+            sim_core::jig::DecouplerChoice::Printed,
+            &[1.0, 1.0, -1.0, 1.0],
+            "x",
+        )
+        .unwrap();
         assert!(bad.run.saturated_samples > 0 || bad.run.first_lost_s.is_some());
-        assert!(jig_run(&m, "printed", &[f64::NAN, 1.0, 1.0, 1.0], "x").is_err());
+        assert!(jig_run(
+            &m,
+            sim_core::jig::DecouplerChoice::Printed,
+            &[f64::NAN, 1.0, 1.0, 1.0],
+            "x"
+        )
+        .is_err());
         // The coils are drawn within the model's driver limit.
         let mut low = m.clone();
         low.driver_max_current_a = 0.3;
-        let r = jig_run(&low, "printed", &crate::lab::START, "both").unwrap();
+        let r = jig_run(
+            &low,
+            sim_core::jig::DecouplerChoice::Printed,
+            &crate::lab::START,
+            "both",
+        )
+        .unwrap();
         let f = frame_at(&r, 0.05).unwrap();
         assert!(
             f.coil_a.iter().all(|i| (0.0..=0.3).contains(i)),

@@ -5,9 +5,10 @@
 //! and in.
 
 use crate::format::sig;
-use crate::model::{fields, Field, Group, ModelParams, PlantKind, PRESETS};
 use crate::share::Edit;
 use leptos::prelude::*;
+use sim_core::jig::model::{fields, Field, Group, JigModel, PlantKind, PresetId};
+use sim_core::jig::{DecouplerChoice, ModelFile};
 use wasm_bindgen::JsCast;
 
 /// The inputs of one group of fields.
@@ -36,9 +37,13 @@ fn field_inputs(
                         max=f.max.to_string()
                         prop:value=move || display(shared.loop_model.with(|m| m.get(key)) / scale)
                         on:change=move |ev| {
-                            let taken = fc.parse(&event_target_value(&ev)).and_then(|v| {
+                            let taken = fc.parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|v| {
                                 let mut next = shared.loop_model.get_untracked();
+                                if next.get(fc.key) == v {
+                                    return Ok(());
+                                }
                                 next.set(fc.key, v);
+                                next.provenance.mark_edited(fc.key);
                                 shared.apply(Edit::LoopModel(Box::new(next)))
                             });
                             if taken.is_err() {
@@ -76,21 +81,30 @@ pub fn ModelPanel() -> impl IntoView {
     let summary = Memo::new(move |_| model.with(|m| m.summary()));
     let preset = Memo::new(move |_| model.with(|m| m.matching_preset()));
     let physical = move || model.with(|m| m.plant == PlantKind::Physical);
-    let pick = move |id: String| match ModelParams::preset(&id) {
-        Ok((m, decoupler)) => {
-            if let Err(e) = shared.apply(Edit::Preset(Box::new(m), decoupler.to_string())) {
+    let pick = move |id: String| match PresetId::parse(&id) {
+        Ok(id) => {
+            let (m, decoupler) = JigModel::preset(id);
+            if let Err(e) = shared.apply(Edit::Preset(Box::new(m), decoupler)) {
                 set_error.set(Some(e));
                 return;
             }
             set_error.set(None);
             set_status.set(format!(
-                "Preset loaded; the control panel's decoupler is now “{decoupler}”."
+                "Preset loaded; the control panel's decoupler is now “{}”.",
+                decoupler.id()
             ));
         }
-        Err(e) => set_error.set(Some(e)),
+        Err(e) => set_error.set(Some(e.to_string())),
     };
     let export = move |_| {
-        let r = serde_json::to_string_pretty(&model.get_untracked())
+        let file = ModelFile {
+            decoupler: Some(shared.decoupler.get_untracked()),
+            controller: Some(shared.coeffs.get_untracked()),
+            cost: Some(shared.cost.get_untracked()),
+            ..ModelFile::new(model.get_untracked())
+        };
+        let r = file
+            .to_json()
             .map_err(|e| e.to_string())
             .and_then(|j| crate::export::download_text("foa-model.json", "application/json", &j));
         set_status.set(match r {
@@ -107,7 +121,7 @@ pub fn ModelPanel() -> impl IntoView {
             let parsed = crate::panels::identify::read_file(file)
                 .await
                 .and_then(|text| parse_model_json(&text));
-            match parsed.and_then(|m| shared.apply(Edit::LoopModel(Box::new(m)))) {
+            match parsed.and_then(|f| shared.apply(Edit::ModelFile(Box::new(f)))) {
                 Ok(()) => {
                     set_error.set(None);
                     set_status.set(format!("model loaded from {name}"));
@@ -136,8 +150,8 @@ pub fn ModelPanel() -> impl IntoView {
                 <label for="model-preset">"Preset"</label>
                 <select id="model-preset" data-testid="model-preset"
                     on:change=move |ev| pick(event_target_value(&ev))>
-                    {PRESETS.iter().map(|(id, label)| view! {
-                        <option value=*id selected=move || preset.get() == Some(*id)>{*label}</option>
+                    {PresetId::ALL.into_iter().map(|id| view! {
+                        <option value=id.id() selected=move || preset.get() == Some(id)>{id.label()}</option>
                     }).collect_view()}
                     <option value="" disabled=true selected=move || preset.get().is_none()>"custom (edited)"</option>
                 </select>
@@ -159,7 +173,8 @@ pub fn ModelPanel() -> impl IntoView {
                 <p class="error" role="alert" data-testid="model-error">{move || error.get().unwrap_or_default()}</p>
             </Show>
             <p role="status" data-testid="model-status">{move || status.get()}</p>
-            <Show when=move || physical() && shared.decoupler.get() == "printed">
+            <p class="provenance" data-testid="model-provenance">{move || model.with(|m| m.provenance.describe())}</p>
+            <Show when=move || physical() && shared.decoupler.get() == DecouplerChoice::Printed>
                 <p class="note" data-testid="model-decoupler-note">
                     "The control panel's decoupler is eq 5.13, made for the printed plant's cross "
                     "channels; the string from its properties has none, so eq 5.13 couples its axes. "
@@ -204,15 +219,20 @@ pub fn ModelPanel() -> impl IntoView {
     }
 }
 
-/// A model from a JSON file, checked as a link would be.
-pub fn parse_model_json(text: &str) -> Result<ModelParams, String> {
-    if text.len() > 64 * 1024 {
-        return Err("a model file is a few kilobytes; this one is larger than 64 KiB".into());
+/// A model file ([`ModelFile`], as the CLI writes it too), checked as a link would be. A bare
+/// model object (what the model panel exported before model files had a format tag) is read
+/// as a file holding that model alone.
+pub fn parse_model_json(text: &str) -> Result<ModelFile, String> {
+    let bare = serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .is_some_and(|v| v.get("format").is_none() && v.get("plant").is_some());
+    if bare && text.len() <= sim_core::jig::file::MAX_MODEL_FILE_BYTES {
+        let m: JigModel =
+            serde_json::from_str(text).map_err(|e| format!("not an FOA Lab model ({e})"))?;
+        m.validate().map_err(|e| e.to_string())?;
+        return Ok(ModelFile::new(m.with_inferred_provenance()));
     }
-    let m: ModelParams =
-        serde_json::from_str(text).map_err(|e| format!("not an FOA Lab model ({e})"))?;
-    m.validate()?;
-    Ok(m)
+    ModelFile::from_json(text).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -221,12 +241,16 @@ mod tests {
 
     #[test]
     fn model_files_round_trip_and_bad_ones_are_messages() {
-        let (m, _) = ModelParams::preset("first-principles").unwrap();
-        let text = serde_json::to_string_pretty(&m).unwrap();
-        assert_eq!(parse_model_json(&text).unwrap(), m);
+        let (m, _) = JigModel::preset(PresetId::FirstPrinciples);
+        let file = ModelFile::new(m.clone());
+        let text = file.to_json().unwrap();
+        assert_eq!(parse_model_json(&text).unwrap(), file);
+        // A bare model, as the model panel exported before files had a format tag.
+        let bare = serde_json::to_string_pretty(&m).unwrap();
+        assert_eq!(parse_model_json(&bare).unwrap().model, m);
         assert!(parse_model_json("").is_err());
         assert!(parse_model_json("{}").is_err());
-        assert!(parse_model_json(&"x".repeat(70_000)).is_err());
+        assert!(parse_model_json(&"x".repeat(2 << 20)).is_err());
         let bad = text.replacen("\"length_m\": 0.12", "\"length_m\": 12.0", 1);
         assert!(parse_model_json(&bad).unwrap_err().contains("Length"));
     }

@@ -2,7 +2,7 @@
 
 use crate::format::sig;
 use leptos::prelude::*;
-use sim_core::reproduction::{reproduction_report, ReproductionItem, Verdict};
+use sim_core::report::reproduction::{reproduction_report, ReproductionItem, Verdict};
 
 /// A value, or "∞" for an unstable loop's settling time (the report's only non-finite value).
 fn shown(v: f64, digits: usize) -> String {

@@ -7,7 +7,7 @@
 //! - **Tustin** (bilinear), s = K·(z − 1)/(z + 1) with K = 2/T, or, pre-warped at f_p,
 //!   K = ω_p / tan(ω_p T/2) (ω_p = 2π f_p) so that C(z) equals C(s) exactly at f_p;
 //! - **ZOH** (zero-order hold), the exact step-invariant equivalent
-//!   (`StateSpace::c2d_zoh`), the one [`crate::closed_loop::ThesisLoop::run`] used before the
+//!   (`StateSpace::c2d_zoh`), the one [`crate::control::closed_loop::ThesisLoop::run`] used before the
 //!   method could be chosen.
 //!
 //! Both give C(z) = (b₀ + b₁z⁻¹ + … + bₙz⁻ⁿ)/(1 + a₁z⁻¹ + … + aₙz⁻ⁿ), run here in transposed
@@ -28,9 +28,9 @@
 //! pre-warping or a fixed-point realisation of it.
 
 use crate::error::{ensure_finite, Result, SimError};
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::TransferFunction;
 use crate::lti::{Discrete, Lti};
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

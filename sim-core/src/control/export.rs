@@ -5,7 +5,7 @@
 //! very doubles sim-core used.
 
 use super::digital::{DiscreteController, Discretisation, Q15Controller};
-use crate::closed_loop::ThesisLoop;
+use crate::control::closed_loop::ThesisLoop;
 use crate::error::{Result, SimError};
 use std::fmt::Write;
 
@@ -317,7 +317,7 @@ pub fn rust_snippet(input: &ExportInput) -> Result<String> {
 /// plant channels, the coils' lags, the decoupler, the controllers — discretises the
 /// controllers at `rate_hz` by `method` and the rest of the loop by ZOH, and prints as JSON the
 /// margins of each axis (the other closed) and the X settling time after a d_x step, continuous
-/// and sampled, with the conventions of [`crate::closed_loop::ThesisLoop::sampled_data`].
+/// and sampled, with the conventions of [`crate::control::closed_loop::ThesisLoop::sampled_data`].
 pub fn python_script(
     lp: &ThesisLoop,
     rate_hz: f64,
@@ -327,7 +327,7 @@ pub fn python_script(
     let dt = super::digital::sample_time_s(rate_hz)?;
     method.tustin_constant_per_s(dt)?;
     let r = lp.reading;
-    let desc = |tf: &crate::tf::TransferFunction| {
+    let desc = |tf: &crate::lti::tf::TransferFunction| {
         (
             format!("[{}]", list(&tf.num().to_descending())),
             format!("[{}]", list(&tf.den().to_descending())),
@@ -545,7 +545,12 @@ mod tests {
 
     #[test]
     fn exports_carry_the_coefficients_and_refuse_bad_names() {
-        let lp = ThesisLoop::thesis(thesis_table_5_6()[1].controller).unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                thesis_table_5_6()[1].controller,
+            )
+            .unwrap();
         let cs = lp.discrete_controllers(0.01, Discretisation::Zoh).unwrap();
         let q = [
             Q15Controller::new(&cs[0], 0.02, 1.0, CoefficientWord::I32).unwrap(),

@@ -5,13 +5,13 @@
 use super::data::{Experiment, SampleGrid};
 use super::initial::{estimate, InitialEstimate};
 use super::models::{ExperimentFit, ModelKind};
-use super::solve::{
+use crate::error::{Result, SimError};
+use crate::lti::tf::TransferFunction;
+use crate::numerics::optimise::{
     confidence, jacobian, LevenbergMarquardt, NelderMead, Observer, ParamEstimate, Residuals,
     Silent,
 };
-use crate::error::{Result, SimError};
 use crate::physics::beam::BeamProperties;
-use crate::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 
 /// The estimator.
@@ -476,7 +476,7 @@ pub fn fit_force_law(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::jig::{Excitation, Jig};
+    use crate::jig::virtual_jig::{Excitation, Jig};
     use crate::physics::sensor::PositionSensor;
 
     fn ideal_sensor() -> PositionSensor {
@@ -613,7 +613,7 @@ mod tests {
 
     #[test]
     fn every_beam_model_fits_the_printed_plant_and_a_model_is_recommended() {
-        let jig = Jig::thesis(5e-5, 3).unwrap();
+        let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 5e-5, 3).unwrap();
         let exps = vec![step(&jig)];
         let models = [
             ModelKind::SecondOrder,
@@ -652,7 +652,7 @@ mod tests {
 
     #[test]
     fn cross_coupling_and_force_law_from_the_virtual_jig() {
-        let jig = Jig::thesis(2e-5, 5).unwrap();
+        let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 2e-5, 5).unwrap();
         let ex = step(&jig);
         let ey = jig
             .run(
@@ -688,7 +688,7 @@ mod tests {
     fn the_first_principles_jig_is_identified_at_its_own_frequency() {
         // The 3-link string with its tip mass rings at about 6.5 Hz (not the measured 2.06 Hz:
         // see the reproduction report); identification must find what the data contain.
-        let jig = Jig::first_principles(2e-5, 9).unwrap();
+        let jig = Jig::from_model(&crate::jig::JigModel::first_principles(), 2e-5, 9).unwrap();
         let e = jig
             .run(
                 "X step",

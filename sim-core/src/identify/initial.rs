@@ -25,7 +25,7 @@ pub struct InitialEstimate {
 /// Damped frequency (Hz) of the strongest spectral peak of `y` sampled every `dt_s`, from a
 /// Hann-windowed, zero-padded FFT with parabolic interpolation of the peak bin.
 pub fn fft_peak_hz(y: &[f64], dt_s: f64) -> Option<f64> {
-    use crate::spectrum::{amplitude_spectrum, Window};
+    use crate::numerics::spectrum::{amplitude_spectrum, Window};
     let n = y.len();
     if n < 8 {
         return None;

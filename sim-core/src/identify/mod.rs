@@ -6,7 +6,5 @@
 pub mod data;
 pub mod fit;
 pub mod initial;
-pub mod jig;
 pub mod models;
-pub mod solve;
 pub mod sweep;

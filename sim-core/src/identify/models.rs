@@ -2,15 +2,15 @@
 //! least-squares problem of eq 4.3 for one experiment.
 
 use super::data::Experiment;
-use super::solve::Residuals;
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::TransferFunction;
 use crate::lti::Lti;
+use crate::numerics::optimise::Residuals;
 use crate::physics::asm::{AsmDamping, AssumedModes, ModeFamily};
 use crate::physics::beam::BeamProperties;
 use crate::physics::kelvin_voigt::KelvinVoigtBeam;
 use crate::physics::nlink::NLinkPendulum;
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 
 /// A model to fit.

@@ -47,8 +47,10 @@ use super::data::Experiment;
 use super::fit::{FitReport, Method};
 use super::initial::InitialEstimate;
 use super::models::{ExperimentFit, ModelKind};
-use super::solve::{confidence, jacobian, LevenbergMarquardt, Observer, Residuals, Silent};
 use crate::error::{ensure_finite, Result, SimError};
+use crate::numerics::optimise::{
+    confidence, jacobian, LevenbergMarquardt, Observer, Residuals, Silent,
+};
 use crate::physics::beam::BeamProperties;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -684,9 +686,9 @@ mod tests {
     use super::*;
     use crate::identify::data::{parse_experiment, ImportOptions};
     use crate::identify::fit::{fit_experiment, second_order_tf, FitOptions};
-    use crate::identify::jig::{Excitation, Jig};
+    use crate::jig::virtual_jig::{Excitation, Jig};
+    use crate::lti::tf::TransferFunction;
     use crate::physics::sensor::PositionSensor;
-    use crate::tf::TransferFunction;
 
     fn ideal_sensor() -> PositionSensor {
         PositionSensor {
@@ -817,7 +819,7 @@ mod tests {
         // a 0.05 A sweep, each 60 s. The step fit's intervals are the tighter (about 10×
         // for k and 30× for c and ωₙ²: the step puts more signal energy above the noise), so
         // the assertion is that the step's estimates lie inside the sweep's 95 % intervals.
-        let jig = Jig::thesis(5e-5, 11).unwrap();
+        let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 5e-5, 11).unwrap();
         let step = jig
             .run(
                 "X step",
@@ -925,7 +927,7 @@ mod tests {
             assert!(jig.run("bad", true, x, 20.0).is_err(), "{bad:?}");
         }
         // Too much current at the resonance leaves the aperture: a message, not a record.
-        let err = Jig::thesis(0.0, 1)
+        let err = Jig::from_model(&crate::jig::JigModel::thesis(), 0.0, 1)
             .unwrap()
             .run("big", true, chirp(0.5, 60.0), 60.0)
             .unwrap_err();
@@ -984,7 +986,7 @@ mod tests {
     fn a_sweep_fit_of_a_60_s_record_is_quick() {
         // Debug builds are many times slower than release (criterion's `identify` bench has
         // the release number): this only guards against a slow path creeping in.
-        let jig = Jig::thesis(5e-5, 2).unwrap();
+        let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 5e-5, 2).unwrap();
         let e = jig.run("sweep", true, chirp(0.05, 60.0), 60.0).unwrap();
         let t0 = std::time::Instant::now();
         let fit = fit_sweep(&e, &SweepOptions::default()).unwrap();

@@ -12,8 +12,8 @@
 //! (eqs B.105–B.106).
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
 use crate::physics::beam::{cantilever_modes, simpson, BeamProperties, CantileverMode};
-use crate::ss::StateSpace;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -291,7 +291,7 @@ impl AssumedModes {
         let m_inv = m
             .try_inverse()
             .ok_or_else(|| SimError::Numerical("singular ASM mass matrix".into()))?;
-        let mut f: Vec<f64> = crate::linalg::eigenvalues(&(m_inv * k))?
+        let mut f: Vec<f64> = crate::numerics::linalg::eigenvalues(&(m_inv * k))?
             .iter()
             .map(|z| z.re.max(0.0).sqrt() / std::f64::consts::TAU)
             .collect();

@@ -4,7 +4,7 @@
 //! control current (eqs 1.1–1.2).
 
 use crate::error::{Result, SimError};
-use crate::tf::TransferFunction;
+use crate::lti::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 
 /// Permeability of free space μ₀, H/m (Table 5.5).

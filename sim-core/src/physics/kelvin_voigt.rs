@@ -8,8 +8,8 @@
 //! and it is expanded in partial fractions Σ Resₖ/(s − sₖ) (eq 3.24).
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
 use crate::physics::beam::{cantilever_roots, BeamProperties};
-use crate::ss::StateSpace;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};

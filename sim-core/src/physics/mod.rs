@@ -8,8 +8,8 @@ pub mod nlink;
 pub mod sensor;
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
 use crate::lti::Lti;
-use crate::ss::StateSpace;
 use nalgebra::{DMatrix, DVector};
 
 /// The state space of a linear mechanical model M q̈ + B q̇ + K q = Σⱼ bⱼ uⱼ, y = cᵀq

@@ -15,9 +15,9 @@
 //! - generalised forces Qᵢ = (F − a·bᵢ/1)·… : Qᵢ = ℓ cos qᵢ (F − a bᵢ) and τ on the last link.
 
 use crate::error::{Result, SimError};
-use crate::ode::OdeSystem;
+use crate::lti::ss::StateSpace;
+use crate::numerics::ode::OdeSystem;
 use crate::physics::beam::BeamProperties;
-use crate::ss::StateSpace;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -295,7 +295,7 @@ impl OdeSystem for NLinkOde {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ode::{Dopri5, Integrator};
+    use crate::numerics::ode::{Dopri5, Integrator};
     use crate::physics::beam::cantilever_modes;
 
     fn first_freq_hz(p: &NLinkPendulum) -> f64 {

@@ -5,14 +5,14 @@
 //! Verdicts compare relative difference: within 0.5% "agrees" (the printed digits), within 5%
 //! "close", otherwise "disagrees".
 
+use crate::analysis::margins::margins;
 use crate::error::Result;
+use crate::jig::presets::{printed_plants, PRINTED_DECOUPLER};
+use crate::lti::poly::Polynomial;
+use crate::lti::tf::TransferFunction;
 use crate::lti::Lti;
-use crate::margins::margins;
 use crate::physics::beam::{cantilever_modes, cantilever_roots, BeamProperties};
 use crate::physics::electromagnet::{EmpiricalForceLaw, MagneticCircuit};
-use crate::poly::Polynomial;
-use crate::presets::{printed_plants, PRINTED_DECOUPLER};
-use crate::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -253,18 +253,18 @@ pub fn reproduction_report() -> Result<Vec<ReproductionItem>> {
 }
 
 /// The Table 5.6 controllers in the loop of figure 5.7 under the documented loop reading
-/// ([`crate::closed_loop`]): settling time of the X axis alone (the printed t_s is for a
+/// ([`crate::control::closed_loop`]): settling time of the X axis alone (the printed t_s is for a
 /// 0.03 N step disturbance), and, in each note, what the full two-axis loop with the eq 5.13
 /// decoupler does. An unstable loop never settles: its settling time is reported as ∞.
 fn table_5_6_checks() -> Result<Vec<ReproductionItem>> {
     use crate::analysis::{step_info, suggest_horizon_s, StepInfoOptions};
-    use crate::closed_loop::ThesisLoop;
     let mut out = Vec::new();
     for row in crate::control::thesis_table_5_6() {
-        let full = ThesisLoop::thesis(row.controller)?;
+        let full = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, row.controller)?;
         let axis = full.without_coupling()?.linear()?;
         let coupled = full.linear()?;
-        let worst = |sys: &crate::ss::StateSpace| -> Result<f64> {
+        let worst = |sys: &crate::lti::ss::StateSpace| -> Result<f64> {
             Ok(sys.poles()?.iter().map(|p| p.re).fold(f64::MIN, f64::max))
         };
         let mimo = if coupled.is_stable()? {

@@ -42,9 +42,9 @@ impl HessForm {
     pub fn new(a: &DMatrix<f64>, b_in: &DMatrix<f64>, c_in: &DMatrix<f64>) -> Self {
         let (n, m, p) = (a.nrows(), b_in.ncols(), c_in.nrows());
         let mut a = a.clone();
-        let dscale = crate::linalg::balance_safe(&mut a);
+        let dscale = crate::numerics::linalg::balance_safe(&mut a);
         let mut h = a.as_slice().to_vec();
-        let q = crate::hqr::hessenberg_with_q(&mut h, n);
+        let q = crate::numerics::hqr::hessenberg_with_q(&mut h, n);
         // B̂ = Qᵀ D⁻¹ B and Ĉ = C D Q.
         let mut b = vec![0.0; n * m];
         for k in 0..m {

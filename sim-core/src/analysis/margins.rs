@@ -14,10 +14,12 @@
 
 use crate::analysis::bracketed_root;
 use crate::error::{Result, SimError};
-use crate::linalg;
+use crate::lti::poly::Polynomial;
+use crate::lti::tf::{
+    even_in_w2, jw_parts, odd_over_w_in_w2, positive_roots_in_w2, TransferFunction,
+};
 use crate::lti::Lti;
-use crate::poly::Polynomial;
-use crate::tf::{even_in_w2, jw_parts, odd_over_w_in_w2, positive_roots_in_w2, TransferFunction};
+use crate::numerics::linalg;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -221,7 +223,7 @@ pub fn margins(l: &TransferFunction) -> Result<Margins> {
 
 /// Margins of a SISO state-space loop (converted exactly through its characteristic
 /// polynomials).
-pub fn margins_ss(l: &crate::ss::StateSpace) -> Result<Margins> {
+pub fn margins_ss(l: &crate::lti::ss::StateSpace) -> Result<Margins> {
     if l.inputs() != 1 || l.outputs() != 1 {
         return Err(SimError::Dimension("margins need a SISO loop".into()));
     }

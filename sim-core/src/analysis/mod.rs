@@ -1,12 +1,16 @@
 //! Step metrics (MATLAB R2021b `stepinfo` definitions), the cost integrals of eqs 4.9–4.12, and
 //! a one-call overview of a SISO system for the app's first panel.
 
+pub mod discrete;
+pub mod hinf;
+pub mod margins;
+
 use crate::error::{ensure_finite, Result, SimError};
-use crate::freq::{logspace, Bode};
+use crate::lti::freq::{logspace, Bode};
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::{PeakGain, TransferFunction};
 use crate::lti::{Continuous, Lti};
 use crate::sim::{step_response, ExactStep, SimResult};
-use crate::ss::StateSpace;
-use crate::tf::{PeakGain, TransferFunction};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -426,7 +430,7 @@ mod tests {
     #[test]
     fn costs_of_exponential() {
         // e = exp(-t): ISE = 1/2, IAE = 1, ITSE = 1/4, ITAE = 1.
-        let t = crate::freq::linspace(0.0, 40.0, 40001);
+        let t = crate::lti::freq::linspace(0.0, 40.0, 40001);
         let e: Vec<f64> = t.iter().map(|t| (-t).exp()).collect();
         let c = CostIntegrals::from_error(&t, &e).unwrap();
         assert!((c.ise - 0.5).abs() < 1e-6 && (c.iae - 1.0).abs() < 1e-6);

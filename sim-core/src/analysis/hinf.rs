@@ -13,11 +13,11 @@
 //! Written here rather than taken from a crate: no maintained Rust crate provides it.
 
 use crate::error::{Result, SimError};
-use crate::hess::HessForm;
-use crate::linalg;
+use crate::lti::ss::StateSpace;
 use crate::lti::{Continuous, Lti};
-use crate::modal::ModalForm;
-use crate::ss::StateSpace;
+use crate::numerics::hess::HessForm;
+use crate::numerics::linalg;
+use crate::sim::modal::ModalForm;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -39,7 +39,7 @@ pub fn sigma_max(sys: &StateSpace<Continuous>, omega_rad_s: f64) -> Result<f64> 
 }
 
 fn max_sv(g: &DMatrix<Complex64>) -> f64 {
-    crate::modal::max_singular_value(g)
+    crate::sim::modal::max_singular_value(g)
 }
 
 /// σ_max(G(jω)) through the modal form when the caller has one (O(n) per frequency), else
@@ -321,7 +321,7 @@ fn hinf_norm_with(
         (Some(mf), _) => mf.poles().to_vec(),
         (None, Some(hf)) => {
             let mut work = hf.h().to_vec();
-            match crate::hqr::eigenvalues_hqr(&mut work, n) {
+            match crate::numerics::hqr::eigenvalues_hqr(&mut work, n) {
                 Some(ev) if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => ev,
                 _ => sys.poles()?,
             }
@@ -507,7 +507,7 @@ impl Hamiltonian<'_> {
         // D = 0 (the usual case): H² straight from the low-rank factors; H itself is built
         // only if the full QR has to step in.
         let squares = if self.strictly_proper {
-            crate::hqr::hamiltonian_squared_eigenvalues_low_rank(
+            crate::numerics::hqr::hamiltonian_squared_eigenvalues_low_rank(
                 &self.a,
                 &self.b,
                 &self.c,
@@ -526,7 +526,7 @@ impl Hamiltonian<'_> {
             )?;
             let well_conditioned = gamma > self.sd * (1.0 + 1e-3);
             if well_conditioned {
-                crate::hqr::hamiltonian_squared_eigenvalues(&self.h, n)
+                crate::numerics::hqr::hamiltonian_squared_eigenvalues(&self.h, n)
             } else {
                 None
             }
@@ -678,7 +678,7 @@ fn scan_fallback(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tf::TransferFunction;
+    use crate::lti::tf::TransferFunction;
 
     #[test]
     fn second_order_peak() {

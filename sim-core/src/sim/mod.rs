@@ -1,10 +1,13 @@
 //! Time-domain simulation: exact ZOH stepping with an allocation-free workspace.
 
+pub mod modal;
+pub mod step_sums;
+
 use crate::error::{Result, SimError};
-use crate::freq::linspace;
-use crate::linalg;
+use crate::lti::freq::linspace;
+use crate::lti::ss::StateSpace;
 use crate::lti::{Continuous, Discrete, Lti};
-use crate::ss::StateSpace;
+use crate::numerics::linalg;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -274,7 +277,7 @@ impl ExactStep {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tf::TransferFunction;
+    use crate::lti::tf::TransferFunction;
 
     #[test]
     fn first_order_step_is_exact() {

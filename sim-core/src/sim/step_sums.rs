@@ -11,7 +11,7 @@
 //! The sums are the same numbers a sample-by-sample simulation accumulates (rectangle rule at
 //! the simulation step), up to round-off.
 //!
-//! Written here: this is specific to the modal stepper of [`crate::modal`].
+//! Written here: this is specific to the modal stepper of [`crate::sim::modal`].
 
 use num_complex::Complex64;
 
@@ -371,7 +371,7 @@ mod tests {
 
     #[test]
     fn series_and_sums_match_a_simulation() {
-        use crate::ss::StateSpace;
+        use crate::lti::ss::StateSpace;
         use nalgebra::DMatrix;
         // Two lightly damped pairs and a slow real mode, two inputs, two outputs, feed-through.
         let a = DMatrix::from_row_slice(
@@ -398,7 +398,7 @@ mod tests {
             DMatrix::from_row_slice(2, 5, &[1.0, 0.2, 0.0, -0.4, 0.3, 0.0, 1.0, 0.5, 0.0, -0.2]);
         let d = DMatrix::from_row_slice(2, 2, &[0.1, 0.0, 0.0, -0.05]);
         let sys = StateSpace::new(a, b, c, d).unwrap();
-        let mut sim = crate::modal::ModalForm::new(&sys)
+        let mut sim = crate::sim::modal::ModalForm::new(&sys)
             .unwrap()
             .discretise(1e-3)
             .unwrap();

@@ -8,13 +8,13 @@
 //!
 //! Written here because no Rust crate offers discrete-time margins or H∞ norms.
 
+use crate::analysis::hinf::{hinf_norm, HinfNorm};
+use crate::analysis::margins::{margins, Margins, PhaseCrossing};
 use crate::analysis::{step_info_sampled, StepInfo, StepInfoOptions};
 use crate::error::{Result, SimError};
-use crate::hinf::{hinf_norm, HinfNorm};
+use crate::lti::ss::StateSpace;
 use crate::lti::{Continuous, Discrete, Lti};
-use crate::margins::{margins, Margins, PhaseCrossing};
 use crate::sim::SimWorkspace;
-use crate::ss::StateSpace;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use std::f64::consts::PI;
@@ -68,7 +68,7 @@ pub fn hinf_norm_discrete(sys: &StateSpace<Discrete>, rel_tol: f64) -> Result<Hi
 }
 
 /// Margins of a discrete-time SISO loop under negative unity feedback, with the conventions
-/// of [`crate::margins`] (MATLAB's `allmargin`); frequencies in rad/s, delay margins in s
+/// of [`crate::analysis::margins`] (MATLAB's `allmargin`); frequencies in rad/s, delay margins in s
 /// (divide by the sample time for samples). A phase crossing at the Nyquist frequency
 /// (L(−1) < 0) is included.
 pub fn margins_discrete(l: &StateSpace<Discrete>) -> Result<Margins> {
@@ -176,7 +176,7 @@ pub fn step_info_discrete(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tf::TransferFunction;
+    use crate::lti::tf::TransferFunction;
 
     fn discrete(num: &[f64], den: &[f64], dt: f64) -> StateSpace<Discrete> {
         // Realise a z-domain transfer function through the s-domain realiser: the matrices

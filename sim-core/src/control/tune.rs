@@ -6,14 +6,14 @@
 //! closed-loop poles before anything is simulated.
 
 use crate::analysis::{step_info_sampled, StepInfoOptions};
-use crate::closed_loop::{acceleration_from_control_current_m_s2, Controller, ThesisLoop};
+use crate::control::closed_loop::{acceleration_from_control_current_m_s2, Controller, ThesisLoop};
 use crate::control::{CostKind, LeadLag, Pid};
 use crate::error::{ensure_finite, Result, SimError};
-use crate::identify::solve::{Flow, NelderMead, NelderMeadRun, Observer, RunState};
+use crate::lti::ss::StateSpace;
 use crate::lti::Lti;
-use crate::modal::Stepper;
+use crate::numerics::optimise::{Flow, NelderMead, NelderMeadRun, Observer, RunState};
 use crate::physics::sensor::NoiseSource;
-use crate::ss::StateSpace;
+use crate::sim::modal::Stepper;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
@@ -421,7 +421,7 @@ impl Tuner {
             return f64::INFINITY;
         };
         // One modal decomposition gives both the poles and the fast stepper.
-        let stepper = match crate::modal::ModalForm::new(&cl) {
+        let stepper = match crate::sim::modal::ModalForm::new(&cl) {
             Ok(m) => {
                 if m.poles().iter().any(|p| p.re >= 0.0) {
                     return f64::INFINITY;
@@ -429,7 +429,7 @@ impl Tuner {
                 let plain = self.spec.current_penalty == 0.0 && self.spec.aperture_penalty == 0.0;
                 if self.spec.cost == CostKind::Hinf && plain && cl.outputs() == 2 {
                     // Disturbance → (x, y) is exactly this system; reuse its modal form.
-                    return match crate::hinf::hinf_norm_modal(&cl, &m, 1e-6) {
+                    return match crate::analysis::hinf::hinf_norm_modal(&cl, &m, 1e-6) {
                         Ok(h) => h.norm / self.scale,
                         Err(_) => f64::INFINITY,
                     };
@@ -467,12 +467,12 @@ impl Tuner {
     }
 
     /// The integral costs without simulating every sample, for a loop with a modal stepper
-    /// and no penalties: ISE and ITSE in closed form ([`crate::step_sums`]); IAE and ITAE by
-    /// [`crate::step_sums::StepSeries::absolute_sums`], which evaluates the error sample by
+    /// and no penalties: ISE and ITSE in closed form ([`crate::sim::step_sums`]); IAE and ITAE by
+    /// [`crate::sim::step_sums::StepSeries::absolute_sums`], which evaluates the error sample by
     /// sample only while its sign can change, only over the modes that still matter, and sums
     /// the rest in closed form. The same sums the full simulation accumulates, to
     /// round-off; `None` (simulate instead) when round-off in the closed form could matter.
-    fn fast_cost(&self, sim: &mut crate::modal::ModalSim) -> Option<f64> {
+    fn fast_cost(&self, sim: &mut crate::sim::modal::ModalSim) -> Option<f64> {
         let spec = &self.spec;
         if spec.current_penalty != 0.0 || spec.aperture_penalty != 0.0 {
             return None;
@@ -527,7 +527,7 @@ impl Tuner {
                 cl.c().rows(0, 2).into_owned(),
                 cl.d().rows(0, 2).into_owned(),
             )?;
-            let h = crate::hinf::hinf_norm(&sub, 1e-6)?;
+            let h = crate::analysis::hinf::hinf_norm(&sub, 1e-6)?;
             if !keep_x && spec.current_penalty == 0.0 && spec.aperture_penalty == 0.0 {
                 return Ok(RunSummary {
                     cost: h.norm,
@@ -879,7 +879,12 @@ mod tests {
     pub(crate) const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 
     fn tuner(cost: CostKind) -> Tuner {
-        let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                thesis_table_5_6()[0].controller,
+            )
+            .unwrap();
         Tuner::new(
             lp,
             TuneSpec {
@@ -937,7 +942,12 @@ mod tests {
     fn closed_form_costs_equal_the_simulated_sums() {
         // The default 10 s, 1 kHz horizon, the coupled two-axis loop, several controllers
         // (well damped, lightly damped, slow): the shortcut must give the simulation's sums.
-        let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                thesis_table_5_6()[0].controller,
+            )
+            .unwrap();
         let mut fast_taken = 0;
         for cost in [CostKind::Ise, CostKind::Iae, CostKind::Itse, CostKind::Itae] {
             let t = Tuner::new(
@@ -959,7 +969,7 @@ mod tests {
                 if !cl.is_stable().unwrap() {
                     continue;
                 }
-                let m = crate::modal::ModalForm::new(&cl).unwrap();
+                let m = crate::sim::modal::ModalForm::new(&cl).unwrap();
                 let mut sim = m.discretise(t.spec.dt_s).unwrap();
                 let slow = t
                     .integrate(Stepper::Modal(m.discretise(t.spec.dt_s).unwrap()), false)
@@ -1072,7 +1082,12 @@ mod tests {
         assert!(ev.peak_deflection_m > 0.0 && ev.peak_current_a >= 0.2);
         assert!(ev.peak_voltage_v > 0.0 && ev.implied_accel_m_s2.is_finite());
         // A PID baseline: kp, ki, kd, τ_f.
-        let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                thesis_table_5_6()[0].controller,
+            )
+            .unwrap();
         let spec = TuneSpec {
             cost: CostKind::Ise,
             structure: Structure::Pid,
@@ -1093,7 +1108,12 @@ mod tests {
 
     #[test]
     fn the_table_5_6_comparison_evaluates_the_printed_rows_honestly() {
-        let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller).unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                thesis_table_5_6()[0].controller,
+            )
+            .unwrap();
         let rows = table_5_6(
             &lp,
             &START,

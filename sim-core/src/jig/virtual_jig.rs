@@ -4,15 +4,15 @@
 //! (sampling, 10-bit quantisation, noise), and a logarithmic sine sweep for identification in
 //! the frequency domain (`identify::sweep`). Every file it writes is labelled synthetic.
 
-use super::data::{Experiment, InputKind};
-use crate::closed_loop::ThesisLoop;
 use crate::error::{Result, SimError};
+use crate::identify::data::{Experiment, InputKind};
+use crate::jig::model::{DecouplerChoice, JigModel, PlantKind};
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::TransferFunction;
 use crate::lti::Continuous;
 use crate::physics::electromagnet::Coil;
 use crate::physics::sensor::{NoiseSource, PositionSensor};
 use crate::sim::SimWorkspace;
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -124,18 +124,15 @@ impl Excitation {
     }
 }
 
-/// The damping ratio of the first mode of the "first principles" string: that of eq 5.5,
-/// ζ = 0.4902/(2√171.2), the one number borrowed from the identified plant (beam theory gives
-/// none).
-pub const FIRST_PRINCIPLES_DAMPING_RATIO: f64 = 0.018_732_314_088_801_08;
-
 /// The jig's settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Jig {
     /// The plant, 2×2 from control currents (A) to tip displacement (m), continuous.
     pub plant: StateSpace<Continuous>,
-    /// Whether the coils' RL lag (Table 3.1) shapes the delivered current.
+    /// Whether the coils' RL lag shapes the delivered current.
     pub coil_lag: bool,
+    /// The coils +X, −X, +Y, −Y whose lag that is (Table 3.1).
+    pub coils: [Coil; 4],
     /// The sensor (its sample rate is the record's).
     pub sensor: PositionSensor,
     /// Seed of the sensor noise.
@@ -143,91 +140,32 @@ pub struct Jig {
 }
 
 impl Jig {
-    /// The printed plant (eqs 5.5–5.8 under the documented loop reading: mm per A, here in
-    /// m) with the default sensor and a noise of `noise_std_m`.
-    pub fn thesis(noise_std_m: f64, seed: u64) -> Result<Self> {
-        let lp = ThesisLoop::thesis(crate::control::thesis_table_5_6()[0].controller)?;
-        let g = lp.plant_ss()?;
-        let plant = StateSpace::new(g.a().clone(), g.b().clone(), g.c() / 1000.0, g.d() / 1000.0)?;
+    /// The virtual jig of `model`: its plant in metres (the printed or identified channels
+    /// under the documented loop reading, mm per A, scaled to m; or the physical string,
+    /// [`crate::jig::plant::pendulum_plant`]), its coils' RL lag (Table 3.1 unless edited) and
+    /// its sensor with a noise of `noise_std_m`.
+    pub fn from_model(model: &JigModel, noise_std_m: f64, seed: u64) -> Result<Self> {
+        model.validate()?;
+        let plant = match model.plant {
+            PlantKind::Printed => {
+                let lp = model.loop_template(DecouplerChoice::None)?;
+                let g = lp.plant_ss()?;
+                let k = model.plant_output_per_m();
+                StateSpace::new(g.a().clone(), g.b().clone(), g.c() / k, g.d() / k)?
+            }
+            PlantKind::Physical => crate::jig::plant::pendulum_plant(
+                &model.beam,
+                model.damping_ratio,
+                model.force_per_control_current_n_per_a,
+            )?,
+        };
         Ok(Self {
             plant,
             coil_lag: true,
+            coils: model.coils,
             sensor: PositionSensor {
                 noise_std_m,
-                ..PositionSensor::default()
-            },
-            seed,
-        })
-    }
-
-    /// The "first principles" jig: each axis the 3-link pendulum of the Table 5.1 string with
-    /// its 4 g tip mass (appendix B.2.2), driven by the push-pull force k_F·i_c with
-    /// k_F = 2 × 0.023 N/A (eq 5.12), the two axes alike and uncoupled. Beam theory gives no
-    /// damping; the joint damping is set so the first mode has the damping ratio of eq 5.5
-    /// (ζ = 0.4902/(2√171.2)), the one number borrowed from the identified plant.
-    pub fn first_principles(noise_std_m: f64, seed: u64) -> Result<Self> {
-        Self::physical(
-            &crate::physics::beam::BeamProperties::thesis_table_5_1(),
-            FIRST_PRINCIPLES_DAMPING_RATIO,
-            2.0 * crate::physics::electromagnet::EmpiricalForceLaw::thesis_eq_5_12().slope_n_per_a,
-            noise_std_m,
-            seed,
-        )
-    }
-
-    /// A jig of any string: each axis the 3-link pendulum of `props` (appendix B.2.2, gravity
-    /// 9.81 m/s² stiffening the hanging string), driven by the push-pull force
-    /// F = k_F·i_c (`force_per_control_current_n_per_a`), the two axes alike and uncoupled, the
-    /// joint damping set so the first mode has the damping ratio `damping_ratio`.
-    pub fn physical(
-        props: &crate::physics::beam::BeamProperties,
-        damping_ratio: f64,
-        force_per_control_current_n_per_a: f64,
-        noise_std_m: f64,
-        seed: u64,
-    ) -> Result<Self> {
-        use crate::physics::nlink::NLinkPendulum;
-        props.validate()?;
-        crate::error::ensure_finite(
-            "jig",
-            [damping_ratio, force_per_control_current_n_per_a].iter(),
-        )?;
-        if !(damping_ratio > 0.0 && damping_ratio < 1.0) {
-            return Err(SimError::InvalidArgument(format!(
-                "the damping ratio must lie strictly between 0 and 1 (got {damping_ratio})"
-            )));
-        }
-        let probe = 1e-5;
-        let zeta_of = |b: f64| -> Result<f64> {
-            let ss = NLinkPendulum::from_beam(props, 3, b, 9.81)?.linear_ss()?;
-            crate::lti::Lti::poles(&ss)?
-                .iter()
-                .filter(|p| p.im > 0.0)
-                .min_by(|a, b| a.norm().total_cmp(&b.norm()))
-                .map(|p| -p.re / p.norm())
-                .ok_or_else(|| SimError::Numerical("no oscillatory mode".into()))
-        };
-        // Light joint damping is proportional to the modal damping ratio: one probe fixes the
-        // scale.
-        let b = probe * damping_ratio / zeta_of(probe)?;
-        let axis = NLinkPendulum::from_beam(props, 3, b, 9.81)?.linear_ss()?;
-        let kf = force_per_control_current_n_per_a;
-        let n = axis.nstates();
-        let mut a = nalgebra::DMatrix::zeros(2 * n, 2 * n);
-        let mut bm = nalgebra::DMatrix::zeros(2 * n, 2);
-        let mut c = nalgebra::DMatrix::zeros(2, 2 * n);
-        for k in 0..2 {
-            a.view_mut((k * n, k * n), (n, n)).copy_from(axis.a());
-            bm.view_mut((k * n, k), (n, 1))
-                .copy_from(&(axis.b().columns(0, 1) * kf));
-            c.view_mut((k, k * n), (1, n)).copy_from(axis.c());
-        }
-        Ok(Self {
-            plant: StateSpace::new(a, bm, c, nalgebra::DMatrix::zeros(2, 2))?,
-            coil_lag: true,
-            sensor: PositionSensor {
-                noise_std_m,
-                ..PositionSensor::default()
+                ..model.sensor
             },
             seed,
         })
@@ -252,6 +190,7 @@ impl Jig {
         Ok(Self {
             plant: StateSpace::new(a, b, c, d)?,
             coil_lag: false,
+            coils: Coil::thesis_table_3_1(),
             sensor,
             seed,
         })
@@ -275,13 +214,13 @@ impl Jig {
         excitation.validate(dt)?;
         // The coil lag, exactly discretised with the plant: plant input = lagged current.
         let sys = if self.coil_lag {
-            let coil = Coil::thesis_table_3_1()[if axis_x { 0 } else { 2 }];
+            let coil = self.coils[if axis_x { 0 } else { 2 }];
             let lag = TransferFunction::from_coeffs(
                 &[coil.resistance_ohm],
                 &[coil.inductance_h, coil.resistance_ohm],
             )?
             .to_ss()?;
-            let mut ic = crate::interconnect::Interconnect::new(Continuous);
+            let mut ic = crate::lti::interconnect::Interconnect::new(Continuous);
             ic.input("dx")?.input("dy")?;
             ic.block("Lx", lag.clone(), &["dx"], &["ix"])?;
             ic.block("Ly", lag, &["dy"], &["iy"])?;

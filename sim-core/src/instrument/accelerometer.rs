@@ -9,12 +9,12 @@
 //! the X control current (A). Its DC value is the scale factor (1 for a loop that holds the
 //! tip exactly at DC, e.g. with integral action), its −3 dB frequency the bandwidth.
 
-use crate::closed_loop::{
+use crate::control::closed_loop::{
     acceleration_from_control_current_m_s2, frame_acceleration_force_n, ThesisLoop,
 };
 use crate::error::{ensure_finite, Result, SimError};
+use crate::lti::ss::StateSpace;
 use crate::lti::Lti;
-use crate::ss::StateSpace;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
@@ -297,7 +297,7 @@ pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
     }
     let h0 = h.dc_gain()?[(0, 0)];
     // A Hessenberg form makes each frequency an O(n²) solve, for any loop.
-    let mut form = crate::hess::HessForm::new(h.a(), h.b(), h.c());
+    let mut form = crate::numerics::hess::HessForm::new(h.a(), h.b(), h.c());
     let mut scratch = nalgebra::DMatrix::zeros(1, 1);
     let d = h.d()[(0, 0)];
     let mut gain = |w: f64| -> Result<f64> {
@@ -308,7 +308,8 @@ pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
         }
         Ok((scratch[(0, 0)] + d).norm())
     };
-    let omega = crate::freq::logspace(-3.0, (2.0 * std::f64::consts::PI * 1000.0).log10(), 300);
+    let omega =
+        crate::lti::freq::logspace(-3.0, (2.0 * std::f64::consts::PI * 1000.0).log10(), 300);
     let (lo, hi) = (h0.abs() / 2f64.sqrt(), h0.abs() * 2f64.sqrt());
     let mut peak = 1.0f64;
     let mut prev = 0.0;
@@ -372,7 +373,7 @@ pub fn run(
     let a: Vec<f64> = t.iter().map(|&tk| motion.at(tk, duration_s)).collect();
     // Zero-order-hold steps of the loop (modal where it is well conditioned): exact at the
     // samples for an input held over each step, as `lsim`.
-    let mut stepper = crate::modal::Stepper::new(&sys, dt_s)?;
+    let mut stepper = crate::sim::modal::Stepper::new(&sys, dt_s)?;
     let (mut x, mut ic) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for &ak in &a {
         let y = stepper.step(&[frame_acceleration_force_n(m, ak)?, 0.0]);
@@ -409,13 +410,17 @@ mod tests {
 
     fn pid_loop() -> ThesisLoop {
         // A first-principles axis with integral action holds the tip at DC: scale factor 1.
-        ThesisLoop::first_principles(Pid {
-            kp: 40.0,
-            ki: 200.0,
-            kd: 2.0,
-            filter_s: 0.005,
-        })
-        .unwrap()
+        crate::jig::JigModel::first_principles()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::None,
+                Pid {
+                    kp: 40.0,
+                    ki: 200.0,
+                    kd: 2.0,
+                    filter_s: 0.005,
+                },
+            )
+            .unwrap()
     }
 
     #[test]
@@ -538,13 +543,17 @@ mod tests {
 
     #[test]
     fn the_instrument_response_matches_the_simulated_steady_state() {
-        let lp = ThesisLoop::first_principles(LeadLag {
-            a1: 20.0,
-            a2: 100.0,
-            a3: 40.0,
-            a4: 400.0,
-        })
-        .unwrap();
+        let lp = crate::jig::JigModel::first_principles()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::None,
+                LeadLag {
+                    a1: 20.0,
+                    a2: 100.0,
+                    a3: 40.0,
+                    a4: 400.0,
+                },
+            )
+            .unwrap();
         {
             let ins = instrument(&lp).unwrap();
             let r = run(

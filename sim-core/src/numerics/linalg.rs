@@ -40,7 +40,7 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     // Eigenvalues-only Francis QR first (about a third of the work of a full Schur form); the
     // Schur path below is the fallback when it does not converge.
     let mut work = m.as_slice().to_vec();
-    if let Some(mut ev) = crate::hqr::eigenvalues_hqr(&mut work, n) {
+    if let Some(mut ev) = crate::numerics::hqr::eigenvalues_hqr(&mut work, n) {
         for z in ev.iter_mut() {
             *z *= up;
         }
@@ -54,7 +54,7 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     // Hessenberg reduction, so the two are different attempts.
     for attempt in [m.as_slice().to_vec(), (a * down).as_slice().to_vec()] {
         let mut work = attempt;
-        if let Some(mut ev) = crate::hqr::eigenvalues_hqr_normwise(&mut work, n) {
+        if let Some(mut ev) = crate::numerics::hqr::eigenvalues_hqr_normwise(&mut work, n) {
             for z in ev.iter_mut() {
                 *z *= up;
             }

@@ -2,9 +2,9 @@
 //! eqs 5.5–5.8 is one).
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::TransferFunction;
 use crate::lti::{Continuous, Lti};
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 

@@ -1,7 +1,7 @@
 //! Real polynomials in one variable.
 
 use crate::error::{ensure_finite, Result, SimError};
-use crate::linalg;
+use crate::numerics::linalg;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};

@@ -6,8 +6,8 @@
 //! before the plant (figure 2.3): the controllers' outputs v give the plant inputs u = D·v.
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
 use crate::lti::Lti;
-use crate::ss::StateSpace;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -160,10 +160,13 @@ pub fn residual_coupling(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closed_loop::ThesisLoop;
 
     fn plant() -> StateSpace {
-        ThesisLoop::thesis(crate::control::thesis_table_5_6()[0].controller)
+        crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                crate::control::thesis_table_5_6()[0].controller,
+            )
             .unwrap()
             .plant_ss()
             .unwrap()
@@ -208,7 +211,7 @@ mod tests {
         }
         // The printed eq 5.13 (−0.7002, −1.005) is not the simple decoupler of the printed
         // plants: it leaves a few per cent of coupling at DC.
-        let r = residual_coupling(&g, &crate::presets::PRINTED_DECOUPLER, &[0.0]).unwrap()[0];
+        let r = residual_coupling(&g, &crate::jig::presets::PRINTED_DECOUPLER, &[0.0]).unwrap()[0];
         assert!(r.into_x > 0.005 && r.into_x < 0.2, "{r:?}");
         assert!(static_decoupler(StaticForm::Simple, &plant().without_channel()).is_err());
     }

@@ -20,8 +20,8 @@
 //! use the transfer function or the dense state space.
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::StateSpace;
 use crate::lti::{Continuous, Discrete, Lti};
-use crate::ss::StateSpace;
 use nalgebra::{ComplexField, DMatrix};
 use num_complex::Complex64;
 
@@ -177,12 +177,12 @@ impl ModalForm {
         // Hessenberg form H = QᵀBQ once for the eigenvalues and all the inverse iterations.
         crate::error::ensure_finite("A", sys.a().iter())?;
         let mut balanced = sys.a().clone();
-        let dscale = crate::linalg::balance_safe(&mut balanced);
+        let dscale = crate::numerics::linalg::balance_safe(&mut balanced);
         let mut hess = balanced.as_slice().to_vec();
-        let qh = crate::hqr::hessenberg_with_q(&mut hess, n);
-        let eig = match crate::hqr::eigenvalues_hqr(&mut hess.clone(), n) {
+        let qh = crate::numerics::hqr::hessenberg_with_q(&mut hess, n);
+        let eig = match crate::numerics::hqr::eigenvalues_hqr(&mut hess.clone(), n) {
             Some(mut ev) if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
-                crate::linalg::sort_complex(&mut ev);
+                crate::numerics::linalg::sort_complex(&mut ev);
                 ev
             }
             _ => sys.poles()?,
@@ -387,7 +387,7 @@ impl ModalForm {
     }
 
     /// Frequency response on a grid (rad/s).
-    pub fn freq_response(&self, omega_rad_s: &[f64]) -> Result<crate::freq::FreqResponse> {
+    pub fn freq_response(&self, omega_rad_s: &[f64]) -> Result<crate::lti::freq::FreqResponse> {
         crate::error::ensure_finite("frequency grid", omega_rad_s.iter())?;
         let (p, m) = self.d.shape();
         let mut g = DMatrix::zeros(p, m);
@@ -396,7 +396,7 @@ impl ModalForm {
             self.eval_into(Complex64::new(0.0, w), &mut g);
             mats.push(g.clone());
         }
-        crate::freq::FreqResponse::from_matrices(omega_rad_s.to_vec(), &mats)
+        crate::lti::freq::FreqResponse::from_matrices(omega_rad_s.to_vec(), &mats)
     }
 
     /// Largest singular value of G(jω).
@@ -574,8 +574,8 @@ impl ModalSim {
     }
 
     /// The step response from rest under the constant input `u`, as geometric sequences
-    /// (see [`crate::step_sums`]); `None` when a mode is not strictly stable (|e^{λh}| ≥ 1).
-    pub fn step_series(&self, u: &[f64]) -> Option<crate::step_sums::StepSeries> {
+    /// (see [`crate::sim::step_sums`]); `None` when a mode is not strictly stable (|e^{λh}| ≥ 1).
+    pub fn step_series(&self, u: &[f64]) -> Option<crate::sim::step_sums::StepSeries> {
         let n = self.x.len();
         let m = self.last_u.len();
         let p = self.y.len();
@@ -601,7 +601,7 @@ impl ModalSim {
                 return None;
             }
             // w ← μw + q in the complex coordinate w = x₁ + jx₂: w∞ = q/(1 − μ).
-            let winf = Complex64::new(q[2 * k], q[2 * k + 1]) / -crate::step_sums::expm1_c(a);
+            let winf = Complex64::new(q[2 * k], q[2 * k + 1]) / -crate::sim::step_sums::expm1_c(a);
             exponents.push(a);
             for i in 0..p {
                 let gamma =
@@ -624,7 +624,7 @@ impl ModalSim {
                 coefficients[i * nm + np + r] = Complex64::new(-v, 0.0);
             }
         }
-        Some(crate::step_sums::StepSeries {
+        Some(crate::sim::step_sums::StepSeries {
             exponents,
             final_value,
             coefficients,
@@ -794,7 +794,7 @@ impl Stepper {
 mod tests {
     use super::*;
     use crate::fixtures::{thesis_plant_block_form, two_axis_benchmark_loop};
-    use crate::freq::logspace;
+    use crate::lti::freq::logspace;
 
     #[test]
     fn modal_freq_response_matches_dense() {

@@ -1,7 +1,14 @@
 //! The trait shared by every linear time-invariant system type, and the time domains.
 
+pub mod freq;
+pub mod interconnect;
+pub mod poly;
+pub mod ss;
+pub mod tf;
+pub mod tfm;
+
 use crate::error::{Result, SimError};
-use crate::freq::FreqResponse;
+use crate::lti::freq::FreqResponse;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};

@@ -11,8 +11,8 @@
 //! y = (I − D K)⁻¹ (C x + D E w), ẋ = A x + B K y + B E w.
 
 use crate::error::{Result, SimError};
+use crate::lti::ss::{block_diag, StateSpace};
 use crate::lti::{Lti, TimeDomain};
-use crate::ss::{block_diag, StateSpace};
 use nalgebra::DMatrix;
 use std::collections::HashMap;
 
@@ -217,8 +217,8 @@ impl<T: TimeDomain> Interconnect<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lti::tf::TransferFunction;
     use crate::lti::Continuous;
-    use crate::tf::TransferFunction;
     use num_complex::Complex64;
 
     #[test]

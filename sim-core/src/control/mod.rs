@@ -2,11 +2,14 @@
 //! [`digital`]: the same controllers discretised for a digital board; [`export`]: as C, Rust
 //! and python-control source.
 
+pub mod closed_loop;
+pub mod decouple;
 pub mod digital;
 pub mod export;
+pub mod tune;
 
 use crate::error::{ensure_finite, Result};
-use crate::tf::TransferFunction;
+use crate::lti::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 
 /// The lead-lag controller C(s) = (s² + α₁s + α₂)/(s² + α₃s + α₄) (eq 4.4).
@@ -68,17 +71,26 @@ impl Pid {
 }
 
 /// A cost function of section 4.3.
+///
+/// Written in lower case ("iae", the spelling of share links and the CLI); the capitalised
+/// names earlier files used are read too.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum CostKind {
     /// Integral of squared error (eq 4.9).
+    #[serde(alias = "Ise")]
     Ise,
     /// Integral of absolute error (eq 4.10).
+    #[serde(alias = "Iae")]
     Iae,
     /// Integral of time-weighted squared error (eq 4.11).
+    #[serde(alias = "Itse")]
     Itse,
     /// Integral of time-weighted absolute error (eq 4.12).
+    #[serde(alias = "Itae")]
     Itae,
     /// H∞ norm of the closed loop from disturbance to error (eq 4.8).
+    #[serde(alias = "Hinf")]
     Hinf,
 }
 

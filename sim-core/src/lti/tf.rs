@@ -1,9 +1,8 @@
 //! SISO continuous-time transfer functions N(s)/D(s).
 
 use crate::error::{Result, SimError};
-use crate::lti::{Continuous, Lti};
-use crate::poly::Polynomial;
-use crate::ss::StateSpace;
+use crate::lti::poly::Polynomial;
+use crate::lti::Lti;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -109,33 +108,6 @@ impl TransferFunction {
             return Ok(Vec::new());
         }
         self.num.roots()
-    }
-
-    /// Controller-canonical state-space realisation (the one `scipy.signal.tf2ss` returns).
-    ///
-    /// For `D(s) = sⁿ + a₁sⁿ⁻¹ + … + aₙ` and `N(s) = b₀sⁿ + … + bₙ`: first row of A is
-    /// `[-a₁ … -aₙ]` with ones on the sub-diagonal, `B = e₁`, `C_k = b_k − a_k b₀`, `D = b₀`.
-    pub fn to_ss(&self) -> Result<StateSpace<Continuous>> {
-        self.ensure_proper()?;
-        let n = self.den.degree();
-        let den = self.den.to_descending(); // [1, a1, ..., an]
-        let mut num = vec![0.0; n + 1];
-        let nd = self.num.to_descending();
-        num[n + 1 - nd.len()..].copy_from_slice(&nd);
-        let d0 = num[0];
-        let a = DMatrix::from_fn(n, n, |i, j| {
-            if i == 0 {
-                -den[j + 1]
-            } else if i == j + 1 {
-                1.0
-            } else {
-                0.0
-            }
-        });
-        let b = DMatrix::from_fn(n, 1, |i, _| if i == 0 { 1.0 } else { 0.0 });
-        let c = DMatrix::from_fn(1, n, |_, j| num[j + 1] - den[j + 1] * d0);
-        let d = DMatrix::from_element(1, 1, d0);
-        StateSpace::new(a, b, c, d)
     }
 
     /// `other · self`: the output of `self` drives `other`.

@@ -22,19 +22,19 @@
 //! The reading is a choice among unit conventions, not a fitted number: `examples/loop_readings`
 //! prints how many Table 5.6 controllers each alternative stabilises.
 
+use crate::analysis::discrete::{margins_discrete, step_info_discrete};
+use crate::analysis::margins::{margins_ss, Margins};
 use crate::analysis::{step_info, StepInfoOptions};
 use crate::control::digital::{sample_time_s, DiscreteController, Discretisation};
 use crate::control::{LeadLag, Pid};
-use crate::discrete::{margins_discrete, step_info_discrete};
 use crate::error::{ensure_finite, Result, SimError};
-use crate::interconnect::Interconnect;
+use crate::lti::interconnect::Interconnect;
+use crate::lti::ss::StateSpace;
+use crate::lti::tf::TransferFunction;
 use crate::lti::{Continuous, Discrete, Lti, TimeDomain};
-use crate::margins::{margins_ss, Margins};
 use crate::physics::electromagnet::{Coil, Driver};
 use crate::physics::sensor::{NoiseSource, PositionSensor};
 use crate::sim::SimWorkspace;
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -143,7 +143,8 @@ impl From<Pid> for Controller {
 /// The two-axis loop of figure 5.7.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ThesisLoop {
-    /// The plant channels in the order of [`crate::presets::printed_plants`]:
+    /// The plant channels in the order of [`crate::jig::presets::printed_plants`] (built from a
+    /// model by [`crate::jig::JigModel::thesis_loop`]):
     /// [G_XX, G_YX, G_XY, G_YY]; G = [[G_XX, G_XY], [G_YX, G_YY]] (rows outputs, columns
     /// inputs), the convention eq 2.10 needs.
     pub plant: [TransferFunction; 4],
@@ -216,103 +217,6 @@ pub struct LoopRun {
 }
 
 impl ThesisLoop {
-    /// The "thesis, as printed" loop: eqs 5.5–5.8, the decoupler of eq 5.13, Table 3.1's
-    /// coils, the documented reading, and the same controller on both axes.
-    pub fn thesis(controller: impl Into<Controller>) -> Result<Self> {
-        let controller = controller.into();
-        let c = Coil::thesis_table_3_1();
-        Ok(Self {
-            plant: crate::presets::printed_plants()?,
-            decoupler: crate::presets::PRINTED_DECOUPLER,
-            controllers: [controller, controller],
-            coils: c,
-            reading: LoopReading::documented(),
-        })
-    }
-
-    /// The "first principles" loop: each axis the 3-link pendulum of the Table 5.1 string with
-    /// its tip mass (the virtual jig's plant, [`crate::identify::jig::Jig::first_principles`]),
-    /// from control current (A) to tip displacement in m (so `plant_output_per_m` = 1), the axes
-    /// uncoupled and no decoupler; Table 3.1's coils.
-    pub fn first_principles(controller: impl Into<Controller>) -> Result<Self> {
-        Self::physical(
-            &crate::physics::beam::BeamProperties::thesis_table_5_1(),
-            crate::identify::jig::FIRST_PRINCIPLES_DAMPING_RATIO,
-            LoopReading::documented().force_per_control_current_n_per_a,
-            Coil::thesis_table_3_1(),
-            controller,
-        )
-    }
-
-    /// The loop of any string: each axis the 3-link pendulum of `props` with its first mode
-    /// damped by `damping_ratio` ([`crate::identify::jig::Jig::physical`]), driven by the
-    /// push-pull force F = k_F·i_c, from control current (A) to tip displacement in m, the axes
-    /// uncoupled and no decoupler.
-    pub fn physical(
-        props: &crate::physics::beam::BeamProperties,
-        damping_ratio: f64,
-        force_per_control_current_n_per_a: f64,
-        coils: [Coil; 4],
-        controller: impl Into<Controller>,
-    ) -> Result<Self> {
-        let controller = controller.into();
-        let jig = crate::identify::jig::Jig::physical(
-            props,
-            damping_ratio,
-            force_per_control_current_n_per_a,
-            0.0,
-            0,
-        )?;
-        let g = &jig.plant;
-        let n = g.nstates() / 2;
-        let axis = StateSpace::new(
-            g.a().view((0, 0), (n, n)).into_owned(),
-            g.b().view((0, 0), (n, 1)).into_owned(),
-            g.c().view((0, 0), (1, n)).into_owned(),
-            DMatrix::zeros(1, 1),
-        )?;
-        let tf = axis.to_tf(0, 0)?;
-        let zero = TransferFunction::from_coeffs(&[0.0], &[1.0])?;
-        Ok(Self {
-            plant: [tf.clone(), zero.clone(), zero, tf],
-            decoupler: [[1.0, 0.0], [0.0, 1.0]],
-            controllers: [controller, controller],
-            coils,
-            reading: LoopReading {
-                plant_output_per_m: 1.0,
-                force_per_control_current_n_per_a,
-                ..LoopReading::documented()
-            },
-        })
-    }
-
-    /// The loop of a [`crate::presets::Preset`] (e.g. a saved model JSON) with `controller` on
-    /// both axes: its identified channels, decoupler and coils under the documented reading, or,
-    /// for a physical plant, [`ThesisLoop::physical`] of its string.
-    pub fn from_preset(
-        preset: &crate::presets::Preset,
-        controller: impl Into<Controller>,
-    ) -> Result<Self> {
-        preset.validate()?;
-        let controller = controller.into();
-        match &preset.plant {
-            crate::presets::PlantSpec::Identified { gxx, gyx, gxy, gyy } => Ok(Self {
-                plant: [gxx.clone(), gyx.clone(), gxy.clone(), gyy.clone()],
-                decoupler: preset.decoupler,
-                controllers: [controller, controller],
-                coils: preset.coils,
-                reading: LoopReading::documented(),
-            }),
-            crate::presets::PlantSpec::Physical => Self::physical(
-                &preset.beam,
-                crate::identify::jig::FIRST_PRINCIPLES_DAMPING_RATIO,
-                LoopReading::documented().force_per_control_current_n_per_a,
-                preset.coils,
-                controller,
-            ),
-        }
-    }
-
     /// The same loop with the axes uncoupled: the cross plants removed and no decoupler, so
     /// each axis is its own SISO loop C·lag·G_XX (or G_YY).
     pub fn without_coupling(&self) -> Result<Self> {
@@ -949,25 +853,11 @@ mod tests {
     }
 
     fn plain_iae() -> ThesisLoop {
-        let mut lp = ThesisLoop::thesis(iae()).unwrap();
+        let mut lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
+            .unwrap();
         lp.decoupler = [[1.0, 0.0], [0.0, 1.0]];
         lp
-    }
-
-    #[test]
-    fn a_preset_builds_the_same_loop() {
-        let p = crate::presets::Preset::thesis_as_printed().unwrap();
-        let json = p.to_json().unwrap();
-        let back = crate::presets::Preset::from_json(&json).unwrap();
-        assert_eq!(
-            ThesisLoop::from_preset(&back, iae()).unwrap(),
-            ThesisLoop::thesis(iae()).unwrap()
-        );
-        let fp = crate::presets::Preset::first_principles().unwrap();
-        assert_eq!(
-            ThesisLoop::from_preset(&fp, iae()).unwrap(),
-            ThesisLoop::first_principles(iae()).unwrap()
-        );
     }
 
     #[test]
@@ -1054,7 +944,9 @@ mod tests {
         for w in &slow.warnings {
             assert!(!w.message().is_empty());
         }
-        let printed = ThesisLoop::thesis(iae()).unwrap();
+        let printed = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
+            .unwrap();
         let r = printed
             .sampled_data(&SampledDataOptions::default())
             .unwrap();
@@ -1077,7 +969,9 @@ mod tests {
             a3: 40.0,
             a4: 400.0,
         };
-        let mut lp = ThesisLoop::thesis(c).unwrap();
+        let mut lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, c)
+            .unwrap();
         lp.decoupler = [[1.0, 0.0], [0.0, 1.0]];
         let l = lp.axis_loop_gain(0).unwrap();
         assert_eq!((l.inputs(), l.outputs()), (1, 1));
@@ -1102,9 +996,14 @@ mod tests {
         // with the full loop's poles, for a stable loop and for the printed, unstable one.
         for lp in [
             lp.clone(),
-            ThesisLoop::thesis(crate::control::thesis_table_5_6()[0].controller).unwrap(),
+            crate::jig::JigModel::thesis()
+                .thesis_loop(
+                    crate::jig::DecouplerChoice::Printed,
+                    crate::control::thesis_table_5_6()[0].controller,
+                )
+                .unwrap(),
         ] {
-            let m = crate::margins::margins_ss(&lp.axis_loop_gain(0).unwrap()).unwrap();
+            let m = crate::analysis::margins::margins_ss(&lp.axis_loop_gain(0).unwrap()).unwrap();
             let rhp = lp
                 .linear()
                 .unwrap()
@@ -1120,7 +1019,9 @@ mod tests {
 
     #[test]
     fn linear_loop_has_the_expected_shape_and_dc_gain() {
-        let lp = ThesisLoop::thesis(iae()).unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
+            .unwrap();
         let cl = lp.linear().unwrap();
         assert_eq!((cl.outputs(), cl.inputs()), (4, 2));
         // At DC with C(0) = α₂/α₄ and unit coil gains, x = G(0)(D C(0)(−x) + d/k_F)/1000 per
@@ -1149,7 +1050,9 @@ mod tests {
         // A 5 kHz sensor with 24 bits, a huge aperture and drivers that never saturate: the
         // sampled-data loop must follow the continuous one (the sample-and-hold delay of
         // 0.2 ms is the only difference). Coupled plant, no decoupler (a stable case).
-        let mut lp = ThesisLoop::thesis(iae()).unwrap();
+        let mut lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
+            .unwrap();
         lp.decoupler = [[1.0, 0.0], [0.0, 1.0]];
         assert!(lp.linear().unwrap().is_stable().unwrap());
         let opts = RunOptions {
@@ -1190,7 +1093,8 @@ mod tests {
 
     #[test]
     fn large_disturbances_saturate_the_drivers_and_lose_the_led_without_nan() {
-        let lp = ThesisLoop::thesis(iae())
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
             .unwrap()
             .without_coupling()
             .unwrap();
@@ -1225,7 +1129,9 @@ mod tests {
         // ISE, IAE, ITSE and ITAE controllers hold the coupled plant without a decoupler, and
         // the eq 5.13 decoupler makes every one of them unstable.
         for row in &thesis_table_5_6()[..4] {
-            let lp = ThesisLoop::thesis(row.controller).unwrap();
+            let lp = crate::jig::JigModel::thesis()
+                .thesis_loop(crate::jig::DecouplerChoice::Printed, row.controller)
+                .unwrap();
             assert!(!lp.linear().unwrap().is_stable().unwrap(), "{:?}", row.cost);
             let mut plain = lp.clone();
             plain.decoupler = [[1.0, 0.0], [0.0, 1.0]];
@@ -1246,7 +1152,8 @@ mod tests {
         let m = 0.004;
         let d = frame_acceleration_force_n(m, 0.5).unwrap();
         assert!((d + 0.002).abs() < 1e-15);
-        let lp = ThesisLoop::thesis(iae())
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
             .unwrap()
             .without_coupling()
             .unwrap();
@@ -1264,13 +1171,17 @@ mod tests {
 
     #[test]
     fn the_first_principles_loop_is_stable_and_uncoupled() {
-        let lp = ThesisLoop::first_principles(LeadLag {
-            a1: 20.0,
-            a2: 100.0,
-            a3: 40.0,
-            a4: 400.0,
-        })
-        .unwrap();
+        let lp = crate::jig::JigModel::first_principles()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::None,
+                LeadLag {
+                    a1: 20.0,
+                    a2: 100.0,
+                    a3: 40.0,
+                    a4: 400.0,
+                },
+            )
+            .unwrap();
         let cl = lp.linear().unwrap();
         assert!(cl.is_stable().unwrap());
         let g = cl.dc_gain().unwrap();
@@ -1291,12 +1202,18 @@ mod tests {
 
     #[test]
     fn a_physical_loop_follows_its_string() {
+        use crate::jig::{DecouplerChoice, JigModel};
         use crate::physics::beam::BeamProperties;
-        let zeta = crate::identify::jig::FIRST_PRINCIPLES_DAMPING_RATIO;
+        let zeta = crate::jig::presets::FIRST_PRINCIPLES_DAMPING_RATIO;
         assert!((zeta - 0.4902 / (2.0 * 171.2f64.sqrt())).abs() < 1e-15);
+        let physical = |props: &BeamProperties, zeta: f64| {
+            let mut m = JigModel::first_principles();
+            m.beam = *props;
+            m.damping_ratio = zeta;
+            m.thesis_loop(DecouplerChoice::None, iae())
+        };
         let first_mode = |props: &BeamProperties, zeta: f64| {
-            let lp =
-                ThesisLoop::physical(props, zeta, 0.046, Coil::thesis_table_3_1(), iae()).unwrap();
+            let lp = physical(props, zeta).unwrap();
             let p = lp.plant[0].poles().unwrap();
             let m = p
                 .iter()
@@ -1322,27 +1239,27 @@ mod tests {
         assert!(first_mode(&heavy, zeta).0 < w0);
         let (_, z) = first_mode(&base, 0.1);
         assert!((z - 0.1).abs() < 2e-2, "{z}");
-        let first = ThesisLoop::first_principles(iae()).unwrap();
-        let same =
-            ThesisLoop::physical(&base, zeta, 0.046, Coil::thesis_table_3_1(), iae()).unwrap();
-        assert_eq!(first, same);
+        let first = JigModel::first_principles()
+            .thesis_loop(DecouplerChoice::None, iae())
+            .unwrap();
+        assert_eq!(first, physical(&base, zeta).unwrap());
+        assert_eq!(first.reading.plant_output_per_m, 1.0);
+        assert_eq!(first.decoupler, [[1.0, 0.0], [0.0, 1.0]]);
         for bad in [0.0, 1.0, f64::NAN] {
-            assert!(
-                ThesisLoop::physical(&base, bad, 0.046, Coil::thesis_table_3_1(), iae()).is_err()
-            );
+            assert!(physical(&base, bad).is_err());
         }
         let negative = BeamProperties {
             length_m: -0.1,
             ..base
         };
-        assert!(
-            ThesisLoop::physical(&negative, zeta, 0.046, Coil::thesis_table_3_1(), iae()).is_err()
-        );
+        assert!(physical(&negative, zeta).is_err());
     }
 
     #[test]
     fn hostile_settings_are_errors() {
-        let mut lp = ThesisLoop::thesis(iae()).unwrap();
+        let mut lp = crate::jig::JigModel::thesis()
+            .thesis_loop(crate::jig::DecouplerChoice::Printed, iae())
+            .unwrap();
         let bad = RunOptions {
             duration_s: f64::NAN,
             ..RunOptions::default()
@@ -1361,7 +1278,11 @@ mod tests {
     fn ise_controller_settles_like_the_printed_value_under_the_reading() {
         // Not a tuned number: the reading is fixed by units. Checked so that a change to the
         // loop that moves it is noticed; the reproduction report shows all five rows.
-        let lp = ThesisLoop::thesis(thesis_table_5_6()[0].controller)
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                thesis_table_5_6()[0].controller,
+            )
             .unwrap()
             .without_coupling()
             .unwrap();

@@ -1,10 +1,10 @@
 //! State-space systems `x' = Ax + Bu, y = Cx + Du` in continuous or discrete time.
 
 use crate::error::{ensure_finite, Result, SimError};
-use crate::linalg;
+use crate::lti::poly::Polynomial;
+use crate::lti::tf::TransferFunction;
 use crate::lti::{Continuous, Discrete, Lti, TimeDomain};
-use crate::poly::Polynomial;
-use crate::tf::TransferFunction;
+use crate::numerics::linalg;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -650,11 +650,11 @@ impl<T: TimeDomain> Lti for StateSpace<T> {
         let x = linalg::solve_complex(m, &b)?;
         Ok(self.c.map(|v| Complex64::new(v, 0.0)) * x + d)
     }
-    /// Through a Hessenberg form of A ([`crate::hess`]): O(n²) a point after one O(n³)
+    /// Through a Hessenberg form of A ([`crate::numerics::hess`]): O(n²) a point after one O(n³)
     /// reduction, instead of a dense solve per point.
-    fn freq_response(&self, omega_rad_s: &[f64]) -> Result<crate::freq::FreqResponse> {
+    fn freq_response(&self, omega_rad_s: &[f64]) -> Result<crate::lti::freq::FreqResponse> {
         ensure_finite("frequency grid", omega_rad_s.iter())?;
-        let mut form = crate::hess::HessForm::new(&self.a, &self.b, &self.c);
+        let mut form = crate::numerics::hess::HessForm::new(&self.a, &self.b, &self.c);
         let d = self.d.map(|v| Complex64::new(v, 0.0));
         let mut g = DMatrix::zeros(self.outputs(), self.inputs());
         let mut mats = Vec::with_capacity(omega_rad_s.len());
@@ -670,7 +670,7 @@ impl<T: TimeDomain> Lti for StateSpace<T> {
             }
             mats.push(&g + &d);
         }
-        crate::freq::FreqResponse::from_matrices(omega_rad_s.to_vec(), &mats)
+        crate::lti::freq::FreqResponse::from_matrices(omega_rad_s.to_vec(), &mats)
     }
     fn dc_gain(&self) -> Result<DMatrix<f64>> {
         let point = match self.domain.sample_time_s() {
@@ -692,6 +692,37 @@ impl<T: TimeDomain> Lti for StateSpace<T> {
     }
 }
 
+/// The state-space realisation of a transfer function lives here, beside the type it returns,
+/// so that `tf` does not import `ss` (one direction only: `ss` builds on `tf`).
+impl TransferFunction {
+    /// Controller-canonical state-space realisation (the one `scipy.signal.tf2ss` returns).
+    ///
+    /// For `D(s) = sⁿ + a₁sⁿ⁻¹ + … + aₙ` and `N(s) = b₀sⁿ + … + bₙ`: first row of A is
+    /// `[-a₁ … -aₙ]` with ones on the sub-diagonal, `B = e₁`, `C_k = b_k − a_k b₀`, `D = b₀`.
+    pub fn to_ss(&self) -> Result<StateSpace<Continuous>> {
+        self.ensure_proper()?;
+        let n = self.den().degree();
+        let den = self.den().to_descending(); // [1, a1, ..., an]
+        let mut num = vec![0.0; n + 1];
+        let nd = self.num().to_descending();
+        num[n + 1 - nd.len()..].copy_from_slice(&nd);
+        let d0 = num[0];
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == 0 {
+                -den[j + 1]
+            } else if i == j + 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let b = DMatrix::from_fn(n, 1, |i, _| if i == 0 { 1.0 } else { 0.0 });
+        let c = DMatrix::from_fn(1, n, |_, j| num[j + 1] - den[j + 1] * d0);
+        let d = DMatrix::from_element(1, 1, d0);
+        StateSpace::new(a, b, c, d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -705,7 +736,7 @@ mod tests {
                     .collect()
             })
             .collect();
-        crate::tfm::TransferMatrix::new(rows)
+        crate::lti::tfm::TransferMatrix::new(rows)
             .unwrap()
             .to_ss()
             .unwrap()
@@ -782,10 +813,12 @@ mod tests {
 
     #[test]
     fn the_thesis_plant_has_transmission_zeros_where_its_rank_drops() {
-        let lp = crate::closed_loop::ThesisLoop::thesis(
-            crate::control::thesis_table_5_6()[1].controller,
-        )
-        .unwrap();
+        let lp = crate::jig::JigModel::thesis()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::Printed,
+                crate::control::thesis_table_5_6()[1].controller,
+            )
+            .unwrap();
         let g = lp.plant_ss().unwrap();
         let minimal = g.minimal_realization(1e-9).unwrap();
         assert_eq!(minimal.nstates(), 6, "G_YX and G_YY share their poles");
