@@ -1,79 +1,13 @@
-//! Sine sweeps: `foa generate --kind sweep` and `foa identify --frequency-domain`.
+//! `foa identify --frequency-domain`: the second-order fit of each record's channel from
+//! its frequency response (Welch ETFE and coherence), for sine sweeps (`foa generate --kind
+//! sweep`).
 
-use super::{
-    io_failure, read_experiments, stdout_failure, Axis, CliResult, Failure, ParamJson, Unit,
-};
-use clap::Args;
+use crate::args::{Axis, FrequencyArgs, Unit};
+use crate::common::{io_failure, outln, read_experiments, CliResult, Failure, ParamJson};
 use serde::Serialize;
-use sim_core::identify::data::{Experiment, ImportOptions, LengthUnit, SampleGrid};
-use sim_core::identify::jig::{Excitation, Jig};
+use sim_core::identify::data::{ImportOptions, LengthUnit, SampleGrid};
 use sim_core::identify::sweep::{fit_sweep, SweepFit, SweepOptions};
-use std::io::Write;
 use std::path::PathBuf;
-
-/// The sweep's band (`generate --kind sweep`).
-#[derive(Args, Clone, Copy)]
-pub(crate) struct SweepArgs {
-    /// A sweep's start frequency, Hz.
-    #[arg(long, default_value_t = 0.2)]
-    f0_hz: f64,
-    /// A sweep's end frequency, Hz (below the sensor's 50 Hz Nyquist frequency).
-    #[arg(long, default_value_t = 10.0)]
-    f1_hz: f64,
-}
-
-/// Identification in the frequency domain (`identify --frequency-domain`).
-#[derive(Args, Clone, Copy)]
-pub(crate) struct FrequencyArgs {
-    /// Fit the second-order model to the frequency response estimated from the record
-    /// (Welch ETFE with a Hann window, and coherence): for sweeps.
-    #[arg(long)]
-    pub(crate) frequency_domain: bool,
-    /// With --frequency-domain --json: every ETFE point (frequency, magnitude, phase,
-    /// coherence, used; the fitted model there, and the fitted model through the same
-    /// estimator, which is what the fit compared with the point).
-    #[arg(long, requires = "frequency_domain")]
-    etfe_points: bool,
-    /// With --frequency-domain: Welch averages asked for (2 to 64).
-    #[arg(long, default_value_t = 4, requires = "frequency_domain")]
-    segments: usize,
-    /// With --frequency-domain: bins of lower coherence γ² (0…1) are not fitted.
-    #[arg(long, default_value_t = 0.8, requires = "frequency_domain")]
-    min_coherence: f64,
-}
-
-/// A logarithmic sweep on one coil pair, `hold_s` long (the record less 10 s of ring-down
-/// by default).
-pub(crate) fn generate(
-    jig: &Jig,
-    axis_x: bool,
-    level_a: f64,
-    hold_s: Option<f64>,
-    band: SweepArgs,
-    duration_s: f64,
-) -> CliResult<Experiment> {
-    let length_s = hold_s.unwrap_or(if duration_s > 20.0 {
-        duration_s - 10.0
-    } else {
-        duration_s
-    });
-    let tag = if axis_x { "X" } else { "Y" };
-    jig.run(
-        &format!(
-            "{tag} sweep {level_a} A {} to {} Hz",
-            band.f0_hz, band.f1_hz
-        ),
-        axis_x,
-        Excitation::Chirp {
-            level_a,
-            f0_hz: band.f0_hz,
-            f1_hz: band.f1_hz,
-            duration_s: length_s,
-        },
-        duration_s,
-    )
-    .map_err(|e| Failure::Usage(e.to_string()))
-}
 
 #[derive(Serialize)]
 struct EtfeJson {
@@ -159,7 +93,7 @@ fn to_json<'a>(f: &'a SweepFit, notes: Vec<String>, points: bool) -> SweepJson<'
 /// `identify --frequency-domain`: the second-order fit of each file's channel from its
 /// frequency response.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn identify(
+pub(crate) fn run(
     files: &[PathBuf],
     model: &str,
     method: &str,

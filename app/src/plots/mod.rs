@@ -1,0 +1,340 @@
+//! Plot functions, generic over plotters' `DrawingBackend` so they run on a canvas in the
+//! browser and on a recording backend in native tests. They draw data; they compute nothing
+//! but axis ranges.
+//!
+//! This module holds what every chart shares (the error type, finite-point filtering and
+//! thinning, padded axis ranges, the [`ChartMap`] of a drawn chart, the axis units and the
+//! frequency and plane chart frames) and re-exports the plot functions, which live in one
+//! submodule per chart family: `time` (step response, two series, phase portrait), `freq`
+//! (Bode, coupling, the loop's Bode and Nyquist plots), `plane` (pole-zero map), `fit`
+//! (measured against fitted, residuals) and `jig` (mode shape, the jig's top view).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+mod fit;
+mod freq;
+mod jig;
+mod plane;
+#[cfg(test)]
+mod test_support;
+mod time;
+
+pub use fit::draw_fit;
+pub use freq::{draw_bode, draw_coupling, draw_loop_bode, draw_nyquist, CouplingCurves, LoopMarks};
+pub use jig::{draw_jig_top, draw_mode_shape, JigFrame};
+pub use plane::draw_pole_zero;
+pub use time::{draw_phase_portrait, draw_time_response, draw_two_series, StepMarks};
+
+/// A plotting failure, as text for the UI.
+pub type PlotError = String;
+
+fn err<E: std::fmt::Display>(e: E) -> PlotError {
+    e.to_string()
+}
+
+/// Finite (x, y) pairs only: a NaN or infinity never reaches a plot.
+fn finite_points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    x.iter()
+        .zip(y)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| (*a, *b))
+        .collect()
+}
+
+/// At most about `max` points by min–max decimation: the samples are split into `max / 2`
+/// consecutive buckets and each keeps its lowest and highest point (in their order), plus the
+/// first and last sample. A canvas a few hundred pixels wide shows no more, the envelope of an
+/// oscillation survives (every-k-th sampling would alias it), and a 10 000-point line would
+/// cost a frame.
+fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
+    if points.len() <= max || max < 4 {
+        return points;
+    }
+    let buckets = max / 2 - 1;
+    let size = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(max);
+    out.push(points[0]);
+    for chunk in points[1..points.len() - 1].chunks(size) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = (lo.min(hi), lo.max(hi));
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    out.push(points[points.len() - 1]);
+    out
+}
+
+/// Light grid lines between two labelled ones (plotters draws up to ten, each a canvas stroke:
+/// on a page of ten plots they cost more than the data).
+const LIGHT_LINES: usize = 4;
+
+/// Most points a line plot draws.
+const MAX_LINE_POINTS: usize = 1200;
+
+/// A padded range covering the values; a degenerate range is widened so the axis is valid.
+fn padded_range(values: impl Iterator<Item = f64>, pad_frac: f64) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= 1e-300 {
+        let w = lo.abs().max(1.0) * 0.1;
+        return (lo - w, hi + w);
+    }
+    (lo - pad_frac * span, hi + pad_frac * span)
+}
+
+/// Where a chart's plotting area lies on its canvas and what its axes span: enough to turn a
+/// pointer position into data values (the pointer read-out). Plain data, so it is tested
+/// natively against the same drawing code the browser runs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ChartMap {
+    /// Canvas pixel columns of the x range's start and end.
+    pub px: (f64, f64),
+    /// Canvas pixel rows of the y range's start and end.
+    pub py: (f64, f64),
+    /// The x range (start, end), in the axis's unit.
+    pub x: (f64, f64),
+    /// The y range (start, end).
+    pub y: (f64, f64),
+    /// Whether the x axis is logarithmic.
+    pub x_log: bool,
+    /// The axes' descriptions, e.g. "time (s)".
+    pub desc: (String, String),
+}
+
+/// The charts of one drawing (two for a Bode plot), as the pointer read-out needs them.
+pub type Charts = Vec<ChartMap>;
+
+impl ChartMap {
+    /// The data point under canvas pixel (`px`, `py`), or `None` outside the plotting area.
+    pub fn data_at(&self, px: f64, py: f64) -> Option<(f64, f64)> {
+        let tx = (px - self.px.0) / (self.px.1 - self.px.0);
+        let ty = (py - self.py.0) / (self.py.1 - self.py.0);
+        if !(0.0..=1.0).contains(&tx) || !(0.0..=1.0).contains(&ty) {
+            return None;
+        }
+        let x = if self.x_log {
+            (self.x.0.ln() + tx * (self.x.1.ln() - self.x.0.ln())).exp()
+        } else {
+            self.x.0 + tx * (self.x.1 - self.x.0)
+        };
+        let y = self.y.0 + ty * (self.y.1 - self.y.0);
+        (x.is_finite() && y.is_finite()).then_some((x, y))
+    }
+}
+
+/// The [`ChartMap`] of a drawn chart: its ranges' ends mapped to canvas pixels by plotters.
+fn chart_map<DB: DrawingBackend, X, Y>(
+    chart: &ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    x_log: bool,
+    (x_desc, y_desc): (&str, &str),
+) -> ChartMap
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let (xr, yr) = (chart.x_range(), chart.y_range());
+    let a = chart.backend_coord(&(xr.start, yr.start));
+    let b = chart.backend_coord(&(xr.end, yr.end));
+    ChartMap {
+        px: (f64::from(a.0), f64::from(b.0)),
+        py: (f64::from(a.1), f64::from(b.1)),
+        x: (xr.start, xr.end),
+        y: (yr.start, yr.end),
+        x_log,
+        desc: (x_desc.to_string(), y_desc.to_string()),
+    }
+}
+
+/// Length unit of the deflection plots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LengthUnit {
+    /// Millimetres.
+    Mm,
+    /// Metres.
+    M,
+}
+
+impl LengthUnit {
+    /// Units per metre.
+    pub fn per_m(self) -> f64 {
+        match self {
+            LengthUnit::Mm => 1e3,
+            LengthUnit::M => 1.0,
+        }
+    }
+
+    /// Its symbol.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            LengthUnit::Mm => "mm",
+            LengthUnit::M => "m",
+        }
+    }
+}
+
+/// Frequency axis unit of a Bode plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FreqUnit {
+    /// Hertz.
+    Hz,
+    /// Radians per second.
+    RadPerS,
+}
+
+impl FreqUnit {
+    fn convert(self, omega_rad_s: f64) -> f64 {
+        match self {
+            FreqUnit::Hz => omega_rad_s / (2.0 * std::f64::consts::PI),
+            FreqUnit::RadPerS => omega_rad_s,
+        }
+    }
+
+    /// A frequency given in Hz, in this unit.
+    pub fn from_hz(self, f_hz: f64) -> f64 {
+        self.convert(f_hz * 2.0 * std::f64::consts::PI)
+    }
+
+    /// The axis description, e.g. "frequency (Hz)".
+    pub fn label(self) -> &'static str {
+        match self {
+            FreqUnit::Hz => "frequency (Hz)",
+            FreqUnit::RadPerS => "frequency (rad/s)",
+        }
+    }
+}
+
+/// A chart with frequency on a logarithmic x axis, in the style of every plot here.
+type FreqChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<LogCoord<f64>, plotters::coord::types::RangedCoordf64>>;
+
+/// Builds a [`FreqChart`] on `area` and draws its mesh: an optional caption (text, size), the x
+/// description only on the lowest chart of a figure, the y description always.
+fn freq_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: Option<(&str, u32)>,
+    x_desc: Option<&str>,
+    y_desc: &str,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<FreqChart<'a, DB>, PlotError> {
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(12)
+        .x_label_area_size(if x_desc.is_some() { 36 } else { 24 })
+        .y_label_area_size(64);
+    if let Some((text, size)) = caption {
+        builder.caption(text, ("sans-serif", size));
+    }
+    let mut chart = builder
+        .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+        .map_err(err)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(y_desc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES);
+    if let Some(x) = x_desc {
+        mesh.x_desc(x);
+    }
+    mesh.draw().map_err(err)?;
+    Ok(chart)
+}
+
+/// A chart with linear x and y axes.
+type PlaneChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A linear x–y chart with a caption, both axes described and light grid lines: the common
+/// frame of the pole-zero map, the Nyquist plot and the phase portrait; with its [`ChartMap`].
+fn plane_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    (x_desc, y_desc): (&str, &str),
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<(PlaneChart<'a, DB>, ChartMap), PlotError> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .caption(caption, ("sans-serif", 15))
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
+        .draw()
+        .map_err(err)?;
+    let map = chart_map(&chart, false, (x_desc, y_desc));
+    Ok((chart, map))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_support::recorder;
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_the_envelope_and_the_ends() {
+        // 10 000 samples of a fast oscillation: every-k-th sampling would alias it; min–max
+        // decimation keeps its peaks.
+        let pts: Vec<(f64, f64)> = (0..10_000)
+            .map(|k| (k as f64, (k as f64 * 0.9).sin()))
+            .collect();
+        let out = thin(pts.clone(), 1200);
+        assert!(out.len() <= 1200, "{}", out.len());
+        assert_eq!(out.first(), pts.first());
+        assert_eq!(out.last(), pts.last());
+        let hi = out.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let lo = out.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert!(hi > 0.999 && lo < -0.999, "{lo}..{hi}");
+        assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "order kept");
+        assert_eq!(thin(pts[..50].to_vec(), 1200).len(), 50);
+    }
+
+    #[test]
+    fn the_pointer_reads_the_drawn_axes() {
+        let (root, _) = recorder();
+        let w = f64::from(root.dim_in_pixel().0);
+        let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
+        let y: Vec<f64> = t.iter().map(|t| (-t).exp()).collect();
+        let maps = draw_time_response(&root, &t, &y, "y", &Default::default()).unwrap();
+        assert_eq!(maps.len(), 1);
+        let m = &maps[0];
+        // The range's ends map to the plotting area's corners and back.
+        let (x, y) = m.data_at(m.px.0, m.py.0).unwrap();
+        assert!((x - m.x.0).abs() < 1e-12 && (y - m.y.0).abs() < 1e-12);
+        let mid = m
+            .data_at(0.5 * (m.px.0 + m.px.1), 0.5 * (m.py.0 + m.py.1))
+            .unwrap();
+        assert!((mid.0 - 0.5 * (m.x.0 + m.x.1)).abs() < 1e-9);
+        assert!(m.data_at(1.0, 1.0).is_none(), "outside the plotting area");
+        assert!(m.px.0 > 0.0 && m.px.1 < w && m.py.0 > m.py.1);
+        let (k, _, _) = crate::pointer::locate(&maps, m.px.0 + 1.0, m.py.0 - 1.0).unwrap();
+        assert_eq!(k, 0);
+        assert!(crate::pointer::describe(m, 1.0, 0.5).starts_with("time (s) = 1"));
+    }
+}

@@ -1,0 +1,232 @@
+//! Plots over time (or another linear x): the step response with its settling marks, two
+//! series against one x, and the phase portrait.
+
+use super::{
+    chart_map, err, finite_points, padded_range, plane_chart, thin, Charts, PlotError, LIGHT_LINES,
+    MAX_LINE_POINTS,
+};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Marks drawn on the time-response plot.
+#[derive(Debug, Clone, Default)]
+pub struct StepMarks {
+    /// Final value; a dashed line and the ±band are drawn around it.
+    pub y_final: Option<f64>,
+    /// Half-width of the settling band (same unit as y).
+    pub band: Option<f64>,
+    /// Settling time, s: a vertical line.
+    pub settling_time_s: Option<f64>,
+}
+
+/// Draws a time response `y(t)` with its settling band and settling time.
+pub fn draw_time_response<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t_s: &[f64],
+    y: &[f64],
+    y_desc: &str,
+    marks: &StepMarks,
+) -> Result<Charts, PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let pts = thin(finite_points(t_s, y), MAX_LINE_POINTS);
+    let (t0, t1) = padded_range(pts.iter().map(|p| p.0), 0.0);
+    let extra = marks.y_final.into_iter();
+    let (y0, y1) = padded_range(pts.iter().map(|p| p.1).chain(extra), 0.05);
+    let mut chart = ChartBuilder::on(root)
+        .margin(12)
+        .caption("Step response", ("sans-serif", 16))
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(t0..t1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_desc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
+        .draw()
+        .map_err(err)?;
+    if let (Some(yf), Some(band)) = (marks.y_final, marks.band) {
+        for level in [yf - band, yf + band] {
+            chart
+                .draw_series(LineSeries::new(
+                    [(t0, level), (t1, level)],
+                    RGBColor(150, 150, 150).stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+    }
+    chart
+        .draw_series(LineSeries::new(pts, BLUE.stroke_width(2)))
+        .map_err(err)?
+        .label("y(t)");
+    if let Some(ts) = marks.settling_time_s.filter(|v| v.is_finite()) {
+        chart
+            .draw_series(LineSeries::new(
+                [(ts, y0), (ts, y1)],
+                RGBColor(200, 60, 60).stroke_width(1),
+            ))
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(vec![chart_map(&chart, false, ("time (s)", y_desc))])
+}
+
+/// Phase portrait: x against ẋ in the length unit `unit` (e.g. "mm"), with the start and the
+/// end marked.
+pub fn draw_phase_portrait<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    x: &[f64],
+    v: &[f64],
+    unit: &str,
+) -> Result<Charts, PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let desc = (format!("x ({unit})"), format!("dx/dt ({unit}/s)"));
+    let pts = thin(finite_points(x, v), MAX_LINE_POINTS);
+    let (x0, x1) = padded_range(pts.iter().map(|p| p.0), 0.05);
+    let (y0, y1) = padded_range(pts.iter().map(|p| p.1), 0.05);
+    let (mut chart, map) = plane_chart(
+        root,
+        "Phase portrait of the tip (X)",
+        (&desc.0, &desc.1),
+        (x0, x1),
+        (y0, y1),
+    )?;
+    if let (Some(&a), Some(&b)) = (pts.first(), pts.last()) {
+        chart
+            .draw_series(LineSeries::new(pts, RGBColor(90, 0, 160).stroke_width(1)))
+            .map_err(err)?;
+        chart
+            .draw_series([
+                Circle::new(a, 4, GREEN.filled()),
+                Circle::new(b, 4, RED.filled()),
+            ])
+            .map_err(err)?;
+    }
+    root.present().map_err(err)?;
+    Ok(vec![map])
+}
+
+/// Two signals against one x (time, or frequency for a spectrum) on one axis, e.g. a true and
+/// an estimated value, with a legend; `desc` describes the x and y axes.
+pub fn draw_two_series<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    x: &[f64],
+    a: &[f64],
+    b: &[f64],
+    (x_desc, y_desc): (&str, &str),
+    labels: (&str, &str),
+) -> Result<Charts, PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let (pa, pb) = (
+        thin(finite_points(x, a), MAX_LINE_POINTS),
+        thin(finite_points(x, b), MAX_LINE_POINTS),
+    );
+    let (t0, t1) = padded_range(pa.iter().chain(&pb).map(|p| p.0), 0.0);
+    let (y0, y1) = padded_range(pa.iter().chain(&pb).map(|p| p.1), 0.05);
+    let mut chart = ChartBuilder::on(root)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(t0..t1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
+        .draw()
+        .map_err(err)?;
+    let grey = RGBColor(140, 140, 140);
+    chart
+        .draw_series(LineSeries::new(pa, grey.stroke_width(2)))
+        .map_err(err)?
+        .label(labels.0)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], grey.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(pb, BLUE.stroke_width(1)))
+        .map_err(err)?
+        .label(labels.1)
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    let map = chart_map(&chart, false, (x_desc, y_desc));
+    root.present().map_err(err)?;
+    Ok(vec![map])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{loop_view, overview, recorder};
+    use super::*;
+
+    #[test]
+    fn time_response_draws_curve_and_units() {
+        let o = overview();
+        let (root, stats) = recorder();
+        let marks = StepMarks {
+            y_final: Some(3197.0 / 171.2),
+            band: Some(0.02 * 3197.0 / 171.2),
+            settling_time_s: o.step_info.and_then(|i| i.settling_time_s),
+        };
+        draw_time_response(
+            &root,
+            &o.step.t_s,
+            &o.step.y[0],
+            "tip displacement (m)",
+            &marks,
+        )
+        .unwrap();
+        let s = stats.borrow();
+        assert!(s.lines > 900, "curve has too few segments: {}", s.lines);
+        assert!(s.texts.iter().any(|t| t == "time (s)"));
+        assert!(s.texts.iter().any(|t| t.contains("(m)")));
+        assert_eq!(s.out_of_bounds, 0);
+    }
+
+    #[test]
+    fn phase_portrait_draws_the_path_and_its_ends() {
+        let v = loop_view();
+        let (root, stats) = recorder();
+        draw_phase_portrait(&root, &v.portrait.0, &v.portrait.1, "mm").unwrap();
+        assert!(stats.borrow().circles >= 2);
+        assert!(stats.borrow().lines > 1000);
+        let (root, _) = recorder();
+        draw_phase_portrait(&root, &[], &[], "mm").unwrap();
+    }
+
+    #[test]
+    fn two_series_plot_draws_both_and_the_legend() {
+        let t: Vec<f64> = (0..500).map(|k| k as f64 * 0.01).collect();
+        let a: Vec<f64> = t.iter().map(|x| x.sin()).collect();
+        let mut b: Vec<f64> = t.iter().map(|x| 0.9 * (x - 0.1).sin()).collect();
+        b[10] = f64::NAN;
+        let (root, stats) = recorder();
+        draw_two_series(
+            &root,
+            &t,
+            &a,
+            &b,
+            ("time (s)", "acceleration (m/s²)"),
+            ("true a", "estimate"),
+        )
+        .unwrap();
+        let s = stats.borrow();
+        assert!(s.lines > 900, "{}", s.lines);
+        assert!(s.texts.iter().any(|x| x == "estimate"));
+        assert!(s.texts.iter().any(|x| x == "acceleration (m/s²)"));
+        assert_eq!(s.out_of_bounds, 0);
+    }
+
+    #[test]
+    fn empty_data_does_not_fail() {
+        let (root, _) = recorder();
+        draw_time_response(&root, &[], &[], "y", &StepMarks::default()).unwrap();
+    }
+}

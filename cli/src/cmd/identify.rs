@@ -1,0 +1,200 @@
+//! `foa identify`: fits of one model (or all, with the AIC recommendation) to experiments in
+//! the time domain. With `--frequency-domain` the command runs `sweep` instead.
+
+use crate::args::{Axis, Unit};
+use crate::common::{io_failure, outln, read_experiments, CliResult, Failure, ParamJson};
+use serde::Serialize;
+use sim_core::csv_text::fmt_sig;
+use sim_core::identify::data::{Experiment, ImportOptions, LengthUnit, SampleGrid};
+use sim_core::identify::fit::{fit_models, FitOptions, Method};
+use sim_core::identify::models::ModelKind;
+use std::path::PathBuf;
+
+#[derive(Serialize)]
+struct IdentifyJson<'a> {
+    model: &'a str,
+    experiment: &'a str,
+    method: &'a str,
+    natural_freq_hz: Option<f64>,
+    damping_ratio: Option<f64>,
+    eigenvalue: Option<(f64, f64)>,
+    error_norm_m: f64,
+    fit_percent: f64,
+    residual_rms_m: f64,
+    residual_max_m: f64,
+    converged: bool,
+    parameters: Vec<ParamJson<'a>>,
+    grid: SampleGrid,
+    import_notes: Vec<String>,
+}
+
+fn all_models() -> Vec<ModelKind> {
+    vec![
+        ModelKind::SecondOrder,
+        ModelKind::NLink { links: 2 },
+        ModelKind::AsmPolynomial { modes: 2 },
+        ModelKind::AsmEigen { modes: 2 },
+        ModelKind::KelvinVoigt { terms: 2 },
+    ]
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run(
+    files: &[PathBuf],
+    model: &str,
+    method: &str,
+    output: Axis,
+    input: Axis,
+    unit: Option<Unit>,
+    raw_m_per_unit: f64,
+    residuals_csv: Option<PathBuf>,
+    json: bool,
+) -> CliResult<()> {
+    if files.is_empty() {
+        return Err("give at least one CSV file (see foa identify --help)".into());
+    }
+    let opts = ImportOptions {
+        length_unit: unit.map(|u| match u {
+            Unit::M => LengthUnit::M,
+            Unit::Mm => LengthUnit::Mm,
+            Unit::Cm => LengthUnit::Cm,
+        }),
+        raw_m_per_unit,
+    };
+    // The arguments first (usage errors), then the files (data and I/O errors).
+    let models = if model == "all" {
+        all_models()
+    } else {
+        vec![ModelKind::parse(model).map_err(|e| e.to_string())?]
+    };
+    let method = Method::parse(method).map_err(|e| e.to_string())?;
+    let imported = read_experiments(files, &opts, json)?;
+    let exps: Vec<Experiment> = imported.iter().map(|i| i.experiment.clone()).collect();
+    let fit_opts = FitOptions {
+        method,
+        output_x: matches!(output, Axis::X),
+        input_x: matches!(input, Axis::X),
+        ..FitOptions::default()
+    };
+    let cmp = fit_models(&exps, &models, &fit_opts).map_err(|e| Failure::Data(e.to_string()))?;
+    if let Some(path) = &residuals_csv {
+        let mut out = String::from("model,experiment,time_s,measured_m,fitted_m,residual_m\n");
+        for row in &cmp.rows {
+            for (f, e) in row.fits.iter().zip(&exps) {
+                for (k, (fit, res)) in f.fitted.iter().zip(&f.residuals).enumerate() {
+                    out.push_str(&format!(
+                        "{},{},{},{},{},{}\n",
+                        f.model,
+                        f.experiment.replace(',', " "),
+                        e.t_s[k],
+                        fit + res,
+                        fit,
+                        res
+                    ));
+                }
+            }
+        }
+        std::fs::write(path, out).map_err(|e| io_failure(path, e))?;
+    }
+    if json {
+        let method_name = match method {
+            Method::NelderMead => "nelder-mead",
+            Method::LevenbergMarquardt => "levenberg-marquardt",
+        };
+        let fits: Vec<IdentifyJson> = cmp
+            .rows
+            .iter()
+            .flat_map(|r| r.fits.iter().zip(&imported))
+            .map(|(f, imp)| IdentifyJson {
+                model: &f.model,
+                experiment: &f.experiment,
+                method: method_name,
+                natural_freq_hz: f.natural_freq_hz,
+                damping_ratio: f.damping_ratio,
+                eigenvalue: f.eigenvalue,
+                error_norm_m: f.error_norm_m,
+                fit_percent: f.fit_percent,
+                residual_rms_m: f.error_norm_m / (f.residuals.len().max(1) as f64).sqrt(),
+                residual_max_m: f.residuals.iter().fold(0.0f64, |a, r| a.max(r.abs())),
+                converged: f.converged,
+                parameters: f.params.iter().map(ParamJson::from).collect(),
+                grid: f.grid,
+                import_notes: imp.report.notes(),
+            })
+            .collect();
+        let imports: Vec<serde_json::Value> = imported
+            .iter()
+            .map(|i| {
+                serde_json::json!({
+                    "file": i.path.display().to_string(),
+                    "experiment": i.experiment.name,
+                    "notes": i.report.notes(),
+                    "report": i.report,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "imports": imports,
+            "fits": fits,
+            "summary": cmp.rows.iter().map(|r| serde_json::json!({
+                "model": r.model,
+                "parameters": r.names.iter().zip(r.mean.iter().zip(&r.std)).map(|(n, (m, s))| serde_json::json!({"name": n, "mean": m, "std": s})).collect::<Vec<_>>(),
+                "natural_freq_hz": r.natural_freq_hz.map(|v| v.0),
+                "damping_ratio": r.damping_ratio.map(|v| v.0),
+                "mean_error_m": r.mean_error_m,
+                "mean_fit_percent": r.mean_fit_percent,
+                "aic": r.aic,
+            })).collect::<Vec<_>>(),
+            "recommended": cmp.recommended,
+            "reason": cmp.reason,
+        });
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    for row in &cmp.rows {
+        outln!("model {}", row.model);
+        for f in &row.fits {
+            outln!(
+                "  {}: fₙ = {} Hz, ζ = {}, e = {:.4e} m, rms residual {:.3e} m, fit {:.2}%{}",
+                f.experiment,
+                f.natural_freq_hz
+                    .map(|v| format!("{v:.5}"))
+                    .unwrap_or("—".into()),
+                f.damping_ratio
+                    .map(|v| format!("{v:.5}"))
+                    .unwrap_or("—".into()),
+                f.error_norm_m,
+                f.error_norm_m / (f.residuals.len().max(1) as f64).sqrt(),
+                f.fit_percent,
+                if f.converged { "" } else { " (not converged)" }
+            );
+            outln!(
+                "    grid: {} samples every {} s over {} s",
+                f.grid.samples,
+                fmt_sig(f.grid.dt_s, 6),
+                fmt_sig(f.grid.duration_s, 6)
+            );
+            if let Some((re, im)) = f.eigenvalue {
+                outln!("    eigenvalue λ = {re:.5} ± {im:.5}j /s");
+            }
+            for p in &f.params {
+                let ci = p
+                    .ci95
+                    .map(|(a, b)| format!("[{a:.6e}, {b:.6e}]"))
+                    .unwrap_or("—".into());
+                outln!("    {:<28} {:>14.6e}  95% CI {ci}", p.name, p.value);
+            }
+        }
+        if row.fits.len() > 1 {
+            outln!("  mean ± σ over {} experiments:", row.fits.len());
+            for (n, (m, s)) in row.names.iter().zip(row.mean.iter().zip(&row.std)) {
+                outln!("    {n:<28} {m:>14.6e} ± {s:.3e}");
+            }
+        }
+    }
+    outln!("recommended: {} ({})", cmp.recommended, cmp.reason);
+    Ok(())
+}

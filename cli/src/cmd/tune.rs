@@ -1,0 +1,136 @@
+//! `foa tune`: the controller of the two-axis loop tuned for one cost, or for all five beside
+//! the printed Table 5.6 (`--compare`).
+
+use crate::args::{CostArg, DecouplerArg, PresetArg, StructureArg};
+use crate::common::{
+    errln, four_numbers, outln, print_evaluation, structure_of, template, CliResult,
+};
+
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run(
+    cost: CostArg,
+    structure: StructureArg,
+    start: &str,
+    restarts: usize,
+    seed: u64,
+    horizon_s: f64,
+    disturbance: (f64, f64),
+    penalties: (f64, f64),
+    decoupler: DecouplerArg,
+    preset: PresetArg,
+    compare: bool,
+    max_iterations: usize,
+    progress: bool,
+    json: bool,
+) -> CliResult<()> {
+    use sim_core::control::CostKind;
+    let theta0 = four_numbers(start)?;
+    let spec = sim_core::tune::TuneSpec {
+        cost: match cost {
+            CostArg::Ise => CostKind::Ise,
+            CostArg::Iae => CostKind::Iae,
+            CostArg::Itse => CostKind::Itse,
+            CostArg::Itae => CostKind::Itae,
+            CostArg::Hinf => CostKind::Hinf,
+        },
+        structure: structure_of(structure),
+        horizon_s,
+        disturbance_n: disturbance,
+        current_penalty: penalties.0,
+        aperture_penalty: penalties.1,
+        max_iterations,
+        ..sim_core::tune::TuneSpec::default()
+    };
+    let lp = template(preset, decoupler)?;
+    if compare {
+        let rows = sim_core::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
+        if json {
+            outln!(
+                "{}",
+                serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?
+            );
+            return Ok(());
+        }
+        outln!(
+            "{:<6} {:>44} {:>12} {:>12} | {:>44} {:>12} {:>12}",
+            "cost",
+            "printed α₁…α₄",
+            "cost",
+            "t_s (s)",
+            "tuned here",
+            "cost",
+            "t_s (s)"
+        );
+        for r in &rows {
+            let fmt = |e: &sim_core::tune::Evaluation| {
+                (
+                    e.theta
+                        .iter()
+                        .map(|v| format!("{v:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if e.stable {
+                        format!("{:.4e}", e.cost)
+                    } else {
+                        "unstable".into()
+                    },
+                    e.settling_time_s
+                        .map(|t| format!("{t:.3}"))
+                        .unwrap_or("—".into()),
+                )
+            };
+            let (p, q) = (fmt(&r.printed), fmt(&r.tuned));
+            outln!(
+                "{:<6} {:>44} {:>12} {:>12} | {:>44} {:>12} {:>12}   (printed t_s {:.4})",
+                format!("{:?}", r.cost),
+                p.0,
+                p.1,
+                p.2,
+                q.0,
+                q.1,
+                q.2,
+                r.printed_settling_time_s
+            );
+        }
+        return Ok(());
+    }
+    let mut tuner = sim_core::tune::Tuner::new(lp, spec).map_err(|e| e.to_string())?;
+    let t0 = std::time::Instant::now();
+    let result = tuner
+        .tune(&theta0, restarts, seed, |p| {
+            if progress {
+                errln!(
+                    "start {} iteration {:>4}: best cost {:.6e}",
+                    p.start,
+                    p.iteration,
+                    p.best_cost
+                );
+            }
+            sim_core::identify::solve::Flow::Continue
+        })
+        .map_err(|e| e.to_string())?;
+    let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    if json {
+        let doc = serde_json::json!({
+            "cost_kind": format!("{:?}", spec.cost).to_lowercase(),
+            "elapsed_ms": elapsed_ms,
+            "evaluations": result.evaluations,
+            "iterations": result.iterations,
+            "best": result.best,
+        });
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    outln!(
+        "{:?} tuned in {:.0} ms ({} evaluations, {} iterations):",
+        spec.cost,
+        elapsed_ms,
+        result.evaluations,
+        result.iterations
+    );
+    print_evaluation(&result.best, spec.structure.names())?;
+    Ok(())
+}

@@ -1,0 +1,278 @@
+//! What the commands share: the output macros, the failure type and its exit status, file
+//! reading (size cap, UTF-8 check, the experiment parser with its notes), the JSON form of a
+//! fitted parameter, and the loop set-up used by `tune`, `simulate` and `export`.
+
+use crate::args::{DecouplerArg, PresetArg, StructureArg};
+use serde::Serialize;
+use sim_core::decouple::{static_decoupler, StaticForm};
+use sim_core::identify::data::{
+    parse_experiment_report, Experiment, ImportOptions, ImportReport, MAX_FILE_BYTES,
+};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// Writes a line to standard output; a closed pipe ends the command quietly.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($arg)*).map_err($crate::common::stdout_failure)?
+    }};
+}
+pub(crate) use outln;
+
+/// Writes to standard output without a line end.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout(), $($arg)*).map_err($crate::common::stdout_failure)?
+    }};
+}
+pub(crate) use out;
+
+/// Writes a line to standard error, ignoring a closed stream.
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+pub(crate) use errln;
+
+/// Why a command failed, and so its exit status.
+#[derive(Debug)]
+pub(crate) enum Failure {
+    /// Bad arguments: status 2.
+    Usage(String),
+    /// A file whose content cannot be used: status 3.
+    Data(String),
+    /// A file that cannot be opened, read or written: status 4.
+    Io(String),
+    /// Standard output closed by its reader: a quiet status 0.
+    ClosedPipe,
+}
+
+impl Failure {
+    pub(crate) fn status(&self) -> u8 {
+        match self {
+            Failure::ClosedPipe => 0,
+            Failure::Usage(_) => 2,
+            Failure::Data(_) => 3,
+            Failure::Io(_) => 4,
+        }
+    }
+}
+
+impl From<String> for Failure {
+    fn from(message: String) -> Self {
+        Failure::Usage(message)
+    }
+}
+
+impl From<&str> for Failure {
+    fn from(message: &str) -> Self {
+        Failure::Usage(message.to_string())
+    }
+}
+
+pub(crate) fn stdout_failure(e: std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Failure::ClosedPipe
+    } else {
+        Failure::Io(format!("standard output: {e}"))
+    }
+}
+
+pub(crate) fn io_failure(path: &Path, e: std::io::Error) -> Failure {
+    Failure::Io(format!("{}: {e}", path.display()))
+}
+
+pub(crate) type CliResult<T> = Result<T, Failure>;
+
+/// The text of a file, read (not judged by its metadata, so a FIFO or /dev/zero is capped
+/// too) up to [`MAX_FILE_BYTES`] and checked to be UTF-8.
+pub(crate) fn read_text(path: &Path) -> CliResult<String> {
+    let file = std::fs::File::open(path).map_err(|e| io_failure(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_failure(path, e))?;
+    if bytes.len() > MAX_FILE_BYTES {
+        return Err(Failure::Data(format!(
+            "{}: larger than {} MiB; refused",
+            path.display(),
+            MAX_FILE_BYTES / (1024 * 1024)
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = bytes[..offset].iter().filter(|b| **b == b'\n').count() + 1;
+        let hint = if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+            " (it looks like UTF-16)"
+        } else {
+            ""
+        };
+        Failure::Data(format!(
+            "{}: not UTF-8 text{hint}: byte 0x{:02X} at byte offset {offset} (line {line}); \
+             save the file as UTF-8",
+            path.display(),
+            bytes.get(offset).copied().unwrap_or(0)
+        ))
+    })
+}
+
+/// One file read: the experiment and the parser's report.
+pub(crate) struct Imported {
+    pub(crate) path: PathBuf,
+    pub(crate) experiment: Experiment,
+    pub(crate) report: ImportReport,
+}
+
+fn read_experiment(path: &Path, opts: &ImportOptions) -> CliResult<Imported> {
+    let text = read_text(path)?;
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let parsed = parse_experiment_report(&text, &name, opts)
+        .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
+    Ok(Imported {
+        path: path.to_path_buf(),
+        experiment: parsed.experiment,
+        report: parsed.report,
+    })
+}
+
+/// Reads the files, printing the import notes to standard error unless `quiet` (when the
+/// caller puts them in its JSON).
+pub(crate) fn read_experiments(
+    files: &[PathBuf],
+    opts: &ImportOptions,
+    quiet: bool,
+) -> CliResult<Vec<Imported>> {
+    let imported = files
+        .iter()
+        .map(|f| read_experiment(f, opts))
+        .collect::<CliResult<Vec<_>>>()?;
+    if !quiet {
+        for imp in &imported {
+            for note in imp.report.notes() {
+                errln!("{}: {note}", imp.path.display());
+            }
+        }
+    }
+    Ok(imported)
+}
+
+#[derive(Serialize)]
+pub(crate) struct ParamJson<'a> {
+    name: &'a str,
+    value: f64,
+    std_err: Option<f64>,
+    ci95_low: Option<f64>,
+    ci95_high: Option<f64>,
+}
+
+impl<'a> From<&'a sim_core::identify::solve::ParamEstimate> for ParamJson<'a> {
+    fn from(p: &'a sim_core::identify::solve::ParamEstimate) -> Self {
+        ParamJson {
+            name: &p.name,
+            value: p.value,
+            std_err: p.std_err,
+            ci95_low: p.ci95.map(|c| c.0),
+            ci95_high: p.ci95.map(|c| c.1),
+        }
+    }
+}
+
+pub(crate) fn four_numbers(text: &str) -> CliResult<Vec<f64>> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| Failure::Usage(format!("'{p}' is not a number")))
+        })
+        .collect::<CliResult<_>>()?;
+    if v.len() != 4 || v.iter().any(|x| !x.is_finite()) {
+        return Err(Failure::Usage(format!(
+            "expected four finite comma-separated numbers, got '{text}'"
+        )));
+    }
+    Ok(v)
+}
+
+pub(crate) fn template(
+    preset: PresetArg,
+    decoupler: DecouplerArg,
+) -> CliResult<sim_core::closed_loop::ThesisLoop> {
+    let c = sim_core::control::thesis_table_5_6()[0].controller;
+    if let PresetArg::FirstPrinciples = preset {
+        // Its axes are uncoupled: no decoupler to choose.
+        return Ok(
+            sim_core::closed_loop::ThesisLoop::first_principles(c).map_err(|e| e.to_string())?
+        );
+    }
+    let mut lp = sim_core::closed_loop::ThesisLoop::thesis(c).map_err(|e| e.to_string())?;
+    match decoupler {
+        DecouplerArg::Printed => {}
+        DecouplerArg::None => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
+        DecouplerArg::Simple => {
+            let g = lp.plant_ss().map_err(|e| e.to_string())?;
+            lp.decoupler = static_decoupler(StaticForm::Simple, &g).map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(lp)
+}
+
+pub(crate) fn structure_of(s: StructureArg) -> sim_core::tune::Structure {
+    match s {
+        StructureArg::LeadLag => sim_core::tune::Structure::LeadLag,
+        StructureArg::Pid => sim_core::tune::Structure::Pid,
+    }
+}
+
+pub(crate) fn print_evaluation(ev: &sim_core::tune::Evaluation, names: [&str; 4]) -> CliResult<()> {
+    for (n, v) in names.iter().zip(&ev.theta) {
+        outln!("  {n:<14} {v:>14.6}");
+    }
+    outln!("  stable         {}", ev.stable);
+    if !ev.stable {
+        let worst = ev.poles.iter().map(|p| p.re).fold(f64::MIN, f64::max);
+        outln!("  (a closed-loop pole at Re s = {worst:+.4} /s)");
+        return Ok(());
+    }
+    outln!("  cost           {:.6e}", ev.cost);
+    outln!(
+        "  settling (2%)  {}",
+        ev.settling_time_s
+            .map(|t| format!("{t:.4} s"))
+            .unwrap_or("not within the horizon".into())
+    );
+    outln!(
+        "  overshoot      {}",
+        ev.overshoot_pct
+            .map(|o| format!("{o:.1} %"))
+            .unwrap_or("—".into())
+    );
+    outln!(
+        "  peak deflection {:.3} mm{}",
+        ev.peak_deflection_m * 1e3,
+        if ev.leaves_aperture {
+            " (leaves the aperture)"
+        } else {
+            ""
+        }
+    );
+    outln!("  steady state   {:.4} mm", ev.steady_state_error_m * 1e3);
+    outln!(
+        "  peak current   {:.4} A, peak coil voltage {:.3} V",
+        ev.peak_current_a,
+        ev.peak_voltage_v
+    );
+    outln!(
+        "  implied accel  {:.4} m/s² (eq 1.2)",
+        ev.implied_accel_m_s2
+    );
+    Ok(())
+}
