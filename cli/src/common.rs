@@ -4,7 +4,7 @@
 
 use crate::args::{DecouplerArg, PresetArg, StructureArg};
 use serde::Serialize;
-use sim_core::decouple::{static_decoupler, StaticForm};
+use sim_core::control::decouple::{static_decoupler, StaticForm};
 use sim_core::identify::data::{
     parse_experiment_report, Experiment, ImportOptions, ImportReport, MAX_FILE_BYTES,
 };
@@ -173,8 +173,8 @@ pub(crate) struct ParamJson<'a> {
     ci95_high: Option<f64>,
 }
 
-impl<'a> From<&'a sim_core::identify::solve::ParamEstimate> for ParamJson<'a> {
-    fn from(p: &'a sim_core::identify::solve::ParamEstimate) -> Self {
+impl<'a> From<&'a sim_core::numerics::optimise::ParamEstimate> for ParamJson<'a> {
+    fn from(p: &'a sim_core::numerics::optimise::ParamEstimate) -> Self {
         ParamJson {
             name: &p.name,
             value: p.value,
@@ -205,15 +205,17 @@ pub(crate) fn four_numbers(text: &str) -> CliResult<Vec<f64>> {
 pub(crate) fn template(
     preset: PresetArg,
     decoupler: DecouplerArg,
-) -> CliResult<sim_core::closed_loop::ThesisLoop> {
+) -> CliResult<sim_core::control::closed_loop::ThesisLoop> {
     let c = sim_core::control::thesis_table_5_6()[0].controller;
     if let PresetArg::FirstPrinciples = preset {
         // Its axes are uncoupled: no decoupler to choose.
-        return Ok(
-            sim_core::closed_loop::ThesisLoop::first_principles(c).map_err(|e| e.to_string())?
-        );
+        return Ok(sim_core::jig::JigModel::first_principles()
+            .thesis_loop(sim_core::jig::DecouplerChoice::None, c)
+            .map_err(|e| e.to_string())?);
     }
-    let mut lp = sim_core::closed_loop::ThesisLoop::thesis(c).map_err(|e| e.to_string())?;
+    let mut lp = sim_core::jig::JigModel::thesis()
+        .thesis_loop(sim_core::jig::DecouplerChoice::Printed, c)
+        .map_err(|e| e.to_string())?;
     match decoupler {
         DecouplerArg::Printed => {}
         DecouplerArg::None => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
@@ -225,14 +227,17 @@ pub(crate) fn template(
     Ok(lp)
 }
 
-pub(crate) fn structure_of(s: StructureArg) -> sim_core::tune::Structure {
+pub(crate) fn structure_of(s: StructureArg) -> sim_core::control::tune::Structure {
     match s {
-        StructureArg::LeadLag => sim_core::tune::Structure::LeadLag,
-        StructureArg::Pid => sim_core::tune::Structure::Pid,
+        StructureArg::LeadLag => sim_core::control::tune::Structure::LeadLag,
+        StructureArg::Pid => sim_core::control::tune::Structure::Pid,
     }
 }
 
-pub(crate) fn print_evaluation(ev: &sim_core::tune::Evaluation, names: [&str; 4]) -> CliResult<()> {
+pub(crate) fn print_evaluation(
+    ev: &sim_core::control::tune::Evaluation,
+    names: [&str; 4],
+) -> CliResult<()> {
     for (n, v) in names.iter().zip(&ev.theta) {
         outln!("  {n:<14} {v:>14.6}");
     }

@@ -97,8 +97,8 @@ pub(super) fn overview() -> sim_core::SisoOverview {
 /// poles and zeros, phase portrait and Nyquist curve).
 pub(super) fn loop_view() -> crate::panels::analysis::AnalysisView {
     crate::panels::analysis::analyse(&crate::LoopKey::thesis(
-        "iae",
-        "printed",
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::Printed,
         &crate::lab::START,
     ))
     .unwrap()

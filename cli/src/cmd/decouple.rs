@@ -2,7 +2,9 @@
 //! printed plant or one identified from an X-step and a Y-step experiment.
 
 use crate::common::{outln, read_experiments, CliResult, Failure};
-use sim_core::decouple::{relative_gain_array, residual_coupling, static_decoupler, StaticForm};
+use sim_core::control::decouple::{
+    relative_gain_array, residual_coupling, static_decoupler, StaticForm,
+};
 use sim_core::identify::data::ImportOptions;
 use sim_core::identify::fit::{identify_cross_coupling, Method};
 use std::path::PathBuf;
@@ -37,10 +39,12 @@ pub(crate) fn run(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) 
             )
         }
         _ => {
-            let lp = sim_core::closed_loop::ThesisLoop::thesis(
-                sim_core::control::thesis_table_5_6()[0].controller,
-            )
-            .map_err(|e| e.to_string())?;
+            let lp = sim_core::jig::JigModel::thesis()
+                .thesis_loop(
+                    sim_core::jig::DecouplerChoice::Printed,
+                    sim_core::control::thesis_table_5_6()[0].controller,
+                )
+                .map_err(|e| e.to_string())?;
             (
                 lp.plant_ss().map_err(|e| e.to_string())?,
                 "printed (eqs 5.5–5.8)",
@@ -48,7 +52,7 @@ pub(crate) fn run(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) 
         }
     };
     let rga = relative_gain_array(&g).map_err(|e| e.to_string())?;
-    let grid = sim_core::freq::logspace(-1.0, 2.0, 300);
+    let grid = sim_core::lti::freq::logspace(-1.0, 2.0, 300);
     let mut forms = Vec::new();
     for form in StaticForm::ALL {
         match static_decoupler(form, &g) {
@@ -81,7 +85,7 @@ pub(crate) fn run(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) 
             )),
         }
     }
-    let printed = sim_core::presets::PRINTED_DECOUPLER;
+    let printed = sim_core::jig::presets::PRINTED_DECOUPLER;
     let pdc = residual_coupling(&g, &printed, &[0.0]).map_err(|e| e.to_string())?[0];
     if json {
         let doc = serde_json::json!({

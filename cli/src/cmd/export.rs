@@ -6,7 +6,7 @@ use crate::args::{DecouplerArg, FixedArg, FormatArg, MethodArg, PresetArg, Struc
 use crate::common::{
     errln, four_numbers, io_failure, outln, read_text, structure_of, template, CliResult, Failure,
 };
-use sim_core::decouple::{static_decoupler, StaticForm};
+use sim_core::control::decouple::{static_decoupler, StaticForm};
 use std::path::{Path, PathBuf};
 
 fn write_file(path: &Path, text: &str) -> CliResult<()> {
@@ -52,7 +52,7 @@ pub(crate) fn run(
     out: &Path,
     json: bool,
 ) -> CliResult<()> {
-    use sim_core::closed_loop::{SampledDataOptions, ThesisLoop};
+    use sim_core::control::closed_loop::SampledDataOptions;
     use sim_core::control::digital::{CoefficientWord, Discretisation, Q15Controller};
     use sim_core::control::export::{c_files, python_script, rust_snippet, ExportInput};
     let theta = four_numbers(controller)?;
@@ -72,9 +72,10 @@ pub(crate) fn run(
     let mut lp = match &model {
         Some(path) => {
             let text = read_text(path)?;
-            let p = sim_core::presets::Preset::from_json(&text)
+            let f = sim_core::jig::ModelFile::from_json(&text)
                 .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
-            ThesisLoop::from_preset(&p, c)
+            f.model
+                .thesis_loop(sim_core::jig::DecouplerChoice::Printed, c)
                 .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?
         }
         None => template(preset, decoupler)?,

@@ -4,7 +4,7 @@
 use crate::args::{Axis, Kind, PresetArg, SweepArgs};
 use crate::common::{io_failure, out, CliResult, Failure};
 use sim_core::identify::data::Experiment;
-use sim_core::identify::jig::{Excitation, Jig};
+use sim_core::jig::virtual_jig::{Excitation, Jig};
 use std::path::PathBuf;
 
 #[allow(clippy::too_many_arguments)]
@@ -24,8 +24,14 @@ pub(crate) fn run(
         return Err("--noise-mm must be ≥ 0".into());
     }
     let jig = match preset {
-        PresetArg::ThesisAsPrinted => Jig::thesis(noise_mm * 1e-3, seed),
-        PresetArg::FirstPrinciples => Jig::first_principles(noise_mm * 1e-3, seed),
+        PresetArg::ThesisAsPrinted => {
+            Jig::from_model(&sim_core::jig::JigModel::thesis(), noise_mm * 1e-3, seed)
+        }
+        PresetArg::FirstPrinciples => Jig::from_model(
+            &sim_core::jig::JigModel::first_principles(),
+            noise_mm * 1e-3,
+            seed,
+        ),
     }
     .map_err(|e| e.to_string())?;
     let x = matches!(axis, Axis::X);

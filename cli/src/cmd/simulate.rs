@@ -16,22 +16,22 @@ pub(crate) fn run(
     let theta = four_numbers(controller)?;
     let structure = structure_of(structure);
     let lp = template(preset, decoupler)?;
-    let spec = sim_core::tune::TuneSpec {
+    let spec = sim_core::control::tune::TuneSpec {
         structure,
         horizon_s: duration_s,
         disturbance_n: disturbance,
-        ..sim_core::tune::TuneSpec::default()
+        ..sim_core::control::tune::TuneSpec::default()
     };
-    let tuner = sim_core::tune::Tuner::new(lp.clone(), spec).map_err(|e| e.to_string())?;
+    let tuner = sim_core::control::tune::Tuner::new(lp.clone(), spec).map_err(|e| e.to_string())?;
     let ev = tuner.evaluate(&theta).map_err(|e| e.to_string())?;
     let mut nl = lp;
     let c = structure.controller(&theta).map_err(|e| e.to_string())?;
     nl.controllers = [c, c];
     let run = nl
-        .run(&sim_core::closed_loop::RunOptions {
+        .run(&sim_core::control::closed_loop::RunOptions {
             duration_s,
             disturbance_n: disturbance,
-            ..sim_core::closed_loop::RunOptions::default()
+            ..sim_core::control::closed_loop::RunOptions::default()
         })
         .map_err(|e| e.to_string())?;
     let peak = run

@@ -25,7 +25,7 @@ pub(crate) fn run(
 ) -> CliResult<()> {
     use sim_core::control::CostKind;
     let theta0 = four_numbers(start)?;
-    let spec = sim_core::tune::TuneSpec {
+    let spec = sim_core::control::tune::TuneSpec {
         cost: match cost {
             CostArg::Ise => CostKind::Ise,
             CostArg::Iae => CostKind::Iae,
@@ -39,11 +39,12 @@ pub(crate) fn run(
         current_penalty: penalties.0,
         aperture_penalty: penalties.1,
         max_iterations,
-        ..sim_core::tune::TuneSpec::default()
+        ..sim_core::control::tune::TuneSpec::default()
     };
     let lp = template(preset, decoupler)?;
     if compare {
-        let rows = sim_core::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
+        let rows =
+            sim_core::control::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
         if json {
             outln!(
                 "{}",
@@ -62,7 +63,7 @@ pub(crate) fn run(
             "t_s (s)"
         );
         for r in &rows {
-            let fmt = |e: &sim_core::tune::Evaluation| {
+            let fmt = |e: &sim_core::control::tune::Evaluation| {
                 (
                     e.theta
                         .iter()
@@ -94,7 +95,7 @@ pub(crate) fn run(
         }
         return Ok(());
     }
-    let mut tuner = sim_core::tune::Tuner::new(lp, spec).map_err(|e| e.to_string())?;
+    let mut tuner = sim_core::control::tune::Tuner::new(lp, spec).map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let result = tuner
         .tune(&theta0, restarts, seed, |p| {
@@ -106,7 +107,7 @@ pub(crate) fn run(
                     p.best_cost
                 );
             }
-            sim_core::identify::solve::Flow::Continue
+            sim_core::numerics::optimise::Flow::Continue
         })
         .map_err(|e| e.to_string())?;
     let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
