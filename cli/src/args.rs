@@ -63,9 +63,34 @@ pub(crate) enum Kind {
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum PresetArg {
     /// Eqs 5.5–5.8 under the documented loop reading.
+    #[value(alias = "thesis")]
     ThesisAsPrinted,
+    /// The printed plant with its cross channels removed.
+    Uncoupled,
     /// The Table 5.1 string as a 3-link pendulum with its tip mass, k_F from eq 5.12.
     FirstPrinciples,
+}
+
+impl PresetArg {
+    /// sim-core's preset.
+    pub(crate) fn id(self) -> sim_core::jig::PresetId {
+        match self {
+            PresetArg::ThesisAsPrinted => sim_core::jig::PresetId::Thesis,
+            PresetArg::Uncoupled => sim_core::jig::PresetId::Uncoupled,
+            PresetArg::FirstPrinciples => sim_core::jig::PresetId::FirstPrinciples,
+        }
+    }
+}
+
+/// Where a command's plant comes from: a preset, or a model file.
+#[derive(Args, Clone)]
+pub(crate) struct PlantArgs {
+    #[arg(long, value_enum, default_value = "thesis-as-printed")]
+    pub(crate) preset: PresetArg,
+    /// A model file (docs/model-file.md: written by `foa model`, by the model panel's
+    /// export); overrides --preset. Its decoupler is used unless --decoupler names one.
+    #[arg(long)]
+    pub(crate) model: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -133,8 +158,8 @@ pub(crate) enum Command {
     /// Generate synthetic experiments from a plant model through the position sensor
     /// (100 Hz, 10 bits, 40 mm aperture, noise).
     Generate {
-        #[arg(long, value_enum, default_value = "thesis-as-printed")]
-        preset: PresetArg,
+        #[command(flatten)]
+        plant: PlantArgs,
         #[arg(long, value_enum, default_value = "step")]
         kind: Kind,
         /// The coil pair driven.
@@ -232,10 +257,11 @@ pub(crate) enum Command {
         /// Weight of the penalty on the tip leaving the aperture.
         #[arg(long, default_value_t = 0.0)]
         aperture_penalty: f64,
-        #[arg(long, value_enum, default_value = "printed")]
-        decoupler: DecouplerArg,
-        #[arg(long, value_enum, default_value = "thesis-as-printed")]
-        preset: PresetArg,
+        /// The decoupler (default: the model file's, else eq 5.13 as printed).
+        #[arg(long, value_enum)]
+        decoupler: Option<DecouplerArg>,
+        #[command(flatten)]
+        plant: PlantArgs,
         /// Tune for all five costs and set each beside the printed Table 5.6 controller.
         #[arg(long)]
         compare: bool,
@@ -262,10 +288,11 @@ pub(crate) enum Command {
         disturbance_x_n: f64,
         #[arg(long, default_value_t = 0.0)]
         disturbance_y_n: f64,
-        #[arg(long, value_enum, default_value = "printed")]
-        decoupler: DecouplerArg,
-        #[arg(long, value_enum, default_value = "thesis-as-printed")]
-        preset: PresetArg,
+        /// The decoupler (default: the model file's, else eq 5.13 as printed).
+        #[arg(long, value_enum)]
+        decoupler: Option<DecouplerArg>,
+        #[command(flatten)]
+        plant: PlantArgs,
         #[arg(long)]
         json: bool,
     },
@@ -278,14 +305,11 @@ pub(crate) enum Command {
         controller: String,
         #[arg(long, value_enum, default_value = "lead-lag")]
         structure: StructureArg,
-        /// A model file (a sim-core preset JSON); overrides --preset. With it, --decoupler
-        /// printed means the model's own decoupler.
-        #[arg(long)]
-        model: Option<PathBuf>,
-        #[arg(long, value_enum, default_value = "thesis-as-printed")]
-        preset: PresetArg,
-        #[arg(long, value_enum, default_value = "printed")]
-        decoupler: DecouplerArg,
+        #[command(flatten)]
+        plant: PlantArgs,
+        /// The decoupler (default: the model file's, else eq 5.13 as printed).
+        #[arg(long, value_enum)]
+        decoupler: Option<DecouplerArg>,
         /// Controller sample rate, Hz (the thesis: the sensor's 100 Hz).
         #[arg(long, default_value_t = 100.0)]
         rate_hz: f64,
@@ -319,6 +343,15 @@ pub(crate) enum Command {
         /// Print the evaluation as JSON.
         #[arg(long)]
         json: bool,
+    },
+    /// Write a preset as a model file (docs/model-file.md), the format `--model` reads and the
+    /// model panel loads.
+    Model {
+        #[arg(long, value_enum, default_value = "thesis-as-printed")]
+        preset: PresetArg,
+        /// Output file; standard output if omitted.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Decouplers (eq 2.10, its variants, eq 2.11), the RGA and the coupling they leave, for
     /// the printed plant or for one identified from an X-step and a Y-step experiment.

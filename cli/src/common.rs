@@ -2,9 +2,8 @@
 //! reading (size cap, UTF-8 check, the experiment parser with its notes), the JSON form of a
 //! fitted parameter, and the loop set-up used by `tune`, `simulate` and `export`.
 
-use crate::args::{DecouplerArg, PresetArg, StructureArg};
+use crate::args::{DecouplerArg, PlantArgs, StructureArg};
 use serde::Serialize;
-use sim_core::control::decouple::{static_decoupler, StaticForm};
 use sim_core::identify::data::{
     parse_experiment_report, Experiment, ImportOptions, ImportReport, MAX_FILE_BYTES,
 };
@@ -202,29 +201,49 @@ pub(crate) fn four_numbers(text: &str) -> CliResult<Vec<f64>> {
     Ok(v)
 }
 
-pub(crate) fn template(
-    preset: PresetArg,
-    decoupler: DecouplerArg,
-) -> CliResult<sim_core::control::closed_loop::ThesisLoop> {
-    let c = sim_core::control::thesis_table_5_6()[0].controller;
-    if let PresetArg::FirstPrinciples = preset {
-        // Its axes are uncoupled: no decoupler to choose.
-        return Ok(sim_core::jig::JigModel::first_principles()
-            .thesis_loop(sim_core::jig::DecouplerChoice::None, c)
-            .map_err(|e| e.to_string())?);
-    }
-    let mut lp = sim_core::jig::JigModel::thesis()
-        .thesis_loop(sim_core::jig::DecouplerChoice::Printed, c)
-        .map_err(|e| e.to_string())?;
-    match decoupler {
-        DecouplerArg::Printed => {}
-        DecouplerArg::None => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
-        DecouplerArg::Simple => {
-            let g = lp.plant_ss().map_err(|e| e.to_string())?;
-            lp.decoupler = static_decoupler(StaticForm::Simple, &g).map_err(|e| e.to_string())?;
+/// The jig of a command: the model file's (with the decoupler it names, if any), or the
+/// preset's.
+pub(crate) fn jig_model(
+    plant: &PlantArgs,
+) -> CliResult<(
+    sim_core::jig::JigModel,
+    Option<sim_core::jig::DecouplerChoice>,
+)> {
+    match &plant.model {
+        Some(path) => {
+            let text = read_text(path)?;
+            let f = sim_core::jig::ModelFile::from_json(&text)
+                .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
+            Ok((f.model, f.decoupler))
+        }
+        None => {
+            let (m, _) = sim_core::jig::JigModel::preset(plant.preset.id());
+            Ok((m, None))
         }
     }
-    Ok(lp)
+}
+
+/// The loop template of a command (Table 5.6's first controller on both axes): the jig of
+/// `plant` with the decoupler asked for, else the model file's, else eq 5.13 as printed. A
+/// physical string has uncoupled axes: no decoupler.
+pub(crate) fn template(
+    plant: &PlantArgs,
+    decoupler: Option<DecouplerArg>,
+) -> CliResult<sim_core::control::closed_loop::ThesisLoop> {
+    use sim_core::jig::{DecouplerChoice, PlantKind};
+    let (jig, from_file) = jig_model(plant)?;
+    let choice = match (jig.plant, decoupler) {
+        (PlantKind::Physical, _) => DecouplerChoice::None,
+        (_, Some(DecouplerArg::Printed)) => DecouplerChoice::Printed,
+        (_, Some(DecouplerArg::Simple)) => DecouplerChoice::Simple,
+        (_, Some(DecouplerArg::None)) => DecouplerChoice::None,
+        (_, None) => from_file.unwrap_or(DecouplerChoice::Printed),
+    };
+    let c = sim_core::control::thesis_table_5_6()[0].controller;
+    jig.thesis_loop(choice, c).map_err(|e| match &plant.model {
+        Some(path) => Failure::Data(format!("{}: {e}", path.display())),
+        None => Failure::Data(e.to_string()),
+    })
 }
 
 pub(crate) fn structure_of(s: StructureArg) -> sim_core::control::tune::Structure {

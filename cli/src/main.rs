@@ -33,7 +33,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Generate {
-            preset,
+            plant,
             kind,
             axis,
             level_a,
@@ -44,7 +44,7 @@ fn main() -> ExitCode {
             seed,
             out,
         } => cmd::generate::run(
-            preset, kind, axis, level_a, hold_s, sweep, duration_s, noise_mm, seed, out,
+            &plant, kind, axis, level_a, hold_s, sweep, duration_s, noise_mm, seed, out,
         ),
         Command::Identify {
             files,
@@ -94,8 +94,7 @@ fn main() -> ExitCode {
         Command::Export {
             controller,
             structure,
-            model,
-            preset,
+            plant,
             decoupler,
             rate_hz,
             method,
@@ -112,8 +111,7 @@ fn main() -> ExitCode {
         } => cmd::export::run(
             &controller,
             structure,
-            model,
-            preset,
+            &plant,
             decoupler,
             rate_hz,
             method,
@@ -144,7 +142,7 @@ fn main() -> ExitCode {
             current_penalty,
             aperture_penalty,
             decoupler,
-            preset,
+            plant,
             compare,
             max_iterations,
             progress,
@@ -159,7 +157,7 @@ fn main() -> ExitCode {
             (disturbance_x_n, disturbance_y_n),
             (current_penalty, aperture_penalty),
             decoupler,
-            preset,
+            &plant,
             compare,
             max_iterations,
             progress,
@@ -172,7 +170,7 @@ fn main() -> ExitCode {
             disturbance_x_n,
             disturbance_y_n,
             decoupler,
-            preset,
+            plant,
             json,
         } => cmd::simulate::run(
             &controller,
@@ -180,9 +178,10 @@ fn main() -> ExitCode {
             duration_s,
             (disturbance_x_n, disturbance_y_n),
             decoupler,
-            preset,
+            &plant,
             json,
         ),
+        Command::Model { preset, out } => cmd::model::run(preset, out),
     };
     let result = result.and_then(|()| std::io::stdout().flush().map_err(stdout_failure));
     match result {

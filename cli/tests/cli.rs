@@ -539,3 +539,70 @@ fn table_5_6_comparison_and_the_first_principles_preset() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("stable         true"), "{out}");
 }
+
+#[test]
+fn a_model_file_is_the_plant_of_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    // `foa model` writes a preset; `--model` on it gives what `--preset` gives.
+    let (code, _, err) = foa(
+        &["model", "--preset", "first-principles", "--out", "fp.json"],
+        p,
+    );
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(p.join("fp.json")).unwrap();
+    let file = sim_core::jig::ModelFile::from_json(&text).expect("a model file");
+    assert_eq!(
+        file.model.matching_preset(),
+        Some(sim_core::jig::PresetId::FirstPrinciples)
+    );
+    let simulate = |plant: &[&str]| {
+        let mut a = vec!["simulate", "--controller", "20,100,40,400", "--json"];
+        a.extend_from_slice(plant);
+        let (code, out, err) = foa(&a, p);
+        assert_eq!(code, 0, "{err}");
+        out
+    };
+    assert_eq!(
+        simulate(&["--model", "fp.json"]),
+        simulate(&["--preset", "first-principles"])
+    );
+    // An edited model (ωn² of G_XX and the cross gain changed) is a different plant: the
+    // virtual jig generates from it, and simulate sees it.
+    let mut m = sim_core::jig::JigModel::thesis();
+    m.channels[0].stiffness_per_s2 = 230.0;
+    m.channels[2].gain = 2000.0;
+    let edited = sim_core::jig::ModelFile::new(m).to_json().unwrap();
+    std::fs::write(p.join("edited.json"), edited).unwrap();
+    assert_ne!(
+        simulate(&["--model", "edited.json"]),
+        simulate(&["--preset", "thesis"])
+    );
+    let (code, _, err) = foa(
+        &[
+            "generate",
+            "--model",
+            "edited.json",
+            "--noise-mm",
+            "0",
+            "--out",
+            "x.csv",
+        ],
+        p,
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = foa(&["identify", "x.csv", "--json"], p);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let f = v["fits"][0]["natural_freq_hz"].as_f64().unwrap();
+    let want = 230.0f64.sqrt() / std::f64::consts::TAU;
+    assert!((f - want).abs() < 0.005 * want, "{f} vs {want}");
+    // A bad model file: a data error (3) naming the field; a missing one: I/O (4).
+    let bad = text.replacen("\"length_m\": 0.12", "\"length_m\": 12.0", 1);
+    std::fs::write(p.join("bad.json"), bad).unwrap();
+    let (code, _, err) = foa(&["tune", "--model", "bad.json"], p);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("bad.json") && err.contains("Length"), "{err}");
+    let (code, _, err) = foa(&["tune", "--model", "missing.json"], p);
+    assert_eq!(code, 4, "{err}");
+}

@@ -2,12 +2,9 @@
 //! evaluated beside the continuous one, and the controller written as C (optionally Q15), Rust
 //! or a python-control script.
 
-use crate::args::{DecouplerArg, FixedArg, FormatArg, MethodArg, PresetArg, StructureArg};
-use crate::common::{
-    errln, four_numbers, io_failure, outln, read_text, structure_of, template, CliResult, Failure,
-};
-use sim_core::control::decouple::{static_decoupler, StaticForm};
-use std::path::{Path, PathBuf};
+use crate::args::{DecouplerArg, FixedArg, FormatArg, MethodArg, PlantArgs, StructureArg};
+use crate::common::{errln, four_numbers, io_failure, outln, structure_of, template, CliResult};
+use std::path::Path;
 
 fn write_file(path: &Path, text: &str) -> CliResult<()> {
     std::fs::write(path, text).map_err(|e| io_failure(path, e))
@@ -37,9 +34,8 @@ fn fmt_margin(m: &sim_core::Margins) -> String {
 pub(crate) fn run(
     controller: &str,
     structure: StructureArg,
-    model: Option<PathBuf>,
-    preset: PresetArg,
-    decoupler: DecouplerArg,
+    plant: &PlantArgs,
+    decoupler: Option<DecouplerArg>,
     rate_hz: f64,
     method: MethodArg,
     prewarp_hz: Option<f64>,
@@ -69,29 +65,8 @@ pub(crate) fn run(
         32 => CoefficientWord::I32,
         _ => return Err("--coefficient-bits must be 16 or 32".into()),
     };
-    let mut lp = match &model {
-        Some(path) => {
-            let text = read_text(path)?;
-            let f = sim_core::jig::ModelFile::from_json(&text)
-                .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?;
-            f.model
-                .thesis_loop(sim_core::jig::DecouplerChoice::Printed, c)
-                .map_err(|e| Failure::Data(format!("{}: {e}", path.display())))?
-        }
-        None => template(preset, decoupler)?,
-    };
+    let mut lp = template(plant, decoupler)?;
     lp.controllers = [c, c];
-    if model.is_some() {
-        match decoupler {
-            DecouplerArg::Printed => {}
-            DecouplerArg::None => lp.decoupler = [[1.0, 0.0], [0.0, 1.0]],
-            DecouplerArg::Simple => {
-                let g = lp.plant_ss().map_err(|e| e.to_string())?;
-                lp.decoupler =
-                    static_decoupler(StaticForm::Simple, &g).map_err(|e| e.to_string())?;
-            }
-        }
-    }
     let report = lp
         .sampled_data(&SampledDataOptions {
             rate_hz,

@@ -1,7 +1,7 @@
 //! `foa generate`: synthetic experiments from a plant model through the position sensor
 //! (steps, pulses, nine levels, logarithmic sine sweeps).
 
-use crate::args::{Axis, Kind, PresetArg, SweepArgs};
+use crate::args::{Axis, Kind, PlantArgs, SweepArgs};
 use crate::common::{io_failure, out, CliResult, Failure};
 use sim_core::identify::data::Experiment;
 use sim_core::jig::virtual_jig::{Excitation, Jig};
@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn run(
-    preset: PresetArg,
+    plant: &PlantArgs,
     kind: Kind,
     axis: Axis,
     level_a: Option<f64>,
@@ -23,17 +23,8 @@ pub(crate) fn run(
     if !(noise_mm.is_finite() && noise_mm >= 0.0) {
         return Err("--noise-mm must be ≥ 0".into());
     }
-    let jig = match preset {
-        PresetArg::ThesisAsPrinted => {
-            Jig::from_model(&sim_core::jig::JigModel::thesis(), noise_mm * 1e-3, seed)
-        }
-        PresetArg::FirstPrinciples => Jig::from_model(
-            &sim_core::jig::JigModel::first_principles(),
-            noise_mm * 1e-3,
-            seed,
-        ),
-    }
-    .map_err(|e| e.to_string())?;
+    let (model, _) = crate::common::jig_model(plant)?;
+    let jig = Jig::from_model(&model, noise_mm * 1e-3, seed).map_err(|e| e.to_string())?;
     let x = matches!(axis, Axis::X);
     let tag = if x { "X" } else { "Y" };
     let level_a = level_a.unwrap_or(if let Kind::Sweep = kind { 0.05 } else { 0.2 });

@@ -1,7 +1,7 @@
 //! `foa simulate`: one controller in the loop, its linear metrics and the sampled-data run
 //! (saturation, quantisation, aperture loss).
 
-use crate::args::{DecouplerArg, PresetArg, StructureArg};
+use crate::args::{DecouplerArg, PlantArgs, StructureArg};
 use crate::common::{four_numbers, outln, print_evaluation, structure_of, template, CliResult};
 
 pub(crate) fn run(
@@ -9,13 +9,13 @@ pub(crate) fn run(
     structure: StructureArg,
     duration_s: f64,
     disturbance: (f64, f64),
-    decoupler: DecouplerArg,
-    preset: PresetArg,
+    decoupler: Option<DecouplerArg>,
+    plant: &PlantArgs,
     json: bool,
 ) -> CliResult<()> {
     let theta = four_numbers(controller)?;
     let structure = structure_of(structure);
-    let lp = template(preset, decoupler)?;
+    let lp = template(plant, decoupler)?;
     let spec = sim_core::control::tune::TuneSpec {
         structure,
         horizon_s: duration_s,

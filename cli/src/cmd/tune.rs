@@ -1,7 +1,7 @@
 //! `foa tune`: the controller of the two-axis loop tuned for one cost, or for all five beside
 //! the printed Table 5.6 (`--compare`).
 
-use crate::args::{CostArg, DecouplerArg, PresetArg, StructureArg};
+use crate::args::{CostArg, DecouplerArg, PlantArgs, StructureArg};
 use crate::common::{
     errln, four_numbers, outln, print_evaluation, structure_of, template, CliResult,
 };
@@ -16,8 +16,8 @@ pub(crate) fn run(
     horizon_s: f64,
     disturbance: (f64, f64),
     penalties: (f64, f64),
-    decoupler: DecouplerArg,
-    preset: PresetArg,
+    decoupler: Option<DecouplerArg>,
+    plant: &PlantArgs,
     compare: bool,
     max_iterations: usize,
     progress: bool,
@@ -41,7 +41,7 @@ pub(crate) fn run(
         max_iterations,
         ..sim_core::control::tune::TuneSpec::default()
     };
-    let lp = template(preset, decoupler)?;
+    let lp = template(plant, decoupler)?;
     if compare {
         let rows =
             sim_core::control::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
