@@ -87,12 +87,18 @@ impl ModelFile {
     }
 
     /// Pretty JSON text.
+    ///
+    /// `#[inline]` here and on [`ModelFile::from_json`] is for the browser's size budget: the
+    /// JSON code is then generated in the calling crate (the app's, optimised for size)
+    /// rather than in sim-core's, which is optimised for speed.
+    #[inline]
     pub fn to_json(&self) -> Result<String> {
         serde_json::to_string_pretty(self)
             .map_err(|e| SimError::InvalidArgument(format!("cannot write the model: {e}")))
     }
 
     /// Reads and validates a model file, with a message that names what is wrong.
+    #[inline]
     pub fn from_json(text: &str) -> Result<Self> {
         if text.len() > MAX_MODEL_FILE_BYTES {
             return Err(SimError::InvalidArgument(

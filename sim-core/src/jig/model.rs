@@ -7,6 +7,10 @@
 //!
 //! Every number has a [`Field`] with its unit and range; the same table drives the model
 //! panel's inputs, the checks on a share link or a model file, and the CLI's validation.
+//!
+//! The functions are `#[inline]` for the browser's size budget, not for speed: none is hot, and
+//! inlined they are generated in the calling crate (the app, optimised for size) rather than in
+//! sim-core (optimised for speed). Without it the app's wasm grew by ~40 KB gzipped.
 
 use crate::control::closed_loop::{Controller, LoopReading, ThesisLoop};
 use crate::control::decouple::{static_decoupler, StaticForm};
@@ -99,6 +103,7 @@ impl PresetId {
     ];
 
     /// The id written in links, files and on the command line.
+    #[inline]
     pub fn id(self) -> &'static str {
         match self {
             PresetId::Thesis => "thesis",
@@ -108,6 +113,7 @@ impl PresetId {
     }
 
     /// The picker's label.
+    #[inline]
     pub fn label(self) -> &'static str {
         match self {
             PresetId::Thesis => "Thesis, as printed (eqs 5.5–5.8)",
@@ -117,6 +123,7 @@ impl PresetId {
     }
 
     /// The preset of `id` ([`PresetId::id`]), with a message naming the known ones otherwise.
+    #[inline]
     pub fn parse(id: &str) -> Result<Self> {
         Self::ALL
             .into_iter()
@@ -152,6 +159,7 @@ impl DecouplerChoice {
     ];
 
     /// The id written in links and on the command line.
+    #[inline]
     pub fn id(self) -> &'static str {
         match self {
             DecouplerChoice::Printed => "printed",
@@ -161,6 +169,7 @@ impl DecouplerChoice {
     }
 
     /// The choice of `id` ([`DecouplerChoice::id`]).
+    #[inline]
     pub fn parse(id: &str) -> Result<Self> {
         Self::ALL
             .into_iter()
@@ -182,6 +191,7 @@ impl Default for JigModel {
 
 impl JigModel {
     /// "Thesis, as printed": eqs 5.5–5.8, Table 3.1, eq 5.12, 0.2 A bias (section 5.1.6).
+    #[inline]
     pub fn thesis() -> Self {
         let ch = |[gain, damping_per_s, stiffness_per_s2]: [f64; 3]| Channel {
             gain,
@@ -206,11 +216,13 @@ impl JigModel {
 
     /// "First principles": the Table 5.1 string with its 4 g tip mass as a 3-link pendulum,
     /// k_F = 2 × 0.023 N/A (eq 5.12), the coils of Table 3.1.
+    #[inline]
     pub fn first_principles() -> Self {
         Self::preset(PresetId::FirstPrinciples).0
     }
 
     /// The preset `id`, with the decoupler it comes with.
+    #[inline]
     pub fn preset(id: PresetId) -> (Self, DecouplerChoice) {
         let mut m = Self::thesis();
         m.provenance = Provenance::preset(id);
@@ -230,6 +242,7 @@ impl JigModel {
     }
 
     /// The preset whose numbers this model has (whatever its provenance says).
+    #[inline]
     pub fn matching_preset(&self) -> Option<PresetId> {
         PresetId::ALL
             .into_iter()
@@ -237,6 +250,7 @@ impl JigModel {
     }
 
     /// True when every number (not the provenance) is the same as `other`'s.
+    #[inline]
     pub fn same_numbers(&self, other: &JigModel) -> bool {
         let strip = |m: &JigModel| JigModel {
             provenance: Provenance::default(),
@@ -247,6 +261,7 @@ impl JigModel {
 
     /// The model with a known provenance: one read from a link or file made before models
     /// carried theirs ([`Origin::Unknown`]) is named after the preset it equals, if any.
+    #[inline]
     pub fn with_inferred_provenance(mut self) -> Self {
         if self.provenance.origin == Origin::Unknown && self.provenance.edited.is_empty() {
             if let Some(id) = self.matching_preset() {
@@ -258,6 +273,7 @@ impl JigModel {
 
     /// Output units of the loop's plant per metre of tip displacement: the printed and
     /// identified channels read in mm (the documented loop reading), the physical string in m.
+    #[inline]
     pub fn plant_output_per_m(&self) -> f64 {
         match self.plant {
             PlantKind::Printed => LoopReading::documented().plant_output_per_m,
@@ -267,6 +283,7 @@ impl JigModel {
 
     /// The four channels [G_XX, G_YX, G_XY, G_YY] of the loop's plant, in the loop's units
     /// ([`JigModel::plant_output_per_m`] per metre).
+    #[inline]
     pub fn plant_channels(&self) -> Result<[TransferFunction; 4]> {
         self.validate()?;
         match self.plant {
@@ -291,6 +308,7 @@ impl JigModel {
     /// The two-axis loop of figure 5.7 on this jig: its plant, coils and force constant, the
     /// decoupler `decoupler` (eq 5.13 as printed, eq 2.10 computed from this plant, or none)
     /// and `controller` on both axes. The one constructor of the loop from a model.
+    #[inline]
     pub fn thesis_loop(
         &self,
         decoupler: DecouplerChoice,
@@ -318,11 +336,13 @@ impl JigModel {
 
     /// [`JigModel::thesis_loop`] with Table 5.6's first controller on both axes (callers put
     /// in their own).
+    #[inline]
     pub fn loop_template(&self, decoupler: DecouplerChoice) -> Result<ThesisLoop> {
         self.thesis_loop(decoupler, crate::control::thesis_table_5_6()[0].controller)
     }
 
     /// The value of field `key` in SI units.
+    #[inline]
     pub fn get(&self, key: FieldKey) -> f64 {
         match key {
             FieldKey::Gain(k) => self.channels[k].gain,
@@ -344,6 +364,7 @@ impl JigModel {
     }
 
     /// Sets field `key` to `v_si` (SI units), unchecked: see [`Field::parse`].
+    #[inline]
     pub fn set(&mut self, key: FieldKey, v_si: f64) {
         let slot = match key {
             FieldKey::Gain(k) => &mut self.channels[k].gain,
@@ -367,6 +388,7 @@ impl JigModel {
 
     /// Checks every field against its range (a share link is hostile input); the message names
     /// the first bad one.
+    #[inline]
     pub fn validate(&self) -> Result<()> {
         for f in fields() {
             let v = self.get(f.key);
@@ -415,6 +437,7 @@ pub struct ModelSummary {
 
 impl JigModel {
     /// The summary of the model's X axis (the loop's plant) beside the string's beam theory.
+    #[inline]
     pub fn summary(&self) -> Result<ModelSummary> {
         let lp = self.loop_template(DecouplerChoice::None)?;
         let g = &lp.plant[0];
@@ -507,16 +530,19 @@ pub struct Field {
 
 impl Field {
     /// Smallest value, SI.
+    #[inline]
     pub fn min_si(&self) -> f64 {
         self.min * self.scale
     }
 
     /// Largest value, SI.
+    #[inline]
     pub fn max_si(&self) -> f64 {
         self.max * self.scale
     }
 
     /// A value typed in display units, checked, as SI.
+    #[inline]
     pub fn parse(&self, text: &str) -> Result<f64> {
         let t = text.trim();
         let v: f64 = t.parse().map_err(|_| {
@@ -533,6 +559,7 @@ impl Field {
 }
 
 /// Every editable number of the model, in the panel's order.
+#[inline]
 pub fn fields() -> Vec<Field> {
     let f = |key, group, id: String, label: String, unit, scale, min, max| Field {
         key,
@@ -721,8 +748,12 @@ pub struct Provenance {
 }
 
 /// The origin of a model.
+///
+/// Externally tagged (`"unknown"`, `{"preset": {"preset": "thesis"}}`,
+/// `{"identified": {…}}`): serde's internally tagged form buffers every value through its
+/// generic `Content` type, which costs the browser's wasm tens of kilobytes.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case")]
 pub enum Origin {
     /// Not recorded.
     #[default]
@@ -784,6 +815,7 @@ impl ChannelId {
     ];
 
     /// Index into [`JigModel::channels`].
+    #[inline]
     pub fn index(self) -> usize {
         match self {
             ChannelId::Gxx => 0,
@@ -794,6 +826,7 @@ impl ChannelId {
     }
 
     /// "G_XX" etc.
+    #[inline]
     pub fn name(self) -> &'static str {
         match self {
             ChannelId::Gxx => "G_XX",
@@ -823,6 +856,7 @@ pub const MAX_PROVENANCE_NAME: usize = 200;
 
 impl Provenance {
     /// A preset, unedited.
+    #[inline]
     pub fn preset(id: PresetId) -> Self {
         Self {
             origin: Origin::Preset { preset: id },
@@ -831,6 +865,7 @@ impl Provenance {
     }
 
     /// An identification, unedited.
+    #[inline]
     pub fn identified(id: Identification) -> Self {
         Self {
             origin: Origin::Identified(id),
@@ -839,6 +874,7 @@ impl Provenance {
     }
 
     /// Records that `key` was edited by hand.
+    #[inline]
     pub fn mark_edited(&mut self, key: FieldKey) {
         if !self.edited.contains(&key) {
             self.edited.push(key);
@@ -846,6 +882,7 @@ impl Provenance {
     }
 
     /// Checks sizes and numbers (a link is hostile input).
+    #[inline]
     pub fn validate(&self) -> Result<()> {
         if self.edited.len() > 64 {
             return Err(SimError::InvalidArgument("too many edited fields".into()));
@@ -900,6 +937,7 @@ impl Provenance {
 
     /// One line for the model panel, e.g. "Identified from x-step.csv + y-step.csv, second
     /// order, fit 97.6 % / 96.9 %" or "Preset: Thesis, as printed (eqs 5.5–5.8); edited: k_F".
+    #[inline]
     pub fn describe(&self) -> String {
         let mut out = match &self.origin {
             Origin::Unknown => "Source not recorded".to_string(),
