@@ -377,14 +377,22 @@ pub fn with_fitted_channels(
     };
     let name = fit.experiment.trim_end_matches(" (synthetic)").to_string();
     for &ch in channels {
-        id.channels.push(ChannelFit {
-            channel: ch,
-            experiment: name.clone(),
-            fit_percent: fit.fit_percent,
-            params: fit.params.clone(),
-        });
+        // Kept in the order G_XX, G_YX, G_XY, G_YY.
+        let at = id
+            .channels
+            .iter()
+            .position(|c| c.channel.index() > ch.index())
+            .unwrap_or(id.channels.len());
+        id.channels.insert(
+            at,
+            ChannelFit {
+                channel: ch,
+                experiment: name.clone(),
+                fit_percent: fit.fit_percent,
+                params: fit.params.clone(),
+            },
+        );
     }
-    id.channels.sort_by_key(|c| c.channel.index());
     id.experiments = Vec::new();
     for c in &id.channels {
         if !id.experiments.contains(&c.experiment) {

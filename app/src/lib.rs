@@ -186,8 +186,9 @@ impl Shared {
 pub struct LoopEval {
     /// Model, cost function, decoupler and coefficients this was computed for.
     pub key: LoopKey,
-    /// The tuner of that setup (its template loop and spec).
-    pub tuner: sim_core::control::tune::Tuner,
+    /// The tuner of that setup (its template loop and spec), shared with the memo that built
+    /// it: a coefficient move reuses it.
+    pub tuner: std::sync::Arc<sim_core::control::tune::Tuner>,
     /// Metrics, poles and cost of the coefficients.
     pub evaluation: sim_core::control::tune::Evaluation,
     /// The step-disturbance response (deflections and control currents); `None` for an
@@ -199,6 +200,15 @@ impl LoopEval {
     /// Evaluates the loop of a model, cost, decoupler and coefficients.
     pub fn compute(key: &LoopKey) -> Result<Self, String> {
         let tuner = lab::tuner(&key.model, key.cost, key.decoupler)?;
+        Self::with_tuner(std::sync::Arc::new(tuner), key)
+    }
+
+    /// Evaluates `key`'s coefficients with the tuner already built for its model, cost and
+    /// decoupler.
+    pub fn with_tuner(
+        tuner: std::sync::Arc<sim_core::control::tune::Tuner>,
+        key: &LoopKey,
+    ) -> Result<Self, String> {
         let (evaluation, trajectory) = tuner
             .evaluate_with_trajectory(&key.coeffs)
             .map_err(|e| e.to_string())?;
@@ -258,9 +268,20 @@ pub struct SharedLoop(pub Memo<Result<LoopEval, String>>);
 
 impl SharedLoop {
     fn new(shared: Shared) -> Self {
+        // The tuner (plant, decoupler, loop template) depends on the model, cost and decoupler
+        // only: a coefficient move re-evaluates the loop without rebuilding it.
+        let tuner = Memo::new(move |_| {
+            let (model, cost, decoupler) = (
+                shared.loop_model.get(),
+                shared.cost.get(),
+                shared.decoupler.get(),
+            );
+            timing::timed("tuner", || lab::tuner(&model, cost, decoupler)).map(std::sync::Arc::new)
+        });
         Self(Memo::new(move |_| {
             let key = shared.loop_key();
-            timing::timed("loop", || LoopEval::compute(&key))
+            let tuner = tuner.get()?;
+            timing::timed("loop", || LoopEval::with_tuner(tuner, &key))
         }))
     }
 

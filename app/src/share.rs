@@ -31,7 +31,6 @@ pub const MAX_COEFF: f64 = 1e6;
 #[serde(deny_unknown_fields)]
 pub struct SharedModel {
     /// The model kind, written as its label ("second-order", as links always have).
-    #[serde(with = "model_kind_label")]
     pub model: ModelKind,
     /// Experiment it was fitted to.
     pub experiment: String,
@@ -128,21 +127,6 @@ mod length_unit_name {
                 other.chars().take(20).collect::<String>()
             ))),
         }
-    }
-}
-
-/// `ModelKind` as its label ("second-order", "nlink-2", …), the spelling links have used.
-mod model_kind_label {
-    use serde::{Deserialize, Deserializer, Serializer};
-    use sim_core::identify::models::ModelKind;
-
-    pub fn serialize<S: Serializer>(m: &ModelKind, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(&m.label())
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<ModelKind, D::Error> {
-        let text = String::deserialize(d)?;
-        ModelKind::parse(&text).map_err(serde::de::Error::custom)
     }
 }
 
@@ -508,7 +492,7 @@ pub const GOLDEN_TEXTS: &[(&str, &str)] = &[
     ),
     (
         "the typed model (models carry their sensor and provenance; edited fields named)",
-        "v1.lVRtctsgEL0Lv7HChyQk_8s5Mh6GSFhmIoEKyE2a8aVyhJysC5btTOt2Wv2CXfbt471F7-iIthSjgLbvqFfTbOwgO6f3ezlrLyHMirIlDKO919_kYk1EW-RVjzAatR3i4RKbINK5kJYmKg27XndumUftIRTMBKt8BLAB9olVRVsSTuuW81YITElZFzXjNWMVZW1bV7hsCkF4xUrOKRW8xrQgpCI1aaGs5kJvmh1Gk-v1mOivCxSgr-03zvfQGiP9Cjcxk7aJ2usmRD1vSMEeiy4cIT0rr6ZE6Am9IMxpKwrKeFnVomkB_CF8fjw8oh1-Qh3CJIuR8xjRh5Dj3xnCVNCCEUIglROfH2gH3PYmJh273Lxti0bUVXkC6Zyb5ZX4PKpMbj68BdOpMcl0UNbqMfF6R4MyFm0zNYKvLq3-kNWfEM1-b3UI5wQDWxOnE77UJ9ZFvlZa3cOpqrs4vIEZuOH8kQdn4l45WFo0_1D-9_Yg5rNWU5LrzS12CEm-ZVzgnIIe5PZlcKMmHQFgSsgQbK7jmiNXh1cptA0mvsmXQU4cbYWoMko0YJICKi_DGaY8x4zVPhqVj7OcOd3u41U0LgdpIzjjtCRN0xCaKHTOrJZ6HUyIynZaugNQatOkw-gY2y_dOX7IIKytG1Yl-X4vqVl9t6Qhzf9V8Jse9-uqkou7nSgXVfJm72DIs2Xw9qJ3o-wW72Hspc1Rlc-X4tII3DQqXA_lNLjfe3NMrqnXrymazAjgkfPJ_6DSvyQJDTx-QPrs-bOJIW0wUtAxLl7LX8YA7LPOBC1D7NdQGoteRifP8GsU7Jy9O2qb7ppaOm-GNLzwVkEcHb-u4JH7EDezN7YzQCygE9Tr3kTdg9fr3CHQ9aYfTOyXh3m66AfaJd0j2p3g-wk",
+        "v1.lVRtctsgEL0Lv7HChyQk_8s5Mh4NkZDMWAIVkGs340vlCDlZF6zYmdbttPoFb9m3j32L3tARbSlGHm3fUCenWZuhaa3q-2ZWrgGYZXlNGEa9U9-axeiAtsjJDmE0KjOE_Sc2AdJaH5c6SAW7TrV2mUflAPJ6glU6AtxA-8KKrM4Jp2XNeS0EpiQvs5LxkrGCsrouC5xXmSC8YDnnlApeYpoRUpCS1JBWcqE21Q6jyXZqjPLXBfJQ13Qb6zoojZE6wU30pEyUdtr4oOYNydhz1vojhGfp5BQFvaADwpzWIqOM50UpqhrIn_zH-9Mz2uEX1CJMUjNSHCP65BP-nSFMBc0YIQRCKfDxjnagrdch9rFNxes6q0RZ5BdonbVzcxM-jzKJm_dnr1s5xjbtpTFqjLre0CC1QdskjeCbS6s_ZPXHB933Rnl_DTCwNWq64M_8qDpL14qrRzxF8ZCHVzADd54_6uBMPEoHS7PqH9L_Xh6a-arkFNt1tosZfGzfMi5wTkINcv8SuZaTCkAwRWYAq9u4JuTm8NoKZbwO5-YwNBNHWyGKxBI0mCRBymG40uRXTBvlgpbpOEuRy_0-TgZtE0grwRmnOamqitAoobV6tdQpr32QplWN3YOkOk46jI423dJe8X0iYXVZsSK27_eUkpUPUypS_V8Gv_fjcV6Rc_GwEuWiiN70FoY8WQZvLzg7Nu3iHIx9YxIq0_lcfBYCN7X0t0MpDO53Th-ja_L0NUSjGR48si7672X8l8RGg44fEL56_qqDjxuMJFQMi1PNL2MA9hmrvWp86FYojkXXBNtc6VcU7JydPSoT7xpLWqeHOLzwVqE5KnxdwSN3Pmxmp02rQZhHF8hXnQ6qA6_XuUNX9_kmvu7hfNqk14DRoUe7C3w_AQ",
     ),
 ];
 

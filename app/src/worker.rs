@@ -637,4 +637,45 @@ mod tests {
         assert!(decode::<Request>(&bad).is_err());
         assert!(decode::<Reply>(&[]).is_err());
     }
+
+    #[test]
+    fn a_model_with_its_provenance_crosses_to_the_worker() {
+        // bincode cannot skip fields: every model the page can hold must survive the wire,
+        // whatever its provenance (a preset, edited fields, an identification).
+        use sim_core::jig::model::{ChannelFit, ChannelId, Estimator, FieldKey, Identification};
+        use sim_core::jig::{JigModel, Provenance};
+        let mut edited = JigModel::thesis();
+        edited.provenance.mark_edited(FieldKey::Gain(2));
+        let identified = JigModel {
+            provenance: Provenance::identified(Identification {
+                model: sim_core::identify::models::ModelKind::SecondOrder,
+                estimator: Estimator::FrequencyDomain,
+                experiments: vec!["x.csv".into()],
+                channels: vec![ChannelFit {
+                    channel: ChannelId::Gxx,
+                    experiment: "x.csv".into(),
+                    fit_percent: 97.5,
+                    params: vec![sim_core::numerics::optimise::ParamEstimate {
+                        name: "k".into(),
+                        value: 3.2,
+                        std_err: None,
+                        ci95: Some((3.1, 3.3)),
+                    }],
+                }],
+            }),
+            ..JigModel::thesis()
+        };
+        for model in [JigModel::thesis(), edited, identified] {
+            let r = Request {
+                job: 1,
+                msg: ToWorker::Tune {
+                    model: Box::new(model),
+                    cost: sim_core::control::CostKind::Itae,
+                    decoupler: sim_core::jig::DecouplerChoice::Simple,
+                    theta: crate::lab::START,
+                },
+            };
+            assert_eq!(decode::<Request>(&encode(&r).unwrap()).unwrap(), r);
+        }
+    }
 }

@@ -18,7 +18,7 @@ fn field_inputs(
     on_error: impl Fn(Option<String>) + Copy + Send + Sync + 'static,
 ) -> impl IntoView {
     fields()
-        .into_iter()
+        .iter()
         .filter(|f| f.group == group)
         .map(|f| {
             let input_id = format!("model-{}", f.id);
@@ -223,16 +223,18 @@ pub fn ModelPanel() -> impl IntoView {
 /// model object (what the model panel exported before model files had a format tag) is read
 /// as a file holding that model alone.
 pub fn parse_model_json(text: &str) -> Result<ModelFile, String> {
-    let bare = serde_json::from_str::<serde_json::Value>(text)
-        .ok()
-        .is_some_and(|v| v.get("format").is_none() && v.get("plant").is_some());
-    if bare && text.len() <= sim_core::jig::file::MAX_MODEL_FILE_BYTES {
+    if text.len() > sim_core::jig::file::MAX_MODEL_FILE_BYTES {
+        return Err("a model file is at most 1 MiB".into());
+    }
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("not a model file: {e}"))?;
+    if value.get("format").is_none() && value.get("plant").is_some() {
         let m: JigModel =
-            serde_json::from_str(text).map_err(|e| format!("not an FOA Lab model ({e})"))?;
+            serde_json::from_value(value).map_err(|e| format!("not an FOA Lab model ({e})"))?;
         m.validate().map_err(|e| e.to_string())?;
         return Ok(ModelFile::new(m.with_inferred_provenance()));
     }
-    ModelFile::from_json(text).map_err(|e| e.to_string())
+    ModelFile::from_value(value).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -13,8 +13,9 @@ use crate::physics::kelvin_voigt::KelvinVoigtBeam;
 use crate::physics::nlink::NLinkPendulum;
 use serde::{Deserialize, Serialize};
 
-/// A model to fit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// A model to fit. Written in files, links and messages as its label ("second-order",
+/// "nlink-3", [`ModelKind::label`]), which [`ModelKind::parse`] reads back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelKind {
     /// The free decay of one mode after release (eq 5.2, with the release velocity):
     /// W(t) = e^{−ζωₙt}(W₀ cos ω_d t + (V₀ + ζωₙW₀)/ω_d · sin ω_d t) + offset.
@@ -46,6 +47,19 @@ pub enum ModelKind {
         /// Pole pairs kept.
         terms: usize,
     },
+}
+
+impl Serialize for ModelKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&self.label())
+    }
+}
+
+impl<'de> Deserialize<'de> for ModelKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        ModelKind::parse(&text).map_err(serde::de::Error::custom)
+    }
 }
 
 impl ModelKind {

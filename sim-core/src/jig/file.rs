@@ -93,8 +93,12 @@ impl ModelFile {
     /// rather than in sim-core's, which is optimised for speed.
     #[inline]
     pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string_pretty(self)
-            .map_err(|e| SimError::InvalidArgument(format!("cannot write the model: {e}")))
+        // Through `Value`, whose serialiser the page already has for links: the pretty
+        // printer then only needs to know `Value`.
+        let e = |e: serde_json::Error| {
+            SimError::InvalidArgument(format!("cannot write the model: {e}"))
+        };
+        serde_json::to_string_pretty(&serde_json::to_value(self).map_err(e)?).map_err(e)
     }
 
     /// Reads and validates a model file, with a message that names what is wrong.
@@ -105,17 +109,21 @@ impl ModelFile {
                 "a model file is at most 1 MiB".into(),
             ));
         }
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| SimError::InvalidArgument(format!("not a model file: {e}")))?;
+        Self::from_value(value)
+    }
+
+    /// As [`ModelFile::from_json`], for JSON already parsed (the page reads links and files
+    /// through `serde_json::Value`, so one deserialiser serves both).
+    #[inline]
+    pub fn from_value(value: serde_json::Value) -> Result<Self> {
         // The tag and version first, so a file of another kind or version says so rather
         // than failing on whichever field differs.
-        #[derive(Deserialize)]
-        struct Head {
-            format: Option<String>,
-            version: Option<u32>,
-        }
-        let head: Head = serde_json::from_str(text)
-            .map_err(|e| SimError::InvalidArgument(format!("not a model file: {e}")))?;
-        match (head.format.as_deref(), head.version) {
-            (Some(MODEL_FORMAT), Some(MODEL_FILE_VERSION)) => {}
+        let format = value.get("format").and_then(|v| v.as_str());
+        let version = value.get("version").and_then(|v| v.as_u64());
+        match (format, version) {
+            (Some(MODEL_FORMAT), Some(v)) if v == u64::from(MODEL_FILE_VERSION) => {}
             (Some(MODEL_FORMAT), Some(v)) => {
                 return Err(SimError::InvalidArgument(format!(
                     "model file version {v} is not supported (this build reads version \
@@ -129,7 +137,7 @@ impl ModelFile {
                 )))
             }
         }
-        let file: ModelFile = serde_json::from_str(text)
+        let file: ModelFile = serde_json::from_value(value)
             .map_err(|e| SimError::InvalidArgument(format!("model file: {e}")))?;
         file.validate()?;
         Ok(Self {

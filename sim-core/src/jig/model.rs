@@ -460,9 +460,9 @@ impl JigModel {
     }
 }
 
-/// Names of the model's numbers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// Names of the model's numbers. Written in files and links as the field's id in [`FIELDS`]
+/// ("gxx-gain", "kf"), so a name that is not a field cannot be read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FieldKey {
     /// Gain of channel k (0 G_XX, 1 G_YX, 2 G_XY, 3 G_YY).
     Gain(usize),
@@ -515,9 +515,9 @@ pub struct Field {
     /// Its part of the model.
     pub group: Group,
     /// DOM id and test id suffix.
-    pub id: String,
+    pub id: &'static str,
     /// Label.
-    pub label: String,
+    pub label: &'static str,
     /// Unit shown (the display unit).
     pub unit: &'static str,
     /// SI value per display unit (1e-3 for mm).
@@ -558,10 +558,323 @@ impl Field {
     }
 }
 
-/// Every editable number of the model, in the panel's order.
-#[inline]
-pub fn fields() -> Vec<Field> {
-    let f = |key, group, id: String, label: String, unit, scale, min, max| Field {
+/// Every editable number of the model, in the panel's order (one table: the panel's inputs,
+/// the checks on links and files, and the names of edited fields all come from it).
+pub const FIELDS: [Field; 30] = [
+    field(
+        FieldKey::Gain(0),
+        Group::Channels,
+        "gxx-gain",
+        "G_XX gain",
+        "mm·s⁻²/A",
+        1.0,
+        -100000.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Damping(0),
+        Group::Channels,
+        "gxx-c",
+        "G_XX damping c",
+        "s⁻¹",
+        1.0,
+        0.0,
+        100.0,
+    ),
+    field(
+        FieldKey::Stiffness(0),
+        Group::Channels,
+        "gxx-w2",
+        "G_XX ωn²",
+        "s⁻²",
+        1.0,
+        0.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Gain(1),
+        Group::Channels,
+        "gyx-gain",
+        "G_YX gain",
+        "mm·s⁻²/A",
+        1.0,
+        -100000.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Damping(1),
+        Group::Channels,
+        "gyx-c",
+        "G_YX damping c",
+        "s⁻¹",
+        1.0,
+        0.0,
+        100.0,
+    ),
+    field(
+        FieldKey::Stiffness(1),
+        Group::Channels,
+        "gyx-w2",
+        "G_YX ωn²",
+        "s⁻²",
+        1.0,
+        0.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Gain(2),
+        Group::Channels,
+        "gxy-gain",
+        "G_XY gain",
+        "mm·s⁻²/A",
+        1.0,
+        -100000.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Damping(2),
+        Group::Channels,
+        "gxy-c",
+        "G_XY damping c",
+        "s⁻¹",
+        1.0,
+        0.0,
+        100.0,
+    ),
+    field(
+        FieldKey::Stiffness(2),
+        Group::Channels,
+        "gxy-w2",
+        "G_XY ωn²",
+        "s⁻²",
+        1.0,
+        0.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Gain(3),
+        Group::Channels,
+        "gyy-gain",
+        "G_YY gain",
+        "mm·s⁻²/A",
+        1.0,
+        -100000.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Damping(3),
+        Group::Channels,
+        "gyy-c",
+        "G_YY damping c",
+        "s⁻¹",
+        1.0,
+        0.0,
+        100.0,
+    ),
+    field(
+        FieldKey::Stiffness(3),
+        Group::Channels,
+        "gyy-w2",
+        "G_YY ωn²",
+        "s⁻²",
+        1.0,
+        0.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::Length,
+        Group::String,
+        "length",
+        "Length L",
+        "mm",
+        0.001,
+        20.0,
+        400.0,
+    ),
+    field(
+        FieldKey::Diameter,
+        Group::String,
+        "diameter",
+        "Diameter d",
+        "mm",
+        0.001,
+        0.1,
+        3.0,
+    ),
+    field(
+        FieldKey::Youngs,
+        Group::String,
+        "youngs",
+        "Young's modulus E",
+        "GPa",
+        1000000000.0,
+        1.0,
+        400.0,
+    ),
+    field(
+        FieldKey::Density,
+        Group::String,
+        "density",
+        "Density ρ",
+        "kg/m³",
+        1.0,
+        500.0,
+        25000.0,
+    ),
+    field(
+        FieldKey::TipMass,
+        Group::String,
+        "tip-mass",
+        "Tip mass M",
+        "g",
+        0.001,
+        0.1,
+        100.0,
+    ),
+    field(
+        FieldKey::TipInertia,
+        Group::String,
+        "tip-inertia",
+        "Tip rotary inertia J",
+        "g·mm²",
+        1e-9,
+        0.0,
+        100000.0,
+    ),
+    field(
+        FieldKey::DampingRatio,
+        Group::String,
+        "zeta",
+        "First-mode damping ratio ζ",
+        "–",
+        1.0,
+        0.001,
+        0.9,
+    ),
+    field(
+        FieldKey::Resistance(0),
+        Group::Actuators,
+        "coil1-r",
+        "E₁ (+X) resistance R",
+        "Ω",
+        1.0,
+        0.1,
+        100.0,
+    ),
+    field(
+        FieldKey::Inductance(0),
+        Group::Actuators,
+        "coil1-l",
+        "E₁ (+X) inductance L",
+        "mH",
+        0.001,
+        0.1,
+        1000.0,
+    ),
+    field(
+        FieldKey::Resistance(1),
+        Group::Actuators,
+        "coil2-r",
+        "E₂ (−X) resistance R",
+        "Ω",
+        1.0,
+        0.1,
+        100.0,
+    ),
+    field(
+        FieldKey::Inductance(1),
+        Group::Actuators,
+        "coil2-l",
+        "E₂ (−X) inductance L",
+        "mH",
+        0.001,
+        0.1,
+        1000.0,
+    ),
+    field(
+        FieldKey::Resistance(2),
+        Group::Actuators,
+        "coil3-r",
+        "E₃ (+Y) resistance R",
+        "Ω",
+        1.0,
+        0.1,
+        100.0,
+    ),
+    field(
+        FieldKey::Inductance(2),
+        Group::Actuators,
+        "coil3-l",
+        "E₃ (+Y) inductance L",
+        "mH",
+        0.001,
+        0.1,
+        1000.0,
+    ),
+    field(
+        FieldKey::Resistance(3),
+        Group::Actuators,
+        "coil4-r",
+        "E₄ (−Y) resistance R",
+        "Ω",
+        1.0,
+        0.1,
+        100.0,
+    ),
+    field(
+        FieldKey::Inductance(3),
+        Group::Actuators,
+        "coil4-l",
+        "E₄ (−Y) inductance L",
+        "mH",
+        0.001,
+        0.1,
+        1000.0,
+    ),
+    field(
+        FieldKey::ForceConstant,
+        Group::Actuators,
+        "kf",
+        "Pair force constant k_F",
+        "N/A",
+        1.0,
+        0.001,
+        1.0,
+    ),
+    field(
+        FieldKey::Bias,
+        Group::Actuators,
+        "bias",
+        "Bias current i_b",
+        "A",
+        1.0,
+        0.0,
+        0.9,
+    ),
+    field(
+        FieldKey::DriverMax,
+        Group::Actuators,
+        "driver-max",
+        "Driver limit",
+        "A",
+        1.0,
+        0.1,
+        5.0,
+    ),
+];
+
+#[allow(clippy::too_many_arguments)]
+const fn field(
+    key: FieldKey,
+    group: Group,
+    id: &'static str,
+    label: &'static str,
+    unit: &'static str,
+    scale: f64,
+    min: f64,
+    max: f64,
+) -> Field {
+    Field {
         key,
         group,
         id,
@@ -570,169 +883,44 @@ pub fn fields() -> Vec<Field> {
         scale,
         min,
         max,
-    };
-    let mut out = Vec::new();
-    for (k, name) in ["G_XX", "G_YX", "G_XY", "G_YY"].iter().enumerate() {
-        let id = name.to_lowercase().replace('_', "");
-        out.push(f(
-            FieldKey::Gain(k),
-            Group::Channels,
-            format!("{id}-gain"),
-            format!("{name} gain"),
-            "mm·s⁻²/A",
-            1.0,
-            -1e5,
-            1e5,
-        ));
-        out.push(f(
-            FieldKey::Damping(k),
-            Group::Channels,
-            format!("{id}-c"),
-            format!("{name} damping c"),
-            "s⁻¹",
-            1.0,
-            0.0,
-            100.0,
-        ));
-        out.push(f(
-            FieldKey::Stiffness(k),
-            Group::Channels,
-            format!("{id}-w2"),
-            format!("{name} ωn²"),
-            "s⁻²",
-            1.0,
-            0.0,
-            1e5,
-        ));
     }
-    let s = Group::String;
-    out.push(f(
-        FieldKey::Length,
-        s,
-        "length".into(),
-        "Length L".into(),
-        "mm",
-        1e-3,
-        20.0,
-        400.0,
-    ));
-    out.push(f(
-        FieldKey::Diameter,
-        s,
-        "diameter".into(),
-        "Diameter d".into(),
-        "mm",
-        1e-3,
-        0.1,
-        3.0,
-    ));
-    out.push(f(
-        FieldKey::Youngs,
-        s,
-        "youngs".into(),
-        "Young's modulus E".into(),
-        "GPa",
-        1e9,
-        1.0,
-        400.0,
-    ));
-    out.push(f(
-        FieldKey::Density,
-        s,
-        "density".into(),
-        "Density ρ".into(),
-        "kg/m³",
-        1.0,
-        500.0,
-        25000.0,
-    ));
-    out.push(f(
-        FieldKey::TipMass,
-        s,
-        "tip-mass".into(),
-        "Tip mass M".into(),
-        "g",
-        1e-3,
-        0.1,
-        100.0,
-    ));
-    out.push(f(
-        FieldKey::TipInertia,
-        s,
-        "tip-inertia".into(),
-        "Tip rotary inertia J".into(),
-        "g·mm²",
-        1e-9,
-        0.0,
-        1e5,
-    ));
-    out.push(f(
-        FieldKey::DampingRatio,
-        s,
-        "zeta".into(),
-        "First-mode damping ratio ζ".into(),
-        "–",
-        1.0,
-        0.001,
-        0.9,
-    ));
-    let a = Group::Actuators;
-    for (k, name) in ["E₁ (+X)", "E₂ (−X)", "E₃ (+Y)", "E₄ (−Y)"]
-        .iter()
-        .enumerate()
-    {
-        out.push(f(
-            FieldKey::Resistance(k),
-            a,
-            format!("coil{}-r", k + 1),
-            format!("{name} resistance R"),
-            "Ω",
-            1.0,
-            0.1,
-            100.0,
-        ));
-        out.push(f(
-            FieldKey::Inductance(k),
-            a,
-            format!("coil{}-l", k + 1),
-            format!("{name} inductance L"),
-            "mH",
-            1e-3,
-            0.1,
-            1000.0,
-        ));
+}
+
+/// Every editable number of the model, in the panel's order ([`FIELDS`]).
+#[inline]
+pub fn fields() -> &'static [Field] {
+    &FIELDS
+}
+
+/// The field of `key`.
+#[inline]
+pub fn field_of(key: FieldKey) -> Option<&'static Field> {
+    FIELDS.iter().find(|f| f.key == key)
+}
+
+impl Serialize for FieldKey {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match field_of(*self) {
+            Some(f) => s.serialize_str(f.id),
+            None => Err(serde::ser::Error::custom("not a field of the model")),
+        }
     }
-    out.push(f(
-        FieldKey::ForceConstant,
-        a,
-        "kf".into(),
-        "Pair force constant k_F".into(),
-        "N/A",
-        1.0,
-        0.001,
-        1.0,
-    ));
-    out.push(f(
-        FieldKey::Bias,
-        a,
-        "bias".into(),
-        "Bias current i_b".into(),
-        "A",
-        1.0,
-        0.0,
-        0.9,
-    ));
-    out.push(f(
-        FieldKey::DriverMax,
-        a,
-        "driver-max".into(),
-        "Driver limit".into(),
-        "A",
-        1.0,
-        0.1,
-        5.0,
-    ));
-    out
+}
+
+impl<'de> Deserialize<'de> for FieldKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let id = String::deserialize(d)?;
+        FIELDS
+            .iter()
+            .find(|f| f.id == id)
+            .map(|f| f.key)
+            .ok_or_else(|| {
+                serde::de::Error::custom(format!(
+                    "“{}” is not a field of the model",
+                    id.chars().take(40).collect::<String>()
+                ))
+            })
+    }
 }
 
 /// Where a model's numbers come from: its origin, and the fields edited by hand since.
@@ -742,8 +930,9 @@ pub struct Provenance {
     /// A preset, an identification, or unknown (links and files made before models carried
     /// their provenance).
     pub origin: Origin,
-    /// Fields changed by hand since, in the order first changed.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    /// Fields changed by hand since, in the order first changed. (Always written: the worker's
+    /// messages use bincode, which cannot skip a field.)
+    #[serde(default)]
     pub edited: Vec<FieldKey>,
 }
 
@@ -965,16 +1154,10 @@ impl Provenance {
             }
         };
         if !self.edited.is_empty() {
-            let labels = fields();
-            let names: Vec<String> = self
+            let names: Vec<&str> = self
                 .edited
                 .iter()
-                .map(|k| {
-                    labels
-                        .iter()
-                        .find(|f| f.key == *k)
-                        .map_or_else(|| format!("{k:?}"), |f| f.label.clone())
-                })
+                .map(|k| field_of(*k).map_or("?", |f| f.label))
                 .collect();
             out.push_str(&format!("; edited: {}", names.join(", ")));
         }
@@ -1026,7 +1209,7 @@ mod tests {
             let v = m.get(a.key);
             assert!(v >= a.min_si() && v <= a.max_si(), "{} = {v}", a.label);
         }
-        for f in &fs {
+        for f in fs {
             let mid = 0.5 * (f.min + f.max);
             let si = f.parse(&mid.to_string()).unwrap();
             m.set(f.key, si);
