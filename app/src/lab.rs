@@ -17,32 +17,6 @@ use sim_core::numerics::optimise::{Observer, Silent};
 /// The benign, stabilising lead-lag the panel starts from.
 pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
 
-/// The costs the picker offers, with the ids links and the picker's options use.
-pub const COSTS: [(CostKind, &str, &str); 5] = [
-    (CostKind::Ise, "ise", "ISE"),
-    (CostKind::Iae, "iae", "IAE"),
-    (CostKind::Itse, "itse", "ITSE"),
-    (CostKind::Itae, "itae", "ITAE"),
-    (CostKind::Hinf, "hinf", "H∞"),
-];
-
-/// The id of a cost ("iae"), as links and the picker write it.
-pub fn cost_id(cost: CostKind) -> &'static str {
-    COSTS
-        .iter()
-        .find(|(k, _, _)| *k == cost)
-        .map_or("iae", |(_, id, _)| id)
-}
-
-/// The cost of a picker id, or a message naming the known ones.
-pub fn parse_cost(id: &str) -> Result<CostKind, String> {
-    COSTS
-        .iter()
-        .find(|(_, i, _)| *i == id.trim())
-        .map(|(k, _, _)| *k)
-        .ok_or_else(|| format!("unknown cost “{}” (ise, iae, itse, itae, hinf)", id.trim()))
-}
-
 /// The panel's tuner for a cost and decoupler (10 s horizon, 1 ms step, 0.03 N on X).
 pub fn tuner(
     model: &JigModel,

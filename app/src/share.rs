@@ -929,8 +929,7 @@ mod edit_properties {
                 .prop_map(|u| Action::Plain(Edit::FreqUnit(u))),
             prop::sample::select(vec![LengthUnit::Mm, LengthUnit::M])
                 .prop_map(|u| Action::Plain(Edit::LengthUnit(u))),
-            prop::sample::select(crate::lab::COSTS.map(|c| c.0).to_vec())
-                .prop_map(|c| Action::Plain(Edit::Cost(c))),
+            prop::sample::select(CostKind::ALL.to_vec()).prop_map(|c| Action::Plain(Edit::Cost(c))),
             prop::sample::select(DecouplerChoice::ALL.to_vec())
                 .prop_map(|d| Action::Plain(Edit::Decoupler(d))),
             (0usize..5, number(-1e5, 1e5)).prop_map(|(k, v)| Action::Plain(Edit::Coeff(k, v))),

@@ -193,7 +193,7 @@ async fn refused_values_stay_out_and_old_saved_texts_open() {
         control_idle(&c).await;
         let want = app::share::decode(text).expect("golden text").state;
         let (coeffs, cost) = work(&c).await;
-        assert_eq!(cost, app::lab::cost_id(want.cost), "{build}");
+        assert_eq!(cost, want.cost.id(), "{build}");
         let shown: Vec<f64> = coeffs
             .iter()
             .map(|v| v.parse().unwrap_or(f64::NAN))

@@ -358,12 +358,11 @@ pub fn ControlPanel() -> impl IntoView {
             <div class="controls">
                 <label for="ctl-cost">"Cost"</label>
                 <select id="ctl-cost" data-testid="ctl-cost" on:change=move |ev| {
-                    let r = crate::lab::parse_cost(&event_target_value(&ev)).and_then(|c| shared.apply(Edit::Cost(c)));
+                    let r = CostKind::parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|c| shared.apply(Edit::Cost(c)));
                     if let Err(e) = r { live.error.set(Some(e)) }
                 }>
                     {[CostKind::Iae, CostKind::Ise, CostKind::Itse, CostKind::Itae, CostKind::Hinf].into_iter().map(|k| {
-                        let label = crate::lab::COSTS.iter().find(|c| c.0 == k).map_or("", |c| c.2);
-                        view! { <option value=crate::lab::cost_id(k) selected=move || cost.get() == k>{label}</option> }
+                        view! { <option value=k.id() selected=move || cost.get() == k>{k.label()}</option> }
                     }).collect_view()}
                 </select>
                 <label for="ctl-decoupler">"Decoupler"</label>
@@ -515,14 +514,14 @@ pub fn ControlPanel() -> impl IntoView {
                     </tr></thead>
                     <tbody>
                         {move || live.comparison.get().map(|(rows, _)| rows.into_iter().map(|r| {
-                            let name = format!("{:?}", r.cost).to_lowercase();
+                            let name = r.cost.id();
                             let coeffs = |e: &Evaluation| e.theta.iter().map(|v| sig(*v, 4)).collect::<Vec<_>>().join(", ");
                             let settle = |e: &Evaluation| if !e.stable { "unstable".to_string() } else {
                                 e.settling_time_s.map(|t| format!("{} s", sig(t, 3))).unwrap_or_else(|| "> 10 s".into())
                             };
                             view! {
                                 <tr data-testid=format!("ctl-compare-{name}")>
-                                    <td>{if r.cost == CostKind::Hinf { "H∞".to_string() } else { format!("{:?}", r.cost).to_uppercase() }}</td>
+                                    <td>{r.cost.label()}</td>
                                     <td class="num">{coeffs(&r.printed)}</td>
                                     <td class="num">{format!("{} s", sig(r.printed_settling_time_s, 3))}</td>
                                     <td class="num">{settle(&r.printed)}</td>
@@ -540,7 +539,7 @@ pub fn ControlPanel() -> impl IntoView {
                     let doc = ev().map(|e| serde_json::json!({
                         "structure": "lead-lag (eq 4.4): C(s) = (s² + α₁s + α₂)/(s² + α₃s + α₄)",
                         "coefficients": e.theta,
-                        "cost_function": crate::lab::cost_id(cost.get_untracked()),
+                        "cost_function": cost.get_untracked().id(),
                         "decoupler": decoupler.get_untracked().id(),
                         "model": shared.loop_model.get_untracked(),
                         "evaluation": e,

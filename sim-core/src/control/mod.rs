@@ -8,7 +8,7 @@ pub mod digital;
 pub mod export;
 pub mod tune;
 
-use crate::error::{ensure_finite, Result};
+use crate::error::{ensure_finite, Result, SimError};
 use crate::lti::tf::TransferFunction;
 use serde::{Deserialize, Serialize};
 
@@ -92,6 +92,52 @@ pub enum CostKind {
     /// H∞ norm of the closed loop from disturbance to error (eq 4.8).
     #[serde(alias = "Hinf")]
     Hinf,
+}
+
+impl CostKind {
+    /// Every cost, in the order of section 4.3.
+    pub const ALL: [CostKind; 5] = [
+        CostKind::Ise,
+        CostKind::Iae,
+        CostKind::Itse,
+        CostKind::Itae,
+        CostKind::Hinf,
+    ];
+
+    /// The id links, files and the command line use ("iae").
+    pub fn id(self) -> &'static str {
+        match self {
+            CostKind::Ise => "ise",
+            CostKind::Iae => "iae",
+            CostKind::Itse => "itse",
+            CostKind::Itae => "itae",
+            CostKind::Hinf => "hinf",
+        }
+    }
+
+    /// The name shown ("IAE", "H∞").
+    pub fn label(self) -> &'static str {
+        match self {
+            CostKind::Ise => "ISE",
+            CostKind::Iae => "IAE",
+            CostKind::Itse => "ITSE",
+            CostKind::Itae => "ITAE",
+            CostKind::Hinf => "H∞",
+        }
+    }
+
+    /// The cost of `id` ([`CostKind::id`]), with a message naming the known ones otherwise.
+    pub fn parse(id: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.id() == id.trim())
+            .ok_or_else(|| {
+                SimError::InvalidArgument(format!(
+                    "unknown cost “{}” (ise, iae, itse, itae, hinf)",
+                    id.trim()
+                ))
+            })
+    }
 }
 
 /// One row of Table 5.6: the cost, the printed coefficients and the printed settling time.
