@@ -10,7 +10,7 @@ use sim_core::identify::fit::{
     fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
 };
 use sim_core::identify::models::ModelKind;
-use sim_core::jig::model::{ChannelFit, ChannelId, Estimator, Identification, Origin, Provenance};
+use sim_core::jig::model::ChannelId;
 use sim_core::jig::{DecouplerChoice, JigModel};
 use sim_core::numerics::optimise::{Observer, Silent};
 
@@ -268,116 +268,6 @@ pub fn compare_models_reporting(
     .map_err(|e| e.to_string())
 }
 
-/// Which of the four channels a fit of `output_x` driven by `input_x` identifies.
-pub fn channel_of(input_x: bool, output_x: bool) -> ChannelId {
-    match (input_x, output_x) {
-        (true, true) => ChannelId::Gxx,
-        (true, false) => ChannelId::Gyx,
-        (false, true) => ChannelId::Gxy,
-        (false, false) => ChannelId::Gyy,
-    }
-}
-
-/// The jig's model with a second-order fit put in as the plant's channel(s): `channels` lists
-/// which of G_XX, G_YX, G_XY, G_YY take the fitted k, c and ωn² (the fit's gain is m·s⁻² per
-/// ampere; the channels are in mm, eqs 5.5–5.8). The other channels, the coils and the rest
-/// are kept; a physical plant becomes the printed-channel form. Refused (with the reason) for
-/// a model other than second order, a fit that did not converge, a step input without a unit
-/// (the gain would not be per ampere) or a channel the model's limits do not allow
-/// (ωn² ≤ 0 is not a string).
-///
-/// The result's provenance says it was identified: from this fit for the channels set, and,
-/// when the model was already identified with the same kind and estimator, from the earlier
-/// fits for the channels kept (so an X experiment then a Y experiment make one 2×2 record).
-pub fn with_fitted_channels(
-    model: &JigModel,
-    fit: &FitReport,
-    input: sim_core::identify::data::InputKind,
-    estimator: Estimator,
-    channels: &[ChannelId],
-) -> Result<JigModel, String> {
-    let kind = ModelKind::parse(&fit.model).map_err(|e| e.to_string())?;
-    if kind != ModelKind::SecondOrder {
-        return Err(format!(
-            "only a second-order fit can be a channel of the plant (this is “{}”)",
-            fit.model
-        ));
-    }
-    if !fit.converged {
-        return Err("the fit did not converge; fit again before using it as the plant".into());
-    }
-    if input != sim_core::identify::data::InputKind::CurrentA {
-        return Err(
-            "the experiment's input is a dimensionless step, not a current (i_x_a / i_y_a): the gain would not be per ampere"
-                .into(),
-        );
-    }
-    let (Some(k), Some(c), Some(w2)) = (
-        fit.param("gain_m_s2_per_unit"),
-        fit.param("damping_coeff_per_s"),
-        fit.param("omega_sq_rad2_s2"),
-    ) else {
-        return Err("the fit has no k, c and ωn²".into());
-    };
-    if w2.is_nan() || w2 <= 0.0 {
-        return Err(format!(
-            "the fitted ωn² = {w2} s⁻² is not a stiffness (it must be positive)"
-        ));
-    }
-    if c < 0.0 {
-        return Err(format!("the fitted damping c = {c} s⁻¹ is negative"));
-    }
-    let mut next = model.clone();
-    next.plant = sim_core::jig::model::PlantKind::Printed;
-    for &ch in channels {
-        next.channels[ch.index()] = sim_core::jig::model::Channel {
-            gain: k * 1e3,
-            damping_per_s: c,
-            stiffness_per_s2: w2,
-        };
-    }
-    let mut id = match &model.provenance.origin {
-        Origin::Identified(old) if old.model == kind && old.estimator == estimator => {
-            let mut old = old.clone();
-            old.channels.retain(|c| !channels.contains(&c.channel));
-            old
-        }
-        _ => Identification {
-            model: kind,
-            estimator,
-            experiments: Vec::new(),
-            channels: Vec::new(),
-        },
-    };
-    let name = fit.experiment.trim_end_matches(" (synthetic)").to_string();
-    for &ch in channels {
-        // Kept in the order G_XX, G_YX, G_XY, G_YY.
-        let at = id
-            .channels
-            .iter()
-            .position(|c| c.channel.index() > ch.index())
-            .unwrap_or(id.channels.len());
-        id.channels.insert(
-            at,
-            ChannelFit {
-                channel: ch,
-                experiment: name.clone(),
-                fit_percent: fit.fit_percent,
-                params: fit.params.clone(),
-            },
-        );
-    }
-    id.experiments = Vec::new();
-    for c in &id.channels {
-        if !id.experiments.contains(&c.experiment) {
-            id.experiments.push(c.experiment.clone());
-        }
-    }
-    next.provenance = Provenance::identified(id);
-    next.validate().map_err(|e| e.to_string())?;
-    Ok(next)
-}
-
 /// How the bench step discretises the controller, as the page offers it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum BenchMethod {
@@ -487,6 +377,7 @@ pub fn bench(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sim_core::jig::model::{Estimator, Origin};
 
     #[test]
     fn a_second_order_fit_becomes_the_channel_it_identified() {
@@ -507,12 +398,12 @@ mod tests {
             .unwrap();
         let r = fit(&exp, "second-order", "lm").unwrap();
         let o = options(&exp, "lm").unwrap();
-        let ch = channel_of(o.input_x, o.output_x);
+        let ch = ChannelId::of(o.input_x, o.output_x);
         assert_eq!(ch, ChannelId::Gxx);
         let m = JigModel::thesis();
         let step = Estimator::StepLeastSquares;
         let input = exp.input_x.as_ref().unwrap().0;
-        let next = with_fitted_channels(&m, &r, input, step, &[ch]).unwrap();
+        let next = m.with_fitted_channels(&r, input, step, &[ch]).unwrap();
         // The printed G_XX is 3197/(s² + 0.4902 s + 171.2) in mm/A.
         let g = next.channels[0];
         assert!((g.gain - 3197.0).abs() / 3197.0 < 0.01, "{g:?}");
@@ -531,23 +422,32 @@ mod tests {
         };
         assert_eq!(id.channels[0].params, r.params);
         // A second fit for another channel joins the record; one for the same replaces it.
-        let again = with_fitted_channels(&next, &r, input, step, &[ChannelId::Gyy]).unwrap();
+        let again = next
+            .with_fitted_channels(&r, input, step, &[ChannelId::Gyy])
+            .unwrap();
         let Origin::Identified(id) = &again.provenance.origin else {
             panic!()
         };
         assert_eq!(id.channels.len(), 2);
-        let same = with_fitted_channels(&again, &r, input, step, &[ChannelId::Gxx]).unwrap();
+        let same = again
+            .with_fitted_channels(&r, input, step, &[ChannelId::Gxx])
+            .unwrap();
         assert_eq!(same.provenance, again.provenance);
         // Both axes at once.
-        let both =
-            with_fitted_channels(&m, &r, input, step, &[ChannelId::Gxx, ChannelId::Gyy]).unwrap();
+        let both = m
+            .with_fitted_channels(&r, input, step, &[ChannelId::Gxx, ChannelId::Gyy])
+            .unwrap();
         assert_eq!(both.channels[0], both.channels[3]);
         // A free-decay fit is not a channel; a dimensionless input has no ampere.
         let mut fd = r.clone();
         fd.model = "free-decay".into();
-        assert!(with_fitted_channels(&m, &fd, input, step, &[ChannelId::Gxx]).is_err());
+        assert!(m
+            .with_fitted_channels(&fd, input, step, &[ChannelId::Gxx])
+            .is_err());
         let dimensionless = sim_core::identify::data::InputKind::Step;
-        assert!(with_fitted_channels(&m, &r, dimensionless, step, &[ChannelId::Gxx]).is_err());
+        assert!(m
+            .with_fitted_channels(&r, dimensionless, step, &[ChannelId::Gxx])
+            .is_err());
     }
 
     #[test]

@@ -93,6 +93,17 @@ pub(crate) struct PlantArgs {
     pub(crate) model: Option<PathBuf>,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum PlantFit {
+    /// The channel the experiment's input and output axes identify.
+    Channel,
+    /// G_XX and G_YY alike, from one experiment.
+    Both,
+    /// G_XX and G_YX from the X-step file, G_XY and G_YY from the Y-step file.
+    #[value(name = "2x2")]
+    TwoByTwo,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum Unit {
     M,
@@ -212,6 +223,15 @@ pub(crate) enum Command {
         /// Write time, measured, fitted and residual per sample of every fit to this CSV.
         #[arg(long)]
         residuals_csv: Option<PathBuf>,
+        /// Write the identified plant as a model file (docs/model-file.md; second-order fits):
+        /// the thesis's model with the identified channels put in, and the eq 2.10 decoupler.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Which channels --out identifies: the one the first file's input and --output axis
+        /// drive, both direct channels (G_XX and G_YY) from it, or all four from an X-step and
+        /// a Y-step file (section 4.2).
+        #[arg(long, value_enum, default_value = "channel", requires = "out")]
+        plant: PlantFit,
         #[command(flatten)]
         frequency: FrequencyArgs,
         /// Machine-readable output.
@@ -360,6 +380,9 @@ pub(crate) enum Command {
         x_step: Option<PathBuf>,
         #[arg(long, requires = "x_step")]
         y_step: Option<PathBuf>,
+        /// A model file (docs/model-file.md) whose plant to decouple, instead of the printed one.
+        #[arg(long, conflicts_with = "x_step")]
+        model: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },

@@ -57,6 +57,8 @@ fn main() -> ExitCode {
             residuals_csv,
             frequency,
             json,
+            out: None,
+            ..
         } if frequency.frequency_domain => cmd::sweep::run(
             &files,
             &model,
@@ -68,6 +70,11 @@ fn main() -> ExitCode {
             &frequency,
             json,
         ),
+        Command::Identify { frequency, .. } if frequency.frequency_domain => Err(
+            "--out with --frequency-domain is not available yet: the page's identification panel \
+             uses a sweep fit as the plant"
+                .into(),
+        ),
         Command::Identify {
             files,
             model,
@@ -77,6 +84,8 @@ fn main() -> ExitCode {
             unit,
             raw_m_per_unit,
             residuals_csv,
+            out,
+            plant,
             json,
             ..
         } => cmd::identify::run(
@@ -88,6 +97,7 @@ fn main() -> ExitCode {
             unit,
             raw_m_per_unit,
             residuals_csv,
+            out.map(|path| (path, plant)),
             json,
         ),
         Command::ForceLaw { files, axis, json } => cmd::force_law::run(&files, axis, json),
@@ -128,8 +138,9 @@ fn main() -> ExitCode {
         Command::Decouple {
             x_step,
             y_step,
+            model,
             json,
-        } => cmd::decouple::run(x_step, y_step, json),
+        } => cmd::decouple::run(x_step, y_step, model, json),
         Command::Tune {
             cost,
             structure,

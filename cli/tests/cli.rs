@@ -606,3 +606,94 @@ fn a_model_file_is_the_plant_of_every_command() {
     let (code, _, err) = foa(&["tune", "--model", "missing.json"], p);
     assert_eq!(code, 4, "{err}");
 }
+
+#[test]
+fn a_2x2_plant_identified_from_two_files_is_a_model_file() {
+    // A plant that is not the thesis's: ωn² and the cross gains changed by tens of per cent.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path();
+    let mut truth = sim_core::jig::JigModel::thesis();
+    truth.channels[0].stiffness_per_s2 = 220.0;
+    truth.channels[3].stiffness_per_s2 = 300.0;
+    truth.channels[1].gain = 2200.0;
+    truth.channels[2].gain = 4200.0;
+    let text = sim_core::jig::ModelFile::new(truth.clone())
+        .to_json()
+        .unwrap();
+    std::fs::write(p.join("truth.json"), text).unwrap();
+    for axis in ["x", "y"] {
+        let out = format!("{axis}.csv");
+        let (code, _, err) = foa(
+            &[
+                "generate",
+                "--model",
+                "truth.json",
+                "--axis",
+                axis,
+                "--noise-mm",
+                "0.02",
+                "--out",
+                &out,
+            ],
+            p,
+        );
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, _, err) = foa(
+        &[
+            "identify", "x.csv", "y.csv", "--plant", "2x2", "--out", "m.json",
+        ],
+        p,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("model written to m.json: Identified from"),
+        "{err}"
+    );
+    let file =
+        sim_core::jig::ModelFile::from_json(&std::fs::read_to_string(p.join("m.json")).unwrap())
+            .expect("the model file reads back");
+    assert_eq!(file.decoupler, Some(sim_core::jig::DecouplerChoice::Simple));
+    for (got, want) in file.model.channels.iter().zip(&truth.channels) {
+        assert!(
+            (got.stiffness_per_s2 - want.stiffness_per_s2).abs() < 0.02 * want.stiffness_per_s2,
+            "{got:?} vs {want:?}"
+        );
+        assert!(
+            (got.gain - want.gain).abs() < 0.05 * want.gain,
+            "{got:?} vs {want:?}"
+        );
+    }
+    let sim_core::jig::model::Origin::Identified(id) = &file.model.provenance.origin else {
+        panic!("{:?}", file.model.provenance)
+    };
+    assert_eq!(id.channels.len(), 4);
+    // The decoupler of that plant: eq 2.10 from the fitted numbers.
+    let (code, out, err) = foa(&["decouple", "--model", "m.json", "--json"], p);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let simple = v["decouplers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| {
+            d["form"]
+                .as_str()
+                .is_some_and(|f| f.to_lowercase().contains("simple"))
+        })
+        .expect("the simple decoupler");
+    let ch = &file.model.channels;
+    let dc = |k: usize| ch[k].gain / ch[k].stiffness_per_s2;
+    let d12 = simple["d"][0][1].as_f64().unwrap();
+    let d21 = simple["d"][1][0].as_f64().unwrap();
+    assert!((d12 + dc(2) / dc(0)).abs() < 1e-9, "{d12}");
+    assert!((d21 + dc(1) / dc(3)).abs() < 1e-9, "{d21}");
+    // Usage errors: two files without 2x2, a model other than second order.
+    let (code, _, _) = foa(&["identify", "x.csv", "y.csv", "--out", "n.json"], p);
+    assert_eq!(code, 2);
+    let (code, _, _) = foa(
+        &["identify", "x.csv", "--model", "nlink-2", "--out", "n.json"],
+        p,
+    );
+    assert_eq!(code, 2);
+}

@@ -62,14 +62,14 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     let fit = app::lab::fit(&exp, "second-order", "lm").expect("native fit");
     let kind = exp.input_x.as_ref().expect("an X input").0;
     let thesis = sim_core::jig::JigModel::thesis();
-    let want = app::lab::with_fitted_channels(
-        &thesis,
-        &fit,
-        kind,
-        sim_core::jig::model::Estimator::StepLeastSquares,
-        &[sim_core::jig::model::ChannelId::Gxx],
-    )
-    .expect("the plant");
+    let want = (thesis)
+        .with_fitted_channels(
+            &fit,
+            kind,
+            sim_core::jig::model::Estimator::StepLeastSquares,
+            &[sim_core::jig::model::ChannelId::Gxx],
+        )
+        .expect("the plant");
 
     click(&c, "ident-use-channel").await;
     let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
@@ -212,14 +212,14 @@ async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plan
     let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
     assert!(status.contains("G_XX"), "{status}");
     let kind = exp.input_x.as_ref().expect("an X input").0;
-    let model = app::lab::with_fitted_channels(
-        &sim_core::jig::JigModel::thesis(),
-        &native,
-        kind,
-        sim_core::jig::model::Estimator::FrequencyDomain,
-        &[sim_core::jig::model::ChannelId::Gxx],
-    )
-    .expect("the plant");
+    let model = (sim_core::jig::JigModel::thesis())
+        .with_fitted_channels(
+            &native,
+            kind,
+            sim_core::jig::model::Estimator::FrequencyDomain,
+            &[sim_core::jig::model::ChannelId::Gxx],
+        )
+        .expect("the plant");
     let gain = input_value(&c, "model-gxx-w2").await;
     assert!(
         (gain - model.channels[0].stiffness_per_s2).abs()

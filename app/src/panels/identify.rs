@@ -311,7 +311,10 @@ pub fn IdentifyPanel() -> impl IntoView {
         let o = crate::lab::options(&e, &method.get()).ok()?;
         let input = if o.input_x { &e.input_x } else { &e.input_y };
         let kind = input.as_ref().map(|(k, _)| *k)?;
-        (r.model == "second-order").then_some((crate::lab::channel_of(o.input_x, o.output_x), kind))
+        (r.model == "second-order").then_some((
+            sim_core::jig::model::ChannelId::of(o.input_x, o.output_x),
+            kind,
+        ))
     };
     let use_fit = move |channels: Vec<sim_core::jig::model::ChannelId>| {
         let (Some(r), Some((_, kind))) = (report.get_untracked(), untrack(identified)) else {
@@ -324,7 +327,9 @@ pub fn IdentifyPanel() -> impl IntoView {
         } else {
             sim_core::jig::model::Estimator::StepLeastSquares
         };
-        let next = crate::lab::with_fitted_channels(&before, &r, kind, estimator, &channels);
+        let next = before
+            .with_fitted_channels(&r, kind, estimator, &channels)
+            .map_err(|e| e.to_string());
         // The decoupler follows the identified plant (eq 2.10) rather than the printed numbers.
         let decoupler = if decoupler_before == sim_core::jig::DecouplerChoice::Printed {
             sim_core::jig::DecouplerChoice::Simple

@@ -9,8 +9,27 @@ use sim_core::identify::data::ImportOptions;
 use sim_core::identify::fit::{identify_cross_coupling, Method};
 use std::path::PathBuf;
 
-pub(crate) fn run(x_step: Option<PathBuf>, y_step: Option<PathBuf>, json: bool) -> CliResult<()> {
+pub(crate) fn run(
+    x_step: Option<PathBuf>,
+    y_step: Option<PathBuf>,
+    model: Option<PathBuf>,
+    json: bool,
+) -> CliResult<()> {
     let (g, source) = match (x_step, y_step) {
+        (None, None) if model.is_some() => {
+            let plant = crate::args::PlantArgs {
+                preset: crate::args::PresetArg::ThesisAsPrinted,
+                model,
+            };
+            let (jig, _) = crate::common::jig_model(&plant)?;
+            let lp = jig
+                .loop_template(sim_core::jig::DecouplerChoice::None)
+                .map_err(|e| Failure::Data(e.to_string()))?;
+            (
+                lp.plant_ss().map_err(|e| e.to_string())?,
+                "the model file's",
+            )
+        }
         (Some(xp), Some(yp)) => {
             let opts = ImportOptions::default();
             let imported = read_experiments(&[xp, yp], &opts, false)?;

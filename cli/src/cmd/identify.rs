@@ -1,7 +1,7 @@
 //! `foa identify`: fits of one model (or all, with the AIC recommendation) to experiments in
 //! the time domain. With `--frequency-domain` the command runs `sweep` instead.
 
-use crate::args::{Axis, Unit};
+use crate::args::{Axis, PlantFit, Unit};
 use crate::common::{io_failure, outln, read_experiments, CliResult, Failure, ParamJson};
 use serde::Serialize;
 use sim_core::csv_text::fmt_sig;
@@ -48,6 +48,7 @@ pub(crate) fn run(
     unit: Option<Unit>,
     raw_m_per_unit: f64,
     residuals_csv: Option<PathBuf>,
+    model_out: Option<(PathBuf, PlantFit)>,
     json: bool,
 ) -> CliResult<()> {
     if files.is_empty() {
@@ -68,6 +69,16 @@ pub(crate) fn run(
         vec![ModelKind::parse(model).map_err(|e| e.to_string())?]
     };
     let method = Method::parse(method).map_err(|e| e.to_string())?;
+    if let Some((_, plant)) = &model_out {
+        if models != [ModelKind::SecondOrder] {
+            return Err("--out writes second-order channels: use --model second-order".into());
+        }
+        if (*plant == PlantFit::TwoByTwo) != (files.len() == 2) {
+            return Err(
+                "--plant 2x2 takes two files (the X step, then the Y step); the others one".into(),
+            );
+        }
+    }
     let imported = read_experiments(files, &opts, json)?;
     let exps: Vec<Experiment> = imported.iter().map(|i| i.experiment.clone()).collect();
     let fit_opts = FitOptions {
@@ -76,7 +87,22 @@ pub(crate) fn run(
         input_x: matches!(input, Axis::X),
         ..FitOptions::default()
     };
+    if let Some((path, PlantFit::TwoByTwo)) = &model_out {
+        // Each file is fitted on both outputs against its own input (section 4.2).
+        return write_model(&exps, &[], method, fit_opts, PlantFit::TwoByTwo, path, json);
+    }
     let cmp = fit_models(&exps, &models, &fit_opts).map_err(|e| Failure::Data(e.to_string()))?;
+    if let Some((path, plant)) = &model_out {
+        write_model(
+            &exps,
+            &cmp.rows[0].fits,
+            method,
+            fit_opts,
+            *plant,
+            path,
+            false,
+        )?;
+    }
     if let Some(path) = &residuals_csv {
         let mut out = String::from("model,experiment,time_s,measured_m,fitted_m,residual_m\n");
         for row in &cmp.rows {
@@ -196,5 +222,93 @@ pub(crate) fn run(
         }
     }
     outln!("recommended: {} ({})", cmp.recommended, cmp.reason);
+    Ok(())
+}
+
+/// The thesis's model with the identified channels put in (provenance: these experiments),
+/// the eq 2.10 decoupler from them, written as a model file; one line on standard error.
+fn write_model(
+    exps: &[Experiment],
+    fits: &[sim_core::identify::fit::FitReport],
+    method: Method,
+    fit_opts: FitOptions,
+    plant: PlantFit,
+    path: &std::path::Path,
+    print_fits: bool,
+) -> CliResult<()> {
+    use sim_core::identify::data::InputKind;
+    use sim_core::jig::model::{ChannelId, Estimator};
+    let step = Estimator::StepLeastSquares;
+    let input_kind = |e: &Experiment, x: bool| {
+        let input = if x { &e.input_x } else { &e.input_y };
+        input.as_ref().map_or(InputKind::Step, |(k, _)| *k)
+    };
+    let data = |e: sim_core::SimError| Failure::Data(e.to_string());
+    let base = sim_core::jig::JigModel::thesis();
+    let model = match plant {
+        PlantFit::Channel | PlantFit::Both => {
+            let (e, f) = (&exps[0], &fits[0]);
+            let kind = input_kind(e, fit_opts.input_x);
+            let channels = if plant == PlantFit::Both {
+                vec![ChannelId::Gxx, ChannelId::Gyy]
+            } else {
+                vec![ChannelId::of(fit_opts.input_x, fit_opts.output_x)]
+            };
+            base.with_fitted_channels(f, kind, step, &channels)
+                .map_err(data)?
+        }
+        PlantFit::TwoByTwo => {
+            // Section 4.2: (G_XX, G_XY, G_YX, G_YY) from the X and the Y experiment.
+            let fits4 =
+                sim_core::identify::fit::identify_cross_coupling(&exps[0], &exps[1], method)
+                    .map_err(data)?;
+            if print_fits {
+                let rows: Vec<_> = ["G_XX", "G_XY", "G_YX", "G_YY"]
+                    .iter()
+                    .zip(&fits4)
+                    .map(|(name, f)| {
+                        serde_json::json!({
+                            "channel": name,
+                            "experiment": f.experiment,
+                            "fit_percent": f.fit_percent,
+                            "natural_freq_hz": f.natural_freq_hz,
+                            "damping_ratio": f.damping_ratio,
+                            "parameters": f.params.iter().map(ParamJson::from).collect::<Vec<_>>(),
+                        })
+                    })
+                    .collect();
+                outln!(
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::json!({ "channels": rows }))
+                        .map_err(|e| e.to_string())?
+                );
+            } else {
+                for (name, f) in ["G_XX", "G_XY", "G_YX", "G_YY"].iter().zip(&fits4) {
+                    outln!(
+                        "{name}: {} — fit {:.2} %, fₙ {} Hz, ζ {}",
+                        f.experiment,
+                        f.fit_percent,
+                        f.natural_freq_hz.map_or("—".into(), |v| fmt_sig(v, 5)),
+                        f.damping_ratio.map_or("—".into(), |v| fmt_sig(v, 4))
+                    );
+                }
+            }
+            let [gxx, gxy, gyx, gyy] = fits4;
+            let (kx, ky) = (input_kind(&exps[0], true), input_kind(&exps[1], false));
+            base.with_fitted_channels(&gxx, kx, step, &[ChannelId::Gxx])
+                .and_then(|m| m.with_fitted_channels(&gyx, kx, step, &[ChannelId::Gyx]))
+                .and_then(|m| m.with_fitted_channels(&gxy, ky, step, &[ChannelId::Gxy]))
+                .and_then(|m| m.with_fitted_channels(&gyy, ky, step, &[ChannelId::Gyy]))
+                .map_err(data)?
+        }
+    };
+    let describe = model.provenance.describe();
+    let file = sim_core::jig::ModelFile {
+        decoupler: Some(sim_core::jig::DecouplerChoice::Simple),
+        ..sim_core::jig::ModelFile::new(model)
+    };
+    let text = file.to_json().map_err(|e| e.to_string())?;
+    std::fs::write(path, text + "\n").map_err(|e| io_failure(path, e))?;
+    crate::common::errln!("model written to {}: {describe}", path.display());
     Ok(())
 }

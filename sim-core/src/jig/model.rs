@@ -15,6 +15,8 @@
 use crate::control::closed_loop::{Controller, LoopReading, ThesisLoop};
 use crate::control::decouple::{static_decoupler, StaticForm};
 use crate::error::{Result, SimError};
+use crate::identify::data::InputKind;
+use crate::identify::fit::FitReport;
 use crate::identify::models::ModelKind;
 use crate::jig::plant::{pendulum_channel, second_order_channel};
 use crate::jig::presets::{FIRST_PRINCIPLES_DAMPING_RATIO, PRINTED_CHANNELS, PRINTED_DECOUPLER};
@@ -339,6 +341,107 @@ impl JigModel {
     #[inline]
     pub fn loop_template(&self, decoupler: DecouplerChoice) -> Result<ThesisLoop> {
         self.thesis_loop(decoupler, crate::control::thesis_table_5_6()[0].controller)
+    }
+
+    /// The jig's model with a second-order fit put in as the plant's channel(s): `channels` lists
+    /// which of G_XX, G_YX, G_XY, G_YY take the fitted k, c and ωn² (the fit's gain is m·s⁻² per
+    /// ampere; the channels are in mm, eqs 5.5–5.8). The other channels, the coils and the rest
+    /// are kept; a physical plant becomes the printed-channel form. Refused (with the reason) for
+    /// a model other than second order, a fit that did not converge, a step input without a unit
+    /// (the gain would not be per ampere) or a channel the model's limits do not allow
+    /// (ωn² ≤ 0 is not a string).
+    ///
+    /// The result's provenance says it was identified: from this fit for the channels set, and,
+    /// when the model was already identified with the same kind and estimator, from the earlier
+    /// fits for the channels kept (so an X experiment then a Y experiment make one 2×2 record).
+    pub fn with_fitted_channels(
+        &self,
+        fit: &FitReport,
+        input: InputKind,
+        estimator: Estimator,
+        channels: &[ChannelId],
+    ) -> Result<JigModel> {
+        let model = self;
+        let bad = |m: String| SimError::InvalidArgument(m);
+        let kind = ModelKind::parse(&fit.model)?;
+        if kind != ModelKind::SecondOrder {
+            return Err(bad(format!(
+                "only a second-order fit can be a channel of the plant (this is “{}”)",
+                fit.model
+            )));
+        }
+        if !fit.converged {
+            return Err(bad(
+                "the fit did not converge; fit again before using it as the plant".into(),
+            ));
+        }
+        if input != InputKind::CurrentA {
+            return Err(bad("the experiment's input is a dimensionless step, not a current (i_x_a / i_y_a): the gain would not be per ampere".into()));
+        }
+        let (Some(k), Some(c), Some(w2)) = (
+            fit.param("gain_m_s2_per_unit"),
+            fit.param("damping_coeff_per_s"),
+            fit.param("omega_sq_rad2_s2"),
+        ) else {
+            return Err(bad("the fit has no k, c and ωn²".into()));
+        };
+        if w2.is_nan() || w2 <= 0.0 {
+            return Err(bad(format!(
+                "the fitted ωn² = {w2} s⁻² is not a stiffness (it must be positive)"
+            )));
+        }
+        if c < 0.0 {
+            return Err(bad(format!("the fitted damping c = {c} s⁻¹ is negative")));
+        }
+        let mut next = model.clone();
+        next.plant = PlantKind::Printed;
+        for &ch in channels {
+            next.channels[ch.index()] = Channel {
+                gain: k * 1e3,
+                damping_per_s: c,
+                stiffness_per_s2: w2,
+            };
+        }
+        let mut id = match &model.provenance.origin {
+            Origin::Identified(old) if old.model == kind && old.estimator == estimator => {
+                let mut old = old.clone();
+                old.channels.retain(|c| !channels.contains(&c.channel));
+                old
+            }
+            _ => Identification {
+                model: kind,
+                estimator,
+                experiments: Vec::new(),
+                channels: Vec::new(),
+            },
+        };
+        let name = fit.experiment.trim_end_matches(" (synthetic)").to_string();
+        for &ch in channels {
+            // Kept in the order G_XX, G_YX, G_XY, G_YY.
+            let at = id
+                .channels
+                .iter()
+                .position(|c| c.channel.index() > ch.index())
+                .unwrap_or(id.channels.len());
+            id.channels.insert(
+                at,
+                ChannelFit {
+                    channel: ch,
+                    experiment: name.clone(),
+                    fit_percent: fit.fit_percent,
+                    params: fit.params.clone(),
+                },
+            );
+        }
+        id.experiments = Vec::new();
+        for c in &id.channels {
+            if !id.experiments.contains(&c.experiment) {
+                id.experiments.push(c.experiment.clone());
+            }
+        }
+        next.provenance = Provenance::identified(id);
+        next.validate()?;
+        Ok(next)
     }
 
     /// The value of field `key` in SI units.
@@ -1002,6 +1105,17 @@ impl ChannelId {
         ChannelId::Gxy,
         ChannelId::Gyy,
     ];
+
+    /// The channel an experiment identifies when `output_x` (or Y) is fitted to the input on
+    /// `input_x` (or Y).
+    pub fn of(input_x: bool, output_x: bool) -> Self {
+        match (input_x, output_x) {
+            (true, true) => ChannelId::Gxx,
+            (true, false) => ChannelId::Gyx,
+            (false, true) => ChannelId::Gxy,
+            (false, false) => ChannelId::Gyy,
+        }
+    }
 
     /// Index into [`JigModel::channels`].
     #[inline]
