@@ -10,7 +10,6 @@ use sim_core::identify::fit::{
     fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
 };
 use sim_core::identify::models::ModelKind;
-use sim_core::jig::model::ChannelId;
 use sim_core::jig::{DecouplerChoice, JigModel};
 use sim_core::numerics::optimise::{Observer, Silent};
 
@@ -377,7 +376,7 @@ pub fn bench(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sim_core::jig::model::{Estimator, Origin};
+    use sim_core::jig::model::{ChannelId, Estimator, Origin};
 
     #[test]
     fn a_second_order_fit_becomes_the_channel_it_identified() {
