@@ -45,34 +45,100 @@ pub fn compare(
         .map_err(|e| e.to_string())
 }
 
-/// Models offered, by their `ModelKind::parse` labels.
-pub const MODELS: [(&str, &str); 6] = [
+/// Models offered, with the picker's labels.
+pub const MODELS: [(ModelKind, &str); 6] = [
     (
-        "second-order",
+        ModelKind::SecondOrder,
         "second order, k/(s² + cs + ω²) (eq 5.5 form)",
     ),
-    ("nlink-2", "N-link pendulum, 2 links"),
-    ("asm-poly-2", "assumed modes, 2 polynomial modes"),
-    ("asm-eigen-2", "assumed modes, 2 eigenfunctions"),
-    ("kelvin-voigt-2", "Kelvin–Voigt beam, 2 terms"),
-    ("free-decay", "free decay (eq 5.2; no input needed)"),
+    (ModelKind::NLink { links: 2 }, "N-link pendulum, 2 links"),
+    (
+        ModelKind::AsmPolynomial { modes: 2 },
+        "assumed modes, 2 polynomial modes",
+    ),
+    (
+        ModelKind::AsmEigen { modes: 2 },
+        "assumed modes, 2 eigenfunctions",
+    ),
+    (
+        ModelKind::KelvinVoigt { terms: 2 },
+        "Kelvin–Voigt beam, 2 terms",
+    ),
+    (ModelKind::FreeDecay, "free decay (eq 5.2; no input needed)"),
 ];
+
+/// How the panel fits: a step estimator of eq 4.3, or the frequency-domain fit of a sine
+/// sweep (the ETFE with coherence, then the second-order channel fitted to it,
+/// `identify::sweep`). Written as its id (`lm`, `nm`, `sweep`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FitMethod {
+    /// Levenberg–Marquardt on the step response.
+    Lm,
+    /// Nelder–Mead on the step response (the thesis's choice).
+    Nm,
+    /// The frequency-domain fit of a sweep experiment.
+    Sweep,
+}
+
+impl FitMethod {
+    /// Every method, in the picker's order.
+    pub const ALL: [FitMethod; 3] = [FitMethod::Lm, FitMethod::Nm, FitMethod::Sweep];
+
+    /// The id (the picker's option value and the serde name).
+    pub fn id(self) -> &'static str {
+        match self {
+            FitMethod::Lm => "lm",
+            FitMethod::Nm => "nm",
+            FitMethod::Sweep => "sweep",
+        }
+    }
+
+    /// The picker's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            FitMethod::Lm => "Levenberg–Marquardt",
+            FitMethod::Nm => "Nelder–Mead (thesis)",
+            FitMethod::Sweep => "frequency domain (a sine sweep; second order)",
+        }
+    }
+
+    /// The method of an id.
+    pub fn parse(id: &str) -> Option<FitMethod> {
+        FitMethod::ALL.into_iter().find(|m| m.id() == id)
+    }
+
+    /// The time-domain optimiser (the sweep fit chooses its axes as LM does).
+    pub fn step_method(self) -> Method {
+        match self {
+            FitMethod::Nm => Method::NelderMead,
+            FitMethod::Lm | FitMethod::Sweep => Method::LevenbergMarquardt,
+        }
+    }
+
+    /// What the model's provenance records.
+    pub fn estimator(self) -> sim_core::jig::model::Estimator {
+        match self {
+            FitMethod::Sweep => sim_core::jig::model::Estimator::FrequencyDomain,
+            FitMethod::Lm | FitMethod::Nm => sim_core::jig::model::Estimator::StepLeastSquares,
+        }
+    }
+}
 
 /// One fit of `model` by `method` to the experiment's input/output pair (the panel's and the
 /// worker's entry point).
-pub fn fit(exp: &Experiment, model: &str, method: &str) -> Result<FitReport, String> {
+pub fn fit(exp: &Experiment, model: ModelKind, method: FitMethod) -> Result<FitReport, String> {
     fit_watched(exp, model, method, &mut Silent)
 }
 
 /// As [`fit`], with an observer that sees every iteration (the worker's live progress).
 pub fn fit_watched(
     exp: &Experiment,
-    model: &str,
-    method: &str,
+    model: ModelKind,
+    method: FitMethod,
     observer: &mut impl Observer,
 ) -> Result<FitReport, String> {
-    let model = ModelKind::parse(model).map_err(|e| e.to_string())?;
-    if method == SWEEP {
+    if method == FitMethod::Sweep {
         if model != ModelKind::SecondOrder {
             return Err(
                 "the frequency-domain fit is of the second-order channel: pick that model".into(),
@@ -82,10 +148,6 @@ pub fn fit_watched(
     }
     fit_kind_watched(exp, model, method, observer)
 }
-
-/// The estimator name of the frequency-domain fit (a sine-sweep experiment: the ETFE with
-/// coherence, then the second-order channel fitted to it, `identify::sweep`).
-pub const SWEEP: &str = "sweep";
 
 /// What the frequency-domain fit saw: the ETFE's bins, band and coherence.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -112,7 +174,7 @@ pub fn fit_sweep_watched(
     exp: &Experiment,
     observer: &mut impl Observer,
 ) -> Result<(FitReport, SweepSummary), String> {
-    let o = options(exp, "lm")?;
+    let o = options(exp, FitMethod::Sweep);
     let f = sim_core::identify::sweep::fit_sweep_observed(
         exp,
         &sim_core::identify::sweep::SweepOptions {
@@ -141,14 +203,40 @@ pub fn fit_sweep_watched(
     Ok((f.report, summary))
 }
 
-/// As [`fit_watched`], for a model already parsed.
+/// As [`fit_watched`], for a step estimator.
 pub fn fit_kind_watched(
     exp: &Experiment,
     model: ModelKind,
-    method: &str,
+    method: FitMethod,
     observer: &mut impl Observer,
 ) -> Result<FitReport, String> {
-    fit_observed(exp, model, &options(exp, method)?, observer).map_err(|e| e.to_string())
+    fit_observed(exp, model, &options(exp, method), observer).map_err(|e| e.to_string())
+}
+
+/// The 2×2 plant of section 4.2 fitted to an X-step and a Y-step experiment (G_XX, G_XY,
+/// G_YX, G_YY), with `done(k, fit)` after each of the four fits. The frequency-domain
+/// estimator is for one sweep, so it is refused here.
+pub fn fit_cross(
+    x_step: &Experiment,
+    y_step: &Experiment,
+    model: ModelKind,
+    method: FitMethod,
+    done: &mut dyn FnMut(usize, &FitReport),
+) -> Result<[FitReport; 4], String> {
+    if method == FitMethod::Sweep {
+        return Err(
+            "the 2×2 fit is of two step experiments: pick Levenberg–Marquardt or Nelder–Mead"
+                .into(),
+        );
+    }
+    sim_core::identify::fit::identify_cross_coupling_observed(
+        x_step,
+        y_step,
+        model,
+        method.step_method(),
+        done,
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// An experiment file as read: the data and what the reader noticed or changed.
@@ -175,11 +263,11 @@ pub fn load_file(text: &str, name: &str) -> Result<LoadedFile, String> {
 }
 
 /// The models a comparison fits: every input-driven one of [`MODELS`].
-pub fn comparison_models() -> Result<Vec<ModelKind>, String> {
+pub fn comparison_models() -> Vec<ModelKind> {
     MODELS
         .iter()
-        .filter(|(m, _)| *m != "free-decay")
-        .map(|(m, _)| ModelKind::parse(m).map_err(|e| e.to_string()))
+        .map(|(m, _)| *m)
+        .filter(|m| *m != ModelKind::FreeDecay)
         .collect()
 }
 
@@ -211,55 +299,49 @@ pub struct CompareProgress {
     /// Fits in all.
     pub total: usize,
     /// The model just fitted.
-    pub model: String,
+    pub model: ModelKind,
     /// Its fit, %.
     pub fit_percent: f64,
 }
 
 /// The fit options for an experiment: the axis with an input drives the axis with data.
-pub fn options(exp: &Experiment, method: &str) -> Result<FitOptions, String> {
-    // The sweep fit chooses its axes the same way.
-    let method = if method == SWEEP {
-        Method::LevenbergMarquardt
-    } else {
-        Method::parse(method).map_err(|e| e.to_string())?
-    };
+pub fn options(exp: &Experiment, method: FitMethod) -> FitOptions {
     let input_x = exp.input_x.is_some() || exp.input_y.is_none();
     let output_x = if input_x {
         exp.x_m.is_some()
     } else {
         exp.y_m.is_none()
     };
-    Ok(FitOptions {
-        method,
+    FitOptions {
+        method: method.step_method(),
         output_x,
         input_x,
         ..FitOptions::default()
-    })
+    }
 }
 
 /// Every input-driven model fitted to the experiment and ranked by AIC (the panel's model
 /// comparison; the worker's entry point).
-pub fn compare_models(exp: &Experiment, method: &str) -> Result<Comparison, String> {
+pub fn compare_models(exp: &Experiment, method: FitMethod) -> Result<Comparison, String> {
     compare_models_reporting(exp, method, &mut |_| {})
 }
 
 /// As [`compare_models`], calling `done` after every fit.
 pub fn compare_models_reporting(
     exp: &Experiment,
-    method: &str,
+    method: FitMethod,
     done: &mut dyn FnMut(CompareProgress),
 ) -> Result<Comparison, String> {
-    let models = comparison_models()?;
+    let models = comparison_models();
     fit_models_reporting(
         std::slice::from_ref(exp),
         &models,
-        &options(exp, method)?,
+        &options(exp, method),
         &mut |k, n, r| {
             done(CompareProgress {
                 done: k,
                 total: n,
-                model: r.model.clone(),
+                model: r.model,
                 fit_percent: r.fit_percent,
             })
         },
@@ -395,8 +477,8 @@ mod tests {
                 40.0,
             )
             .unwrap();
-        let r = fit(&exp, "second-order", "lm").unwrap();
-        let o = options(&exp, "lm").unwrap();
+        let r = fit(&exp, ModelKind::SecondOrder, FitMethod::Lm).unwrap();
+        let o = options(&exp, FitMethod::Lm);
         let ch = ChannelId::of(o.input_x, o.output_x);
         assert_eq!(ch, ChannelId::Gxx);
         let m = JigModel::thesis();
@@ -439,7 +521,7 @@ mod tests {
         assert_eq!(both.channels[0], both.channels[3]);
         // A free-decay fit is not a channel; a dimensionless input has no ampere.
         let mut fd = r.clone();
-        fd.model = "free-decay".into();
+        fd.model = ModelKind::FreeDecay;
         assert!(m
             .with_fitted_channels(&fd, input, step, &[ChannelId::Gxx])
             .is_err());

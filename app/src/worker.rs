@@ -103,17 +103,28 @@ pub enum ToWorker {
     CompareModels {
         /// The data.
         experiment: Box<sim_core::identify::data::Experiment>,
-        /// Estimator name (lm or nm).
-        method: String,
+        /// Estimator.
+        method: crate::lab::FitMethod,
     },
     /// Fit a model to an experiment (identification).
     Fit {
         /// The data.
         experiment: Box<sim_core::identify::data::Experiment>,
-        /// Model name (as `ModelKind::parse` reads it).
-        model: String,
-        /// Estimator name (lm or nm).
-        method: String,
+        /// Model.
+        model: ModelKind,
+        /// Estimator.
+        method: crate::lab::FitMethod,
+    },
+    /// Fit the 2×2 plant (section 4.2) to an X-step and a Y-step experiment.
+    FitCross {
+        /// The experiment driving X.
+        x_step: Box<sim_core::identify::data::Experiment>,
+        /// The experiment driving Y.
+        y_step: Box<sim_core::identify::data::Experiment>,
+        /// Model of every channel.
+        model: ModelKind,
+        /// Estimator.
+        method: crate::lab::FitMethod,
     },
     /// Read an experiment file (the page only reads the bytes).
     Parse {
@@ -174,6 +185,9 @@ pub enum FromWorker {
     FitProgress(crate::lab::FitProgress),
     /// A model comparison's progress, after every fit.
     CompareProgress(crate::lab::CompareProgress),
+    /// The 2×2 fit's four reports (G_XX, G_XY, G_YX, G_YY), with its time inside the
+    /// worker (ms).
+    CrossFitted(Box<[sim_core::identify::fit::FitReport; 4]>, f64),
     /// The model comparison, with its time inside the worker (ms).
     ModelsCompared(Box<sim_core::identify::fit::Comparison>, f64),
     /// The model comparison stopped by `Cancel` (after `done` fits).
@@ -245,7 +259,7 @@ impl sim_core::numerics::optimise::Observer for FitReporter {
 /// A model comparison in progress: one model fitted per chunk.
 struct ModelsRun {
     experiment: sim_core::identify::data::Experiment,
-    method: String,
+    method: crate::lab::FitMethod,
     models: Vec<ModelKind>,
     rows: Vec<sim_core::identify::fit::ModelSummary>,
     started_ms: f64,
@@ -337,12 +351,8 @@ impl TuneWorker {
                     return;
                 };
                 let mut reporter = FitReporter { job, last_ms: None };
-                let fitted = crate::lab::fit_kind_watched(
-                    &run.experiment,
-                    model,
-                    &run.method,
-                    &mut reporter,
-                );
+                let fitted =
+                    crate::lab::fit_kind_watched(&run.experiment, model, run.method, &mut reporter);
                 match fitted {
                     Ok(r) => {
                         post(
@@ -350,7 +360,7 @@ impl TuneWorker {
                             FromWorker::CompareProgress(crate::lab::CompareProgress {
                                 done: k + 1,
                                 total: run.models.len(),
-                                model: r.model.clone(),
+                                model: r.model,
                                 fit_percent: r.fit_percent,
                             }),
                         );
@@ -393,21 +403,16 @@ impl TuneWorker {
                     Err(e) => post(job, FromWorker::Failed(e)),
                 }
             }
-            ToWorker::CompareModels { experiment, method } => {
-                match crate::lab::comparison_models() {
-                    Ok(models) => self.start(
-                        Active::Models(Box::new(ModelsRun {
-                            experiment: *experiment,
-                            method,
-                            models,
-                            rows: Vec::new(),
-                            started_ms: now_ms(),
-                        })),
-                        job,
-                    ),
-                    Err(e) => post(job, FromWorker::FitFailed(e)),
-                }
-            }
+            ToWorker::CompareModels { experiment, method } => self.start(
+                Active::Models(Box::new(ModelsRun {
+                    experiment: *experiment,
+                    method,
+                    models: crate::lab::comparison_models(),
+                    rows: Vec::new(),
+                    started_ms: now_ms(),
+                })),
+                job,
+            ),
             ToWorker::Compare {
                 model,
                 decoupler,
@@ -427,14 +432,15 @@ impl TuneWorker {
             } => {
                 let t0 = now_ms();
                 let mut reporter = FitReporter { job, last_ms: None };
-                let fitted = if method == crate::lab::SWEEP && model == "second-order" {
-                    crate::lab::fit_sweep_watched(&experiment, &mut reporter).map(|(r, s)| {
-                        post(job, FromWorker::SweepSeen(Box::new(s)));
-                        r
-                    })
-                } else {
-                    crate::lab::fit_watched(&experiment, &model, &method, &mut reporter)
-                };
+                let fitted =
+                    if method == crate::lab::FitMethod::Sweep && model == ModelKind::SecondOrder {
+                        crate::lab::fit_sweep_watched(&experiment, &mut reporter).map(|(r, s)| {
+                            post(job, FromWorker::SweepSeen(Box::new(s)));
+                            r
+                        })
+                    } else {
+                        crate::lab::fit_watched(&experiment, model, method, &mut reporter)
+                    };
                 let out = match fitted {
                     Ok(r) => {
                         post(job, FromWorker::FitProgress(crate::lab::final_progress(&r)));
@@ -442,6 +448,31 @@ impl TuneWorker {
                     }
                     Err(e) => FromWorker::FitFailed(e),
                 };
+                post(job, out);
+            }
+            ToWorker::FitCross {
+                x_step,
+                y_step,
+                model,
+                method,
+            } => {
+                let t0 = now_ms();
+                // Four fits in a row; each one's progress keeps the page's watchdog fed.
+                let out =
+                    match crate::lab::fit_cross(&x_step, &y_step, model, method, &mut |k, r| {
+                        post(
+                            job,
+                            FromWorker::CompareProgress(crate::lab::CompareProgress {
+                                done: k,
+                                total: 4,
+                                model: r.model,
+                                fit_percent: r.fit_percent,
+                            }),
+                        )
+                    }) {
+                        Ok(fits) => FromWorker::CrossFitted(Box::new(fits), now_ms() - t0),
+                        Err(e) => FromWorker::FitFailed(e),
+                    };
                 post(job, out);
             }
             ToWorker::Parse { text, name } => {

@@ -74,7 +74,8 @@ async fn compare_all_models_recommends_as_sim_core_does() {
         &sim_core::identify::data::ImportOptions::default(),
     )
     .expect("native parse");
-    let native = app::lab::compare_models(&exp, "lm").expect("native comparison");
+    let native =
+        app::lab::compare_models(&exp, app::lab::FitMethod::Lm).expect("native comparison");
     let server = StaticServer::start(dist_dir());
     let driver = Driver::start();
     let c = driver.browser(1280, 1000).await;
@@ -96,7 +97,7 @@ async fn compare_all_models_recommends_as_sim_core_does() {
         foa_tests::testid_attr(&c, "ident-recommended", "data-value")
     })
     .await;
-    assert_eq!(rec, native.recommended);
+    assert_eq!(rec, native.recommended.label());
     for row in &native.rows {
         let fit = c
             .find(fantoccini::Locator::Css(&format!(

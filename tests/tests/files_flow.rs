@@ -126,7 +126,12 @@ async fn logger_files_identify_like_the_clean_one() {
     // The same numbers natively.
     let text = std::fs::read_to_string(&clean).expect("sample");
     let native = app::lab::load_file(&text, "x-step-0.2A.csv").expect("native read");
-    let r = app::lab::fit(&native.experiment, "second-order", "lm").expect("native fit");
+    let r = app::lab::fit(
+        &native.experiment,
+        sim_core::identify::models::ModelKind::SecondOrder,
+        app::lab::FitMethod::Lm,
+    )
+    .expect("native fit");
     // wasm's libm and the native one differ in the last bits.
     let close = |a: f64, b: Option<f64>| b.is_some_and(|b| (a - b).abs() <= 1e-9 * b.abs());
     assert!(
@@ -152,7 +157,12 @@ async fn logger_files_identify_like_the_clean_one() {
         );
         // The browser reads it as the CLI and sim-core do.
         let native = app::lab::load_file(&text, name).expect("native read");
-        let r = app::lab::fit(&native.experiment, "second-order", "lm").expect("native fit");
+        let r = app::lab::fit(
+            &native.experiment,
+            sim_core::identify::models::ModelKind::SecondOrder,
+            app::lab::FitMethod::Lm,
+        )
+        .expect("native fit");
         assert!(
             close(f, r.natural_freq_hz),
             "{name}: {f} vs {:?}",

@@ -59,7 +59,12 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     let exp = app::lab::load_file(&text, "x-step-0.2A.csv")
         .expect("native read")
         .experiment;
-    let fit = app::lab::fit(&exp, "second-order", "lm").expect("native fit");
+    let fit = app::lab::fit(
+        &exp,
+        sim_core::identify::models::ModelKind::SecondOrder,
+        app::lab::FitMethod::Lm,
+    )
+    .expect("native fit");
     let kind = exp.input_x.as_ref().expect("an X input").0;
     let thesis = sim_core::jig::JigModel::thesis();
     let want = (thesis)

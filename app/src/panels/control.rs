@@ -27,7 +27,7 @@ const CHUNK_MS: f64 = 12.0;
 struct Live {
     run: StoredValue<Option<TuneRun>>,
     cancel: RwSignal<bool>,
-    state: RwSignal<String>,
+    state: RwSignal<SearchState>,
     iteration: RwSignal<usize>,
     best_cost: RwSignal<f64>,
     coeffs: RwSignal<[f64; 4]>,
@@ -55,6 +55,42 @@ fn set_coeffs(live: Live, theta: &[f64]) {
     }
 }
 
+/// Where the panel's search is (its id is the `ctl-state` read-out's `data-value`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchState {
+    /// Nothing running.
+    Idle,
+    /// A search is running.
+    Running,
+    /// The five-cost comparison is running.
+    Comparing,
+    /// The last search ended at its stopping rule.
+    Done,
+    /// The last search was cancelled.
+    Cancelled,
+    /// The last search failed.
+    Failed,
+}
+
+impl SearchState {
+    /// The read-out's word.
+    pub fn id(self) -> &'static str {
+        match self {
+            SearchState::Idle => "idle",
+            SearchState::Running => "running",
+            SearchState::Comparing => "comparing",
+            SearchState::Done => "done",
+            SearchState::Cancelled => "cancelled",
+            SearchState::Failed => "failed",
+        }
+    }
+
+    /// True while a search or comparison runs.
+    pub fn busy(self) -> bool {
+        matches!(self, SearchState::Running | SearchState::Comparing)
+    }
+}
+
 /// Reacts to the worker's reports.
 fn on_worker(live: Live, msg: FromWorker) {
     match msg {
@@ -74,20 +110,24 @@ fn on_worker(live: Live, msg: FromWorker) {
             live.longest_chunk_ms.set(longest_chunk_ms);
             live.total_ms
                 .set(Some(now_ms() - live.started_ms.get_untracked()));
-            live.state
-                .set(if cancelled { "cancelled" } else { "done" }.into());
+            live.state.set(if cancelled {
+                SearchState::Cancelled
+            } else {
+                SearchState::Done
+            });
         }
         FromWorker::Failed(e) => {
             live.error.set(Some(e));
-            live.state.set("failed".into());
+            live.state.set(SearchState::Failed);
         }
         FromWorker::Compared(rows, ms) => {
             live.comparison.set(Some((rows, ms)));
-            live.state.set("idle".into());
+            live.state.set(SearchState::Idle);
         }
         // Fits and files are the identification panel's (its own worker).
         FromWorker::Hello
         | FromWorker::Fitted(..)
+        | FromWorker::CrossFitted(..)
         | FromWorker::FitFailed(_)
         | FromWorker::ModelsCompared(..)
         | FromWorker::ModelsCancelled { .. }
@@ -103,14 +143,11 @@ fn on_worker(live: Live, msg: FromWorker) {
 /// The worker lost the running job (it crashed, hung or was stale, and was restarted).
 fn on_lost(live: Live, why: Lost) {
     live.error.set(Some(why.message()));
-    live.state.set(
-        if why == Lost::Cancelled {
-            "cancelled"
-        } else {
-            "failed"
-        }
-        .into(),
-    );
+    live.state.set(if why == Lost::Cancelled {
+        SearchState::Cancelled
+    } else {
+        SearchState::Failed
+    });
 }
 
 /// The worker bridge, spawned on first use; `None` when the browser has no Web Workers.
@@ -170,14 +207,17 @@ fn finish(live: Live, cancelled: bool) {
     match result {
         Some(Ok(r)) => {
             set_coeffs(live, &r.best.theta);
-            live.state
-                .set(if cancelled { "cancelled" } else { "done" }.into());
+            live.state.set(if cancelled {
+                SearchState::Cancelled
+            } else {
+                SearchState::Done
+            });
         }
         Some(Err(e)) => {
             live.error.set(Some(e.to_string()));
-            live.state.set("failed".into());
+            live.state.set(SearchState::Failed);
         }
-        None => live.state.set("idle".into()),
+        None => live.state.set(SearchState::Idle),
     }
     live.run.set_value(None);
 }
@@ -190,7 +230,7 @@ pub fn ControlPanel() -> impl IntoView {
     let live = Live {
         run: StoredValue::new(None),
         cancel: RwSignal::new(false),
-        state: RwSignal::new("idle".to_string()),
+        state: RwSignal::new(SearchState::Idle),
         iteration: RwSignal::new(0),
         best_cost: RwSignal::new(f64::NAN),
         coeffs: shared.coeffs,
@@ -272,14 +312,12 @@ pub fn ControlPanel() -> impl IntoView {
     });
 
     let optimise = move |_| {
-        if live.run.with_value(Option::is_some)
-            || matches!(live.state.get_untracked().as_str(), "running" | "comparing")
-        {
+        if live.run.with_value(Option::is_some) || live.state.get_untracked().busy() {
             return;
         }
         live.error.set(None);
         if bridge(live) {
-            live.state.set("running".into());
+            live.state.set(SearchState::Running);
             live.longest_chunk_ms.set(0.0);
             live.total_ms.set(None);
             live.started_ms.set(now_ms());
@@ -308,7 +346,7 @@ pub fn ControlPanel() -> impl IntoView {
             Ok(run) => {
                 live.run.set_value(Some(run));
                 live.cancel.set(false);
-                live.state.set("running".into());
+                live.state.set(SearchState::Running);
                 live.longest_chunk_ms.set(0.0);
                 live.total_ms.set(None);
                 live.per_chunk.set(2);
@@ -417,10 +455,10 @@ pub fn ControlPanel() -> impl IntoView {
                         }
                     })
                     .collect_view()}
-                <button data-testid="ctl-run" on:click=optimise disabled=move || matches!(live.state.get().as_str(), "running" | "comparing")>"Optimise"</button>
+                <button data-testid="ctl-run" on:click=optimise disabled=move || live.state.get().busy()>"Optimise"</button>
                 <button data-testid="ctl-cancel" on:click=move |_| {
                     live.cancel.set(true);
-                    if live.state.get_untracked() == "running" {
+                    if live.state.get_untracked() == SearchState::Running {
                         live.bridge.with_value(|b| {
                             if let Some(b) = b {
                                 b.send(ToWorker::Cancel);
@@ -436,8 +474,8 @@ pub fn ControlPanel() -> impl IntoView {
             </Show>
             <dl class="readouts">
                 <dt>"Search"</dt>
-                <dd data-testid="ctl-state" data-value=move || live.state.get()>
-                    {move || format!("{} — iteration {}, best cost {}", live.state.get(), live.iteration.get(), sig(live.best_cost.get(), 5))}
+                <dd data-testid="ctl-state" data-value=move || live.state.get().id()>
+                    {move || format!("{} — iteration {}, best cost {}", live.state.get().id(), live.iteration.get(), sig(live.best_cost.get(), 5))}
                 </dd>
                 <dt>"Runs in"</dt>
                 <dd data-testid="ctl-engine" data-value=move || live.engine.get()>
@@ -480,9 +518,9 @@ pub fn ControlPanel() -> impl IntoView {
                 }}
             </p>
             <div class="controls">
-                <button data-testid="ctl-compare" disabled=move || live.state.get() == "running" || live.state.get() == "comparing" on:click=move |_| {
+                <button data-testid="ctl-compare" disabled=move || live.state.get().busy() on:click=move |_| {
                     live.error.set(None);
-                    live.state.set("comparing".into());
+                    live.state.set(SearchState::Comparing);
                     let (d, th) = (decoupler.get_untracked(), live.coeffs.get_untracked());
                     let model = shared.loop_model.get_untracked();
                     if bridge(live) {
@@ -500,8 +538,8 @@ pub fn ControlPanel() -> impl IntoView {
                         on_worker(live, out);
                     }
                 }>"Compare the five costs (Table 5.6)"</button>
-                <span role="status">{move || match (live.state.get().as_str(), live.comparison.get()) {
-                    ("comparing", _) => "tuning all five in the worker…".to_string(),
+                <span role="status">{move || match (live.state.get(), live.comparison.get()) {
+                    (SearchState::Comparing, _) => "tuning all five in the worker…".to_string(),
                     (_, Some((_, ms))) => format!("five searches in {} ms", sig(ms, 3)),
                     _ => String::new(),
                 }}</span>

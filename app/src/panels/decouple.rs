@@ -118,7 +118,8 @@ pub fn analyse(model: &JigModel, form: DecoupleForm) -> Result<DecoupleView, Str
     })
 }
 
-fn matrix_view(
+/// A 2×2 matrix as a table; cell `{id}-{i}{j}` carries its exact value.
+pub(crate) fn matrix_view(
     id: &'static str,
     m: impl Fn() -> Option<[[f64; 2]; 2]> + Copy + Send + Sync + 'static,
 ) -> impl IntoView {

@@ -3,7 +3,7 @@
 //! the residuals and every parameter with its 95% interval.
 
 use crate::format::sig;
-use crate::lab::{CompareProgress, FitProgress, LoadedFile, MODELS};
+use crate::lab::{CompareProgress, FitMethod, FitProgress, LoadedFile, MODELS};
 use crate::plots::draw_fit;
 use crate::share::Edit;
 use crate::worker::{FromWorker, ToWorker};
@@ -28,7 +28,7 @@ pub const SAMPLES: [(&str, &str); 4] = [
     ("x-pulse-0.5A.csv", "X pulse, 0.5 A for 0.1 s (synthetic)"),
 ];
 
-async fn fetch_text(url: &str) -> Result<String, String> {
+pub(crate) async fn fetch_text(url: &str) -> Result<String, String> {
     let window = web_sys::window().ok_or("no window")?;
     let resp = wasm_bindgen_futures::JsFuture::from(window.fetch_with_str(url))
         .await
@@ -73,13 +73,122 @@ pub(crate) async fn read_file(file: web_sys::File) -> Result<String, String> {
         .ok_or_else(|| format!("{} could not be read as text", file.name()))
 }
 
+/// "Use as the plant" for the panel's fits (one channel, both axes, or the 2×2): the plant
+/// every loop panel uses, an Undo stack of the models before, and what happened.
+#[derive(Clone, Copy)]
+pub struct UseRecord {
+    shared: crate::Shared,
+    undo: RwSignal<Vec<(sim_core::jig::JigModel, sim_core::jig::DecouplerChoice)>>,
+    /// The last use's message, or why it was refused.
+    pub status: RwSignal<Option<Result<String, String>>>,
+    /// Which part of the panel the last status belongs to ("ident" or "cross").
+    last: RwSignal<&'static str>,
+}
+
+impl UseRecord {
+    fn new(shared: crate::Shared) -> Self {
+        Self {
+            shared,
+            undo: RwSignal::new(Vec::new()),
+            status: RwSignal::new(None),
+            last: RwSignal::new("ident"),
+        }
+    }
+
+    /// Makes `next` the plant. The decoupler follows the identified plant (eq 2.10) rather
+    /// than the printed numbers; the model before goes on the Undo stack.
+    pub fn adopt_from(self, part: &'static str, next: sim_core::jig::JigModel, message: String) {
+        use sim_core::jig::DecouplerChoice;
+        let before = self.shared.loop_model.get_untracked();
+        let decoupler_before = self.shared.decoupler.get_untracked();
+        let decoupler = if decoupler_before == DecouplerChoice::Printed {
+            DecouplerChoice::Simple
+        } else {
+            decoupler_before
+        };
+        self.last.set(part);
+        let applied = self.shared.apply(Edit::Preset(Box::new(next), decoupler));
+        self.status.set(Some(applied.map(|()| {
+            self.undo.update(|u| u.push((before, decoupler_before)));
+            if decoupler != decoupler_before {
+                format!("{message} The decoupler is now eq 2.10 from this plant.")
+            } else {
+                message
+            }
+        })));
+    }
+
+    /// [`UseRecord::adopt_from`] for the single-axis part.
+    pub fn adopt(self, next: sim_core::jig::JigModel, message: String) {
+        self.adopt_from("ident", next, message)
+    }
+
+    /// Puts the model before the last use back (the message shows in `part`).
+    pub fn undo_last(self, part: &'static str) {
+        self.last.set(part);
+        let Some((m, d)) = self.undo.with_untracked(|u| u.last().cloned()) else {
+            return;
+        };
+        match self.shared.apply(Edit::Preset(Box::new(m), d)) {
+            Ok(()) => {
+                self.undo.update(|u| {
+                    u.pop();
+                });
+                self.status
+                    .set(Some(Ok("The previous model is back.".into())));
+            }
+            Err(e) => self.status.set(Some(Err(e))),
+        }
+    }
+
+    /// True when there is a model to go back to.
+    pub fn can_undo(self) -> bool {
+        !self.undo.with(Vec::is_empty)
+    }
+
+    /// The status of the last use if it belongs to `part` (its test ids are
+    /// `{part}-use-status` and `{part}-use-unstable`), with a warning when the control
+    /// panel's controller does not hold the plant now in use.
+    pub fn status_view(self, part: &'static str) -> impl IntoView {
+        let shared_loop = crate::SharedLoop::from_context().0;
+        let mine = move || self.last.get() == part;
+        // The largest closed-loop pole real part, when the loop is unstable.
+        let unstable = move || {
+            if !mine() || !self.status.with(|s| matches!(s, Some(Ok(_)))) {
+                return None;
+            }
+            shared_loop.with(|l| {
+                l.as_ref().ok().filter(|l| !l.evaluation.stable).map(|l| {
+                    l.evaluation
+                        .poles
+                        .iter()
+                        .map(|p| p.re)
+                        .fold(f64::MIN, f64::max)
+                })
+            })
+        };
+        view! {
+            {move || self.status.get().filter(|_| mine()).map(|s| match s {
+                Ok(m) => view! { <p class="note" role="status" data-testid=format!("{part}-use-status")>{m}</p> }.into_any(),
+                Err(e) => view! { <p class="error" role="alert" data-testid=format!("{part}-use-status")>{e}</p> }.into_any(),
+            })}
+            {move || unstable().map(|re| view! {
+                <p class="error" role="alert" data-testid=format!("{part}-use-unstable")>
+                    {format!("The control panel's controller does not hold this plant (a closed-loop pole at Re s = {} s⁻¹). ", sig(re, 4))}
+                    <a href="#ctl-title">"Optimise it in the Control panel."</a>
+                </p>
+            })}
+        }
+    }
+}
+
 /// Load, fit, inspect.
 #[component]
 pub fn IdentifyPanel() -> impl IntoView {
     let (experiment, set_experiment) = signal(None::<Experiment>);
     let (error, set_error) = signal(None::<String>);
-    let (model, set_model) = signal("second-order".to_string());
-    let (method, set_method) = signal("lm".to_string());
+    let (model, set_model) = signal(ModelKind::SecondOrder);
+    let (method, set_method) = signal(FitMethod::Lm);
     let (report, set_report) = signal(None::<FitReport>);
     let shared = crate::Shared::from_context();
     let (elapsed_ms, set_elapsed_ms) = signal(None::<f64>);
@@ -121,8 +230,7 @@ pub fn IdentifyPanel() -> impl IntoView {
             FromWorker::Fitted(r, ms) => {
                 set_elapsed_ms.set(Some(ms));
                 let kept = shared.apply(Edit::IdentifiedModel(Some(crate::share::SharedModel {
-                    model: sim_core::identify::models::ModelKind::parse(&r.model)
-                        .unwrap_or(sim_core::identify::models::ModelKind::SecondOrder),
+                    model: r.model,
                     experiment: r.experiment.clone(),
                     params: r
                         .params
@@ -299,19 +407,15 @@ pub fn IdentifyPanel() -> impl IntoView {
 
     // "Use as the plant": the fit becomes the channel it identified (or both direct
     // channels); the model before is kept for Undo.
-    let undo = RwSignal::new(Vec::<(
-        sim_core::jig::JigModel,
-        sim_core::jig::DecouplerChoice,
-    )>::new());
-    let use_status = RwSignal::new(None::<Result<String, String>>);
+    let record = UseRecord::new(shared);
     // Which channel the current fit identifies, and of what kind its input is.
     let identified = move || {
         let r = report.get()?;
         let e = experiment.get()?;
-        let o = crate::lab::options(&e, &method.get()).ok()?;
+        let o = crate::lab::options(&e, method.get());
         let input = if o.input_x { &e.input_x } else { &e.input_y };
         let kind = input.as_ref().map(|(k, _)| *k)?;
-        (r.model == "second-order").then_some((
+        (r.model == ModelKind::SecondOrder).then_some((
             sim_core::jig::model::ChannelId::of(o.input_x, o.output_x),
             kind,
         ))
@@ -320,74 +424,30 @@ pub fn IdentifyPanel() -> impl IntoView {
         let (Some(r), Some((_, kind))) = (report.get_untracked(), untrack(identified)) else {
             return;
         };
-        let before = shared.loop_model.get_untracked();
-        let decoupler_before = shared.decoupler.get_untracked();
-        let estimator = if method.get_untracked() == crate::lab::SWEEP {
-            sim_core::jig::model::Estimator::FrequencyDomain
-        } else {
-            sim_core::jig::model::Estimator::StepLeastSquares
-        };
-        let next = before
+        let estimator = method.get_untracked().estimator();
+        let next = shared
+            .loop_model
+            .get_untracked()
             .with_fitted_channels(&r, kind, estimator, &channels)
             .map_err(|e| e.to_string());
-        // The decoupler follows the identified plant (eq 2.10) rather than the printed numbers.
-        let decoupler = if decoupler_before == sim_core::jig::DecouplerChoice::Printed {
-            sim_core::jig::DecouplerChoice::Simple
-        } else {
-            decoupler_before
-        };
-        let result = next.and_then(|m| shared.apply(Edit::Preset(Box::new(m), decoupler)));
-        use_status.set(Some(match result {
-            Ok(()) => {
-                undo.update(|u| u.push((before, decoupler_before)));
-                let names: Vec<&str> = channels.iter().map(|c| c.name()).collect();
-                Ok(format!(
-                    "The plant's {} {} now the fit to {} (k = {} mm·s⁻²/A, c = {} s⁻¹, ωn² = {} s⁻²); every loop panel uses it.{}",
+        let names: Vec<&str> = channels.iter().map(|c| c.name()).collect();
+        match next {
+            Ok(m) => record.adopt(
+                m,
+                format!(
+                    "The plant's {} {} now the fit to {} (k = {} mm·s⁻²/A, c = {} s⁻¹, ωn² = {} s⁻²); every loop panel uses it.",
                     names.join(" and "),
                     if names.len() > 1 { "are" } else { "is" },
                     r.experiment,
                     sig(r.param("gain_m_s2_per_unit").unwrap_or(f64::NAN) * 1e3, 5),
                     sig(r.param("damping_coeff_per_s").unwrap_or(f64::NAN), 4),
                     sig(r.param("omega_sq_rad2_s2").unwrap_or(f64::NAN), 5),
-                    if decoupler != decoupler_before { " The decoupler is now eq 2.10 from this plant." } else { "" }
-                ))
-            }
-            Err(e) => Err(e),
-        }));
-    };
-    let undo_use = move |_| {
-        let Some((m, d)) = undo.with_untracked(|u| u.last().cloned()) else {
-            return;
-        };
-        match shared.apply(Edit::Preset(Box::new(m), d)) {
-            Ok(()) => {
-                undo.update(|u| {
-                    u.pop();
-                });
-                use_status.set(Some(Ok("The previous model is back.".into())));
-            }
-            Err(e) => use_status.set(Some(Err(e))),
+                ),
+            ),
+            Err(e) => record.status.set(Some(Err(e))),
         }
     };
-    let shared_loop = crate::SharedLoop::from_context().0;
-    // Whether the control panel's controller holds the plant now in use.
-    let holds = move || {
-        if !use_status.with(|s| matches!(s, Some(Ok(_)))) {
-            return None;
-        }
-        shared_loop.with(|l| {
-            l.as_ref().ok().map(|l| {
-                (
-                    l.evaluation.stable,
-                    l.evaluation
-                        .poles
-                        .iter()
-                        .map(|p| p.re)
-                        .fold(f64::MIN, f64::max),
-                )
-            })
-        })
-    };
+    let undo_use = move |_| record.undo_last("ident");
     let fn_hz = move || report.get().and_then(|r| r.natural_freq_hz);
     let zeta = move || report.get().and_then(|r| r.damping_ratio);
     view! {
@@ -417,17 +477,22 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <label for="ident-file">"or your CSV"</label>
                 <input id="ident-file" data-testid="ident-file" type="file" accept=".csv,text/csv" on:change=on_file />
                 <label for="ident-model">"Model"</label>
-                <select id="ident-model" data-testid="ident-model" on:change=move |ev| set_model.set(event_target_value(&ev))>
+                <select id="ident-model" data-testid="ident-model" on:change=move |ev| {
+                    if let Ok(m) = ModelKind::parse(&event_target_value(&ev)) { set_model.set(m) }
+                }>
                     {MODELS
                         .iter()
-                        .map(|(v, label)| view! { <option value=*v>{*label}</option> })
+                        .map(|(v, label)| view! { <option value=v.label()>{*label}</option> })
                         .collect_view()}
                 </select>
                 <label for="ident-method">"Estimator"</label>
-                <select id="ident-method" data-testid="ident-method" on:change=move |ev| set_method.set(event_target_value(&ev))>
-                    <option value="lm">"Levenberg–Marquardt"</option>
-                    <option value="nm">"Nelder–Mead (thesis)"</option>
-                    <option value="sweep">"frequency domain (a sine sweep; second order)"</option>
+                <select id="ident-method" data-testid="ident-method" on:change=move |ev| {
+                    if let Some(m) = FitMethod::parse(&event_target_value(&ev)) { set_method.set(m) }
+                }>
+                    {FitMethod::ALL
+                        .iter()
+                        .map(|m| view! { <option value=m.id()>{m.label()}</option> })
+                        .collect_view()}
                 </select>
                 <button data-testid="ident-run" on:click=run disabled=move || experiment.get().is_none() || fitting.get()>"Identify"</button>
                 <button data-testid="ident-compare" disabled=move || experiment.get().is_none() || fitting.get() on:click=move |_| {
@@ -475,7 +540,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                 data-updates=move || progress_updates.get().to_string()
                 data-compare-done=move || compare_progress.get().map(|p| p.done.to_string()).unwrap_or_default()>
                 {move || {
-                    let names = ModelKind::parse(&model.get()).map(|m| m.param_names()).unwrap_or_default();
+                    let names = model.get().param_names();
                     let fit_line = fit_progress.get().map(|p| {
                         let theta: Vec<String> = p.theta.iter().enumerate()
                             .map(|(k, v)| format!("{} = {}", names.get(k).copied().unwrap_or("θ"), sig(*v, 5)))
@@ -565,7 +630,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <dt>"Time"</dt>
                 <dd data-testid="ident-time-ms">{move || elapsed_ms.get().map(|v| format!("{} ms", sig(v, 3))).unwrap_or_else(|| "—".into())}</dd>
             </dl>
-            <Show when=move || identified().is_some() || !undo.get().is_empty()>
+            <Show when=move || identified().is_some() || record.can_undo()>
                 <div class="controls" data-testid="ident-use">
                     {move || identified().map(|(ch, _)| {
                         use sim_core::jig::model::ChannelId;
@@ -578,19 +643,10 @@ pub fn IdentifyPanel() -> impl IntoView {
                             })}
                         }
                     })}
-                    <button data-testid="ident-undo" disabled=move || undo.get().is_empty() on:click=undo_use>"Undo"</button>
+                    <button data-testid="ident-undo" disabled=move || !record.can_undo() on:click=undo_use>"Undo"</button>
                 </div>
             </Show>
-            {move || use_status.get().map(|s| match s {
-                Ok(m) => view! { <p class="note" role="status" data-testid="ident-use-status">{m}</p> }.into_any(),
-                Err(e) => view! { <p class="error" role="alert" data-testid="ident-use-status">{e}</p> }.into_any(),
-            })}
-            {move || holds().filter(|(stable, _)| !stable).map(|(_, re)| view! {
-                <p class="error" role="alert" data-testid="ident-use-unstable">
-                    {format!("The control panel's controller does not hold this plant (a closed-loop pole at Re s = {} s⁻¹). ", sig(re, 4))}
-                    <a href="#ctl-title">"Optimise it in the Control panel."</a>
-                </p>
-            })}
+            {record.status_view("ident")}
             <table class="repro" data-testid="ident-params">
                 <thead><tr><th>"parameter"</th><th>"value"</th><th>"95% interval"</th></tr></thead>
                 <tbody>
@@ -628,7 +684,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                 </div>
             </Show>
             <Show when=move || comparison.get().is_some()>
-                <p data-testid="ident-recommended" data-value=move || comparison.get().map(|(c, _)| c.recommended).unwrap_or_default()>
+                <p data-testid="ident-recommended" data-value=move || comparison.get().map(|(c, _)| c.recommended.label()).unwrap_or_default()>
                     {move || comparison.get().map(|(c, ms)| format!("Recommended: {} — {} ({} models in {} ms)", c.recommended, c.reason, c.rows.len(), sig(ms, 3)))}
                 </p>
                 <table class="repro" data-testid="ident-compare-table">
@@ -636,7 +692,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                     <tbody>
                         {move || comparison.get().map(|(c, _)| c.rows.into_iter().map(|r| view! {
                             <tr data-testid=format!("ident-compare-{}", r.model)>
-                                <td>{r.model.clone()}</td>
+                                <td>{r.model.label()}</td>
                                 <td class="num" data-value=r.mean_fit_percent.to_string()>{format!("{} %", sig(r.mean_fit_percent, 4))}</td>
                                 <td class="num">{format!("{} mm", sig(r.mean_error_m * 1e3, 4))}</td>
                                 <td class="num" data-value=r.aic.to_string()>{sig(r.aic, 6)}</td>
@@ -647,6 +703,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                     </tbody>
                 </table>
             </Show>
+            <super::identify_cross::CrossFitSection record />
             <div class="controls exports">
                 <button data-testid="ident-export-json" disabled=move || report.get().is_none() on:click=move |_| {
                     let r = report.get_untracked().and_then(|r| serde_json::to_string_pretty(&r).ok());

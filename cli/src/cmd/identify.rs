@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 #[derive(Serialize)]
 struct IdentifyJson<'a> {
-    model: &'a str,
+    model: &'a sim_core::identify::models::ModelKind,
     experiment: &'a str,
     method: &'a str,
     natural_freq_hz: Option<f64>,
@@ -237,6 +237,7 @@ fn write_model(
     print_fits: bool,
 ) -> CliResult<()> {
     use sim_core::identify::data::InputKind;
+    use sim_core::identify::fit::CROSS_CHANNELS;
     use sim_core::jig::model::{ChannelId, Estimator};
     let step = Estimator::StepLeastSquares;
     let input_kind = |e: &Experiment, x: bool| {
@@ -263,10 +264,10 @@ fn write_model(
                 sim_core::identify::fit::identify_cross_coupling(&exps[0], &exps[1], method)
                     .map_err(data)?;
             if print_fits {
-                let rows: Vec<_> = ["G_XX", "G_XY", "G_YX", "G_YY"]
+                let rows: Vec<_> = CROSS_CHANNELS
                     .iter()
                     .zip(&fits4)
-                    .map(|(name, f)| {
+                    .map(|((name, ..), f)| {
                         serde_json::json!({
                             "channel": name,
                             "experiment": f.experiment,
@@ -283,7 +284,7 @@ fn write_model(
                         .map_err(|e| e.to_string())?
                 );
             } else {
-                for (name, f) in ["G_XX", "G_XY", "G_YX", "G_YY"].iter().zip(&fits4) {
+                for ((name, ..), f) in CROSS_CHANNELS.iter().zip(&fits4) {
                     outln!(
                         "{name}: {} — fit {:.2} %, fₙ {} Hz, ζ {}",
                         f.experiment,
@@ -293,13 +294,8 @@ fn write_model(
                     );
                 }
             }
-            let [gxx, gxy, gyx, gyy] = fits4;
-            let (kx, ky) = (input_kind(&exps[0], true), input_kind(&exps[1], false));
-            base.with_fitted_channels(&gxx, kx, step, &[ChannelId::Gxx])
-                .and_then(|m| m.with_fitted_channels(&gyx, kx, step, &[ChannelId::Gyx]))
-                .and_then(|m| m.with_fitted_channels(&gxy, ky, step, &[ChannelId::Gxy]))
-                .and_then(|m| m.with_fitted_channels(&gyy, ky, step, &[ChannelId::Gyy]))
-                .map_err(data)?
+            let inputs = (input_kind(&exps[0], true), input_kind(&exps[1], false));
+            base.with_cross_fit(&fits4, inputs, step).map_err(data)?
         }
     };
     let describe = model.provenance.describe();

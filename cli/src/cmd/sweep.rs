@@ -24,7 +24,7 @@ struct EtfeJson {
 
 #[derive(Serialize)]
 struct SweepJson<'a> {
-    model: &'a str,
+    model: &'a sim_core::identify::models::ModelKind,
     experiment: &'a str,
     method: &'static str,
     domain: &'static str,

@@ -63,8 +63,8 @@ impl Default for FitOptions {
 /// One model fitted to one experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitReport {
-    /// The model's label.
-    pub model: String,
+    /// The model (written as its label).
+    pub model: ModelKind,
     /// The experiment's name.
     pub experiment: String,
     /// The estimator used.
@@ -158,7 +158,7 @@ pub fn fit_observed(
     let err = ssr.sqrt();
     let summary = model.mode_summary(&theta, &opts.props);
     Ok(FitReport {
-        model: model.label(),
+        model,
         experiment: exp.name.clone(),
         method: opts.method,
         params,
@@ -200,8 +200,8 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
 /// One model across several experiments (a row of Tables 5.2–5.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelSummary {
-    /// The model's label.
-    pub model: String,
+    /// The model (written as its label).
+    pub model: ModelKind,
     /// Parameter names.
     pub names: Vec<String>,
     /// Mean of each parameter over the experiments.
@@ -227,8 +227,8 @@ pub struct ModelSummary {
 pub struct Comparison {
     /// One row per model.
     pub rows: Vec<ModelSummary>,
-    /// The recommended model's label.
-    pub recommended: String,
+    /// The recommended model (written as its label).
+    pub recommended: ModelKind,
     /// Why.
     pub reason: String,
 }
@@ -292,7 +292,7 @@ pub fn model_summary(model: ModelKind, fits: Vec<FitReport>) -> ModelSummary {
         v.map(|v| mean_std(&v))
     };
     ModelSummary {
-        model: model.label(),
+        model,
         names: names.iter().map(|s| s.to_string()).collect(),
         mean,
         std,
@@ -334,7 +334,7 @@ pub fn rank(rows: Vec<ModelSummary>) -> Result<Comparison> {
         }
     };
     Ok(Comparison {
-        recommended: best.model.clone(),
+        recommended: best.model,
         reason,
         rows,
     })
@@ -348,31 +348,121 @@ pub fn identify_cross_coupling(
     y_step: &Experiment,
     method: Method,
 ) -> Result<[FitReport; 4]> {
-    let fit = |e: &Experiment, output_x: bool, input_x: bool| {
-        fit_experiment(
-            e,
-            ModelKind::SecondOrder,
-            &FitOptions {
-                method,
-                output_x,
-                input_x,
-                ..FitOptions::default()
-            },
-        )
+    identify_cross_coupling_observed(
+        x_step,
+        y_step,
+        ModelKind::SecondOrder,
+        method,
+        &mut |_, _| {},
+    )
+}
+
+/// The channels of [`identify_cross_coupling`], in its order: (name, from the X experiment,
+/// output on X).
+pub const CROSS_CHANNELS: [(&str, bool, bool); 4] = [
+    ("G_XX", true, true),
+    ("G_XY", false, true),
+    ("G_YX", true, false),
+    ("G_YY", false, false),
+];
+
+/// Checks that two experiments can make the 2×2 plant of section 4.2: the first drives X
+/// only, the second Y only, both record both axes, and both are sampled on one grid (the
+/// four fits are then comparable; a Y experiment recorded at another rate is a different
+/// experiment, not a channel of the same plant). The error names the experiment and why.
+pub fn check_cross_pair(x_step: &Experiment, y_step: &Experiment) -> Result<()> {
+    let bad = |m: String| Err(SimError::InvalidArgument(m));
+    for (e, axis, other, this_input, other_input) in [
+        (x_step, "X", "Y", &x_step.input_x, &x_step.input_y),
+        (y_step, "Y", "X", &y_step.input_y, &y_step.input_x),
+    ] {
+        e.validate()?;
+        if this_input.is_none() {
+            return bad(if other_input.is_some() {
+                format!(
+                    "the {axis} experiment “{}” drives {other}, not {axis}: load it as the {other} experiment",
+                    e.name
+                )
+            } else {
+                format!(
+                    "the {axis} experiment “{}” has no input column on {axis} (i_{}_a or u_{})",
+                    e.name,
+                    axis.to_ascii_lowercase(),
+                    axis.to_ascii_lowercase()
+                )
+            });
+        }
+        if other_input
+            .as_ref()
+            .is_some_and(|(_, u)| u.iter().any(|v| *v != 0.0))
+        {
+            return bad(format!(
+                "the {axis} experiment “{}” drives both axes; each experiment of a 2×2 fit drives one",
+                e.name
+            ));
+        }
+        if e.x_m.is_none() || e.y_m.is_none() {
+            return bad(format!(
+                "the {axis} experiment “{}” records only one axis; the cross channel G_{other}{axis} needs both x and y",
+                e.name
+            ));
+        }
+    }
+    let dt = |e: &Experiment| {
+        e.uniform_dt_s().ok_or_else(|| {
+            SimError::InvalidArgument(format!("“{}” is not uniformly sampled", e.name))
+        })
     };
-    Ok([
-        fit(x_step, true, true)?,
-        fit(y_step, true, false)?,
-        fit(x_step, false, true)?,
-        fit(y_step, false, false)?,
-    ])
+    let (dx, dy) = (dt(x_step)?, dt(y_step)?);
+    if (dx - dy).abs() > 1e-6 * dx.max(dy) {
+        return bad(format!(
+            "the X experiment “{}” is sampled every {dx} s and the Y experiment “{}” every {dy} s: record both at one rate",
+            x_step.name, y_step.name
+        ));
+    }
+    Ok(())
+}
+
+/// As [`identify_cross_coupling`], for any input-driven model, after [`check_cross_pair`],
+/// calling `done(k, fit)` after the k-th of the four fits (progress for a page).
+pub fn identify_cross_coupling_observed(
+    x_step: &Experiment,
+    y_step: &Experiment,
+    model: ModelKind,
+    method: Method,
+    done: &mut dyn FnMut(usize, &FitReport),
+) -> Result<[FitReport; 4]> {
+    check_cross_pair(x_step, y_step)?;
+    if model == ModelKind::FreeDecay {
+        return Err(SimError::InvalidArgument(
+            "a free decay has no input, so it cannot tell one channel from another: pick an input-driven model".into(),
+        ));
+    }
+    let mut fits = Vec::with_capacity(4);
+    for (k, (name, from_x, output_x)) in CROSS_CHANNELS.iter().enumerate() {
+        let e = if *from_x { x_step } else { y_step };
+        let opts = FitOptions {
+            method,
+            output_x: *output_x,
+            input_x: *from_x,
+            ..FitOptions::default()
+        };
+        let f = fit_experiment(e, model, &opts)
+            .map_err(|err| SimError::InvalidArgument(format!("{name} from “{}”: {err}", e.name)))?;
+        done(k + 1, &f);
+        fits.push(f);
+    }
+    fits.try_into()
+        .map_err(|_| SimError::InvalidArgument("four fits expected".into()))
 }
 
 /// A second-order fit as a transfer function (input units → m).
 pub fn second_order_tf(report: &FitReport) -> Result<TransferFunction> {
     let p = |k: usize| report.params.get(k).map(|p| p.value);
-    match (report.model.as_str(), p(0), p(1), p(2)) {
-        ("second-order", Some(k), Some(c), Some(w2)) => TransferFunction::second_order(k, c, w2),
+    match (report.model, p(0), p(1), p(2)) {
+        (ModelKind::SecondOrder, Some(k), Some(c), Some(w2)) => {
+            TransferFunction::second_order(k, c, w2)
+        }
         _ => Err(SimError::InvalidArgument("not a second-order fit".into())),
     }
 }
@@ -476,6 +566,7 @@ pub fn fit_force_law(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::data::InputKind;
     use crate::jig::virtual_jig::{Excitation, Jig};
     use crate::physics::sensor::PositionSensor;
 
@@ -624,14 +715,14 @@ mod tests {
         ];
         let mut seen = Vec::new();
         let cmp = fit_models_reporting(&exps, &models, &FitOptions::default(), &mut |k, n, r| {
-            seen.push((k, n, r.model.clone()))
+            seen.push((k, n, r.model))
         })
         .unwrap();
         // One report per fit, in order, each naming its model.
         assert_eq!(seen.len(), models.len());
         for (i, (k, n, name)) in seen.iter().enumerate() {
             assert_eq!((*k, *n), (i + 1, models.len()));
-            assert_eq!(name, &models[i].label());
+            assert_eq!(name, &models[i]);
         }
         assert_eq!(
             cmp,
@@ -647,7 +738,54 @@ mod tests {
                 row.mean_fit_percent
             );
         }
-        assert!(!cmp.recommended.is_empty() && cmp.reason.contains("AIC"));
+        assert!(models.contains(&cmp.recommended) && cmp.reason.contains("AIC"));
+    }
+
+    #[test]
+    fn a_cross_pair_that_is_not_one_is_refused_with_its_reason() {
+        let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 2e-5, 5).unwrap();
+        let ex = step(&jig);
+        let ey = jig
+            .run(
+                "Y step",
+                false,
+                Excitation::Step {
+                    level_a: 0.2,
+                    hold_s: 3.0,
+                },
+                6.0,
+            )
+            .unwrap();
+        check_cross_pair(&ex, &ey).unwrap();
+        let msg = |r: Result<()>| r.unwrap_err().to_string();
+        // Swapped: the X slot holds the Y experiment.
+        let m = msg(check_cross_pair(&ey, &ex));
+        assert!(m.contains("drives") && m.contains("Y step"), "{m}");
+        // Another rate.
+        let slow = ey.decimated(2);
+        let m = msg(check_cross_pair(&ex, &slow));
+        assert!(m.contains("sampled every") && m.contains("one rate"), "{m}");
+        // One axis only.
+        let mut one = ey.clone();
+        one.x_m = None;
+        let m = msg(check_cross_pair(&ex, &one));
+        assert!(m.contains("only one axis") && m.contains("G_XY"), "{m}");
+        // Both coils driven.
+        let mut both = ex.clone();
+        both.input_y = both.input_x.clone();
+        let m = msg(check_cross_pair(&both, &ey));
+        assert!(m.contains("both axes"), "{m}");
+        // A free decay cannot tell channels apart; any driven model can.
+        let m = identify_cross_coupling_observed(
+            &ex,
+            &ey,
+            ModelKind::FreeDecay,
+            Method::LevenbergMarquardt,
+            &mut |_, _| {},
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(m.contains("input-driven"), "{m}");
     }
 
     #[test]
@@ -665,7 +803,46 @@ mod tests {
                 60.0,
             )
             .unwrap();
-        let fits = identify_cross_coupling(&ex, &ey, Method::LevenbergMarquardt).unwrap();
+        let mut seen = Vec::new();
+        let fits = identify_cross_coupling_observed(
+            &ex,
+            &ey,
+            ModelKind::SecondOrder,
+            Method::LevenbergMarquardt,
+            &mut |k, f| seen.push((k, f.fit_percent)),
+        )
+        .unwrap();
+        assert_eq!(seen.iter().map(|s| s.0).collect::<Vec<_>>(), [1, 2, 3, 4]);
+        assert_eq!(
+            fits,
+            identify_cross_coupling(&ex, &ey, Method::LevenbergMarquardt).unwrap()
+        );
+        // As the plant: each fit is the channel it names, and the record lists all four.
+        let model = crate::jig::JigModel::thesis()
+            .with_cross_fit(
+                &fits,
+                (InputKind::CurrentA, InputKind::CurrentA),
+                crate::jig::model::Estimator::StepLeastSquares,
+            )
+            .unwrap();
+        use crate::jig::model::ChannelId;
+        for (f, ch) in fits.iter().zip([
+            ChannelId::Gxx,
+            ChannelId::Gxy,
+            ChannelId::Gyx,
+            ChannelId::Gyy,
+        ]) {
+            assert_eq!(
+                model.channels[ch.index()].stiffness_per_s2,
+                f.params[2].value
+            );
+            assert_eq!(model.channels[ch.index()].gain, f.params[0].value * 1e3);
+        }
+        let crate::jig::model::Origin::Identified(id) = &model.provenance.origin else {
+            panic!("{:?}", model.provenance)
+        };
+        assert_eq!(id.channels.len(), 4);
+        assert_eq!(id.experiments.len(), 2);
         // ω² of eqs 5.5, 5.6, 5.7, 5.8 in the eq 2.10 convention.
         for (f, w2) in fits.iter().zip([171.2, 236.8, 382.4, 382.4]) {
             let got = f.params[2].value;

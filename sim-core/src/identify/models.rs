@@ -62,6 +62,12 @@ impl<'de> Deserialize<'de> for ModelKind {
     }
 }
 
+impl std::fmt::Display for ModelKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.label())
+    }
+}
+
 impl ModelKind {
     /// Parses `free-decay`, `second-order`, `nlink-N`, `asm-poly-N`, `asm-eigen-N`,
     /// `kelvin-voigt-N`.

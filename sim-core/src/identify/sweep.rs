@@ -644,7 +644,7 @@ pub fn fit_sweep_observed(
     let err = td_ssr.sqrt();
     let summary = model.mode_summary(&theta, &props);
     let report = FitReport {
-        model: model.label(),
+        model,
         experiment: exp.name.clone(),
         method: Method::LevenbergMarquardt,
         params,

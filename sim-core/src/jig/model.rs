@@ -363,7 +363,7 @@ impl JigModel {
     ) -> Result<JigModel> {
         let model = self;
         let bad = |m: String| SimError::InvalidArgument(m);
-        let kind = ModelKind::parse(&fit.model)?;
+        let kind = fit.model;
         if kind != ModelKind::SecondOrder {
             return Err(bad(format!(
                 "only a second-order fit can be a channel of the plant (this is “{}”)",
@@ -442,6 +442,25 @@ impl JigModel {
         next.provenance = Provenance::identified(id);
         next.validate()?;
         Ok(next)
+    }
+
+    /// The jig's model with the four fits of a 2×2 identification (section 4.2,
+    /// [`crate::identify::fit::identify_cross_coupling`] order: G_XX, G_XY, G_YX, G_YY) as its
+    /// plant's channels, each by [`JigModel::with_fitted_channels`]; `inputs` are the input
+    /// kinds of the X and the Y experiment. The provenance records one identification with
+    /// all four channels.
+    pub fn with_cross_fit(
+        &self,
+        fits: &[FitReport; 4],
+        inputs: (InputKind, InputKind),
+        estimator: Estimator,
+    ) -> Result<JigModel> {
+        let [gxx, gxy, gyx, gyy] = fits;
+        let (kx, ky) = inputs;
+        self.with_fitted_channels(gxx, kx, estimator, &[ChannelId::Gxx])
+            .and_then(|m| m.with_fitted_channels(gyx, kx, estimator, &[ChannelId::Gyx]))
+            .and_then(|m| m.with_fitted_channels(gxy, ky, estimator, &[ChannelId::Gxy]))
+            .and_then(|m| m.with_fitted_channels(gyy, ky, estimator, &[ChannelId::Gyy]))
     }
 
     /// The value of field `key` in SI units.
