@@ -2,7 +2,7 @@
 //! as sim-core computes them, for the default sine and for a step a user sets up.
 
 use app::lab::START;
-use app::panels::accelerometer::{simulate, MotionInput};
+use app::panels::accelerometer::{simulate, MotionInput, MotionKind};
 use fantoccini::Locator;
 use foa_tests::{
     artifacts_dir, dist_dir, look_at, set_value, testid_attr, testid_value, wait_for, Driver,
@@ -55,7 +55,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
         if step == 0 {
             set_value(&c, "acc-kind", "step").await;
             set_value(&c, "acc-amp", "2").await;
-            m.kind = "step".into();
+            m.kind = MotionKind::Step;
             m.amplitude_m_s2 = 2.0;
         }
     }
@@ -63,7 +63,7 @@ async fn the_instrument_reads_what_sim_core_predicts() {
     let sample = foa_tests::workspace_root().join("public/data/accel-bump-and-step.csv");
     let text = std::fs::read_to_string(&sample).expect("sample profile");
     let profile_input = MotionInput {
-        kind: "profile".into(),
+        kind: MotionKind::Profile,
         profile: Some(
             sim_core::instrument::accelerometer::Profile::parse_csv(&text).expect("parses"),
         ),

@@ -2,7 +2,7 @@
 //! at the paused time is sim-core's sampled-data run at that time.
 
 use app::lab::START;
-use app::panels::jig::{frame_at, jig_run};
+use app::panels::jig::{frame_at, jig_run, Push};
 use fantoccini::{Client, Locator};
 use foa_tests::{artifacts_dir, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer};
 use std::time::Duration;
@@ -19,7 +19,7 @@ async fn play_pause_and_the_tip_is_sim_core_s() {
         &sim_core::jig::JigModel::thesis(),
         sim_core::jig::DecouplerChoice::Printed,
         &START,
-        "x",
+        Push::X,
     )
     .expect("native run");
     let server = StaticServer::start(dist_dir());

@@ -16,11 +16,60 @@ use sim_core::instrument::accelerometer::{
 /// Samples of a run (the step is the duration over this).
 pub const RUN_SAMPLES: usize = 4000;
 
+/// The frame motion the "Motion" picker offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum MotionKind {
+    /// A step of the amplitude at t = 0.
+    Step,
+    /// A sine of the amplitude at the frequency (the picker's default).
+    #[default]
+    Sine,
+    /// A sine swept from the start to the end frequency over the run.
+    Sweep,
+    /// The loaded profile, interpolated linearly, for its own length.
+    Profile,
+}
+
+impl MotionKind {
+    /// Every motion, in the picker's order.
+    pub const ALL: [MotionKind; 4] = [
+        MotionKind::Step,
+        MotionKind::Sine,
+        MotionKind::Sweep,
+        MotionKind::Profile,
+    ];
+
+    /// The picker's option value ("step", "sine", "sweep", "profile").
+    pub fn id(self) -> &'static str {
+        match self {
+            MotionKind::Step => "step",
+            MotionKind::Sine => "sine",
+            MotionKind::Sweep => "sweep",
+            MotionKind::Profile => "profile",
+        }
+    }
+
+    /// The picker's option text.
+    pub fn label(self) -> &'static str {
+        match self {
+            MotionKind::Step => "step",
+            MotionKind::Sine => "sine",
+            MotionKind::Sweep => "sweep",
+            MotionKind::Profile => "loaded profile",
+        }
+    }
+
+    /// The motion of an option value ([`MotionKind::id`]), `None` for any other text.
+    pub fn parse(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.id() == id)
+    }
+}
+
 /// The user's choice of motion, as typed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MotionInput {
-    /// "step", "sine" or "sweep".
-    pub kind: String,
+    /// Which motion.
+    pub kind: MotionKind,
     /// Amplitude, m/s².
     pub amplitude_m_s2: f64,
     /// Sine frequency or sweep start, Hz.
@@ -29,14 +78,14 @@ pub struct MotionInput {
     pub f1_hz: f64,
     /// Run length, s (a loaded profile runs for its own length).
     pub duration_s: f64,
-    /// The loaded profile, for kind "profile".
+    /// The loaded profile, for [`MotionKind::Profile`].
     pub profile: Option<Profile>,
 }
 
 impl Default for MotionInput {
     fn default() -> Self {
         Self {
-            kind: "sine".into(),
+            kind: MotionKind::default(),
             amplitude_m_s2: 1.0,
             f0_hz: 0.2,
             f1_hz: 5.0,
@@ -60,36 +109,41 @@ pub fn simulate(
         .map_err(e)?;
     let mut lp = model.loop_template(decoupler).map_err(e)?;
     lp.controllers = [c, c];
-    let duration_s = match (&m.kind[..], &m.profile) {
-        ("profile", Some(p)) => p.end_s(),
-        ("profile", None) => {
-            return Err("load a profile first: a CSV of time (s), acceleration (m/s²)".into())
-        }
-        _ => m.duration_s,
+    // A loaded profile runs for its own length, the others for the run length typed.
+    let (duration_s, motion) = match m.kind {
+        MotionKind::Step => (
+            m.duration_s,
+            FrameMotion::Step {
+                amplitude_m_s2: m.amplitude_m_s2,
+            },
+        ),
+        MotionKind::Sine => (
+            m.duration_s,
+            FrameMotion::Sine {
+                amplitude_m_s2: m.amplitude_m_s2,
+                freq_hz: m.f0_hz,
+            },
+        ),
+        MotionKind::Sweep => (
+            m.duration_s,
+            FrameMotion::Sweep {
+                amplitude_m_s2: m.amplitude_m_s2,
+                f0_hz: m.f0_hz,
+                f1_hz: m.f1_hz,
+            },
+        ),
+        MotionKind::Profile => match &m.profile {
+            Some(p) => (p.end_s(), FrameMotion::Profile(p.clone())),
+            None => {
+                return Err("load a profile first: a CSV of time (s), acceleration (m/s²)".into())
+            }
+        },
     };
     if !(duration_s.is_finite() && (0.1..=120.0).contains(&duration_s)) {
         return Err(format!(
             "the run length must lie between 0.1 and 120 s (got {duration_s} s)"
         ));
     }
-    let motion = match m.kind.as_str() {
-        "profile" => match &m.profile {
-            Some(p) => FrameMotion::Profile(p.clone()),
-            None => return Err("load a profile first".into()),
-        },
-        "step" => FrameMotion::Step {
-            amplitude_m_s2: m.amplitude_m_s2,
-        },
-        "sweep" => FrameMotion::Sweep {
-            amplitude_m_s2: m.amplitude_m_s2,
-            f0_hz: m.f0_hz,
-            f1_hz: m.f1_hz,
-        },
-        _ => FrameMotion::Sine {
-            amplitude_m_s2: m.amplitude_m_s2,
-            freq_hz: m.f0_hz,
-        },
-    };
     let ins = instrument(&lp).map_err(e)?;
     let r = run(
         &lp,
@@ -190,12 +244,11 @@ pub fn AccelerometerPanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="acc-kind">"Motion"</label>
-                <select id="acc-kind" data-testid="acc-kind" prop:value=move || motion.get().kind
-                    on:change=move |ev| motion.update(|m| m.kind = event_target_value(&ev))>
-                    <option value="step">"step"</option>
-                    <option value="sine" selected=true>"sine"</option>
-                    <option value="sweep">"sweep"</option>
-                    <option value="profile">"loaded profile"</option>
+                <select id="acc-kind" data-testid="acc-kind" prop:value=move || motion.with(|m| m.kind.id())
+                    on:change=move |ev| if let Some(k) = MotionKind::parse(&event_target_value(&ev)) { motion.update(|m| m.kind = k) }>
+                    {MotionKind::ALL.into_iter().map(|k| view! {
+                        <option value=k.id() selected=move || motion.with(|m| m.kind == k)>{k.label()}</option>
+                    }).collect_view()}
                 </select>
                 <label for="acc-profile-file">"Profile (CSV: time_s, acceleration_m_s2)"</label>
                 <input id="acc-profile-file" data-testid="acc-profile-file" type="file" accept=".csv,.txt,text/csv"
@@ -209,7 +262,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
                                         set_profile_note.set(format!("{name}: {} samples over {} s", p.t_s().len(), sig(p.end_s(), 4)));
                                         motion.update(|m| {
                                             m.profile = Some(p);
-                                            m.kind = "profile".into();
+                                            m.kind = MotionKind::Profile;
                                         });
                                     }
                                     // The last good profile and run stay: a bad file loses nothing.
@@ -264,6 +317,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn motion_kinds_keep_the_picker_s_values() {
+        let ids: Vec<_> = MotionKind::ALL.iter().map(|k| k.id()).collect();
+        assert_eq!(ids, ["step", "sine", "sweep", "profile"]);
+        let labels: Vec<_> = MotionKind::ALL.iter().map(|k| k.label()).collect();
+        assert_eq!(labels, ["step", "sine", "sweep", "loaded profile"]);
+        for k in MotionKind::ALL {
+            assert_eq!(MotionKind::parse(k.id()), Some(k));
+        }
+        assert_eq!(MotionInput::default().kind, MotionKind::Sine);
+        assert_eq!(MotionKind::parse("loaded profile"), None);
+        assert_eq!(MotionKind::parse("Sine"), None);
+    }
+
+    #[test]
+    fn every_motion_runs() {
+        let (fp, none) = sim_core::jig::JigModel::preset(sim_core::jig::PresetId::FirstPrinciples);
+        for kind in [MotionKind::Step, MotionKind::Sine, MotionKind::Sweep] {
+            let m = MotionInput {
+                kind,
+                duration_s: 2.0,
+                ..MotionInput::default()
+            };
+            let (_, r) = simulate(&fp, none, &crate::lab::START, &m).unwrap();
+            assert!((r.t_s.last().unwrap() - 2.0).abs() < 1e-9, "{kind:?}");
+            assert!(r.rms_true_m_s2 > 0.0, "{kind:?}");
+        }
+    }
+
+    #[test]
     fn runs_and_reports_bad_input() {
         let theta = crate::lab::START;
         let (fp, none) = sim_core::jig::JigModel::preset(sim_core::jig::PresetId::FirstPrinciples);
@@ -288,7 +370,7 @@ mod tests {
         .is_err());
         // A loaded profile runs for its own length; none loaded is a message.
         let mut m = MotionInput {
-            kind: "profile".into(),
+            kind: MotionKind::Profile,
             ..MotionInput::default()
         };
         assert!(simulate(&fp, none, &theta, &m)

@@ -12,13 +12,76 @@ use leptos::html;
 use leptos::prelude::*;
 use sim_core::control::digital::CoefficientWord;
 
-/// The method picker's value.
-fn method_of(name: &str, prewarp_hz: f64) -> BenchMethod {
-    match name {
-        "zoh" => BenchMethod::Zoh,
-        "tustin" => BenchMethod::Tustin,
-        _ => BenchMethod::TustinPrewarp(prewarp_hz),
+/// The "Discretisation" picker's choice (the pre-warp frequency is a field of its own).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum DiscretisationPick {
+    /// Tustin pre-warped at the pre-warp field's frequency (the picker's default).
+    #[default]
+    TustinPrewarp,
+    /// Tustin (bilinear), not pre-warped.
+    Tustin,
+    /// Zero-order hold.
+    Zoh,
+}
+
+impl DiscretisationPick {
+    /// Every choice, in the picker's order.
+    pub const ALL: [DiscretisationPick; 3] = [
+        DiscretisationPick::TustinPrewarp,
+        DiscretisationPick::Tustin,
+        DiscretisationPick::Zoh,
+    ];
+
+    /// The picker's option value ("tustin-prewarp", "tustin", "zoh").
+    pub fn id(self) -> &'static str {
+        match self {
+            DiscretisationPick::TustinPrewarp => "tustin-prewarp",
+            DiscretisationPick::Tustin => "tustin",
+            DiscretisationPick::Zoh => "zoh",
+        }
     }
+
+    /// The picker's option text.
+    pub fn label(self) -> &'static str {
+        match self {
+            DiscretisationPick::TustinPrewarp => "Tustin, pre-warped",
+            DiscretisationPick::Tustin => "Tustin",
+            DiscretisationPick::Zoh => "zero-order hold",
+        }
+    }
+
+    /// The choice of an option value ([`DiscretisationPick::id`]), `None` for any other text.
+    pub fn parse(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.id() == id)
+    }
+
+    /// Whether the choice uses the pre-warp frequency.
+    pub fn prewarps(self) -> bool {
+        match self {
+            DiscretisationPick::TustinPrewarp => true,
+            DiscretisationPick::Tustin | DiscretisationPick::Zoh => false,
+        }
+    }
+
+    /// The bench step's method, pre-warped at `prewarp_hz` if the choice is.
+    pub fn method(self, prewarp_hz: f64) -> BenchMethod {
+        match self {
+            DiscretisationPick::TustinPrewarp => BenchMethod::TustinPrewarp(prewarp_hz),
+            DiscretisationPick::Tustin => BenchMethod::Tustin,
+            DiscretisationPick::Zoh => BenchMethod::Zoh,
+        }
+    }
+}
+
+/// The coefficient words the "Q15 coefficients" picker offers, in its order (32-bit first,
+/// the default).
+pub const WORDS: [CoefficientWord; 2] = [CoefficientWord::I32, CoefficientWord::I16];
+
+/// The word of a "Q15 coefficients" option value (its bits: "32" or "16"), `None` for any
+/// other text.
+pub fn word_of(value: &str) -> Option<CoefficientWord> {
+    let bits: u32 = value.parse().ok()?;
+    WORDS.into_iter().find(|w| w.bits() == bits)
 }
 
 fn db(gm: f64) -> String {
@@ -38,7 +101,7 @@ fn exact(v: f64) -> String {
 pub fn BenchPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
     let rate_hz = RwSignal::new(100.0f64);
-    let method = RwSignal::new("tustin-prewarp".to_string());
+    let method = RwSignal::new(DiscretisationPick::default());
     let prewarp_hz = RwSignal::new(2.0f64);
     let word = RwSignal::new(CoefficientWord::I32);
     let input_error = RwSignal::new(None::<String>);
@@ -50,7 +113,7 @@ pub fn BenchPanel() -> impl IntoView {
             shared.decoupler.get(),
             shared.coeffs.get(),
             rate_hz.get(),
-            method_of(&method.get(), prewarp_hz.get()),
+            method.get().method(prewarp_hz.get()),
             word.get(),
         )
     });
@@ -156,23 +219,28 @@ pub fn BenchPanel() -> impl IntoView {
                         Err(e) => input_error.set(Some(e)),
                     } />
                 <label for="bench-method">"Discretisation"</label>
-                <select id="bench-method" data-testid="bench-method" on:change=move |ev| method.set(event_target_value(&ev))>
-                    <option value="tustin-prewarp" selected=move || method.get() == "tustin-prewarp">"Tustin, pre-warped"</option>
-                    <option value="tustin" selected=move || method.get() == "tustin">"Tustin"</option>
-                    <option value="zoh" selected=move || method.get() == "zoh">"zero-order hold"</option>
+                <select id="bench-method" data-testid="bench-method" on:change=move |ev| {
+                    if let Some(m) = DiscretisationPick::parse(&event_target_value(&ev)) { method.set(m) }
+                }>
+                    {DiscretisationPick::ALL.into_iter().map(|m| view! {
+                        <option value=m.id() selected=move || method.get() == m>{m.label()}</option>
+                    }).collect_view()}
                 </select>
                 <label for="bench-prewarp">"Pre-warp at (Hz)"</label>
                 <input id="bench-prewarp" data-testid="bench-prewarp" type="number" step="any" min="0.01"
-                    disabled=move || method.get() != "tustin-prewarp"
+                    disabled=move || !method.get().prewarps()
                     prop:value=move || prewarp_hz.get().to_string()
                     on:change=move |ev| match positive(&event_target_value(&ev), "the pre-warp frequency", 0.01, 1e4) {
                         Ok(v) => { prewarp_hz.set(v); input_error.set(None); }
                         Err(e) => input_error.set(Some(e)),
                     } />
                 <label for="bench-word">"Q15 coefficients"</label>
-                <select id="bench-word" data-testid="bench-word" on:change=move |ev| word.set(if event_target_value(&ev) == "16" { CoefficientWord::I16 } else { CoefficientWord::I32 })>
-                    <option value="32">"32-bit"</option>
-                    <option value="16">"16-bit"</option>
+                <select id="bench-word" data-testid="bench-word" on:change=move |ev| {
+                    if let Some(w) = word_of(&event_target_value(&ev)) { word.set(w) }
+                }>
+                    {WORDS.into_iter().map(|w| view! {
+                        <option value=w.bits().to_string() selected=move || word.get() == w>{format!("{}-bit", w.bits())}</option>
+                    }).collect_view()}
                 </select>
             </div>
             {move || input_error.get().or_else(|| result.get().err().filter(|e| e != crate::PENDING)).map(|e| view! {
@@ -223,5 +291,42 @@ pub fn BenchPanel() -> impl IntoView {
                 <span data-testid="bench-export-status" role="status">{move || status.get().unwrap_or_default()}</span>
             </div>
         </section>
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pickers_keep_their_values_and_map_typed() {
+        let ids: Vec<_> = DiscretisationPick::ALL.iter().map(|m| m.id()).collect();
+        assert_eq!(ids, ["tustin-prewarp", "tustin", "zoh"]);
+        let labels: Vec<_> = DiscretisationPick::ALL.iter().map(|m| m.label()).collect();
+        assert_eq!(labels, ["Tustin, pre-warped", "Tustin", "zero-order hold"]);
+        for m in DiscretisationPick::ALL {
+            assert_eq!(DiscretisationPick::parse(m.id()), Some(m));
+        }
+        assert_eq!(DiscretisationPick::parse("Tustin"), None);
+        assert_eq!(
+            DiscretisationPick::default(),
+            DiscretisationPick::TustinPrewarp
+        );
+        assert_eq!(
+            DiscretisationPick::TustinPrewarp.method(2.5),
+            BenchMethod::TustinPrewarp(2.5)
+        );
+        assert_eq!(DiscretisationPick::Tustin.method(2.5), BenchMethod::Tustin);
+        assert_eq!(DiscretisationPick::Zoh.method(2.5), BenchMethod::Zoh);
+        assert!(DiscretisationPick::TustinPrewarp.prewarps());
+        assert!(!DiscretisationPick::Tustin.prewarps() && !DiscretisationPick::Zoh.prewarps());
+        // The word picker: values "32" (first, the default) and "16".
+        let values: Vec<_> = WORDS.iter().map(|w| w.bits().to_string()).collect();
+        assert_eq!(values, ["32", "16"]);
+        assert_eq!(WORDS[0], CoefficientWord::default());
+        assert_eq!(word_of("16"), Some(CoefficientWord::I16));
+        assert_eq!(word_of("32"), Some(CoefficientWord::I32));
+        assert_eq!(word_of("8"), None);
+        assert_eq!(word_of("16-bit"), None);
     }
 }

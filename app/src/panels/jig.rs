@@ -16,6 +16,58 @@ use sim_core::physics::beam::{cantilever_modes, BeamProperties};
 /// Length of the animated run, s.
 pub const RUN_S: f64 = 5.0;
 
+/// The step force the panel applies to the tip, N (each pushed axis).
+pub const PUSH_N: f64 = 0.03;
+
+/// Where the panel's step force acts on the tip (the "Push" picker).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Push {
+    /// On X only (the picker's default).
+    #[default]
+    X,
+    /// On Y only.
+    Y,
+    /// On X and Y at once, the same force on each.
+    Both,
+}
+
+impl Push {
+    /// Every push, in the picker's order.
+    pub const ALL: [Push; 3] = [Push::X, Push::Y, Push::Both];
+
+    /// The picker's option value ("x", "y", "both").
+    pub fn id(self) -> &'static str {
+        match self {
+            Push::X => "x",
+            Push::Y => "y",
+            Push::Both => "both",
+        }
+    }
+
+    /// The picker's option text.
+    pub fn label(self) -> &'static str {
+        match self {
+            Push::X => "0.03 N on X",
+            Push::Y => "0.03 N on Y",
+            Push::Both => "both",
+        }
+    }
+
+    /// The push of an option value ([`Push::id`]), `None` for any other text.
+    pub fn parse(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| p.id() == id)
+    }
+
+    /// The disturbance (on X, on Y), N, of a step of `force_n` on the pushed axes.
+    pub fn disturbance_n(self, force_n: f64) -> (f64, f64) {
+        match self {
+            Push::X => (force_n, 0.0),
+            Push::Y => (0.0, force_n),
+            Push::Both => (force_n, force_n),
+        }
+    }
+}
+
 /// A run of the loop with what its drawing needs of the model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JigRun {
@@ -30,12 +82,12 @@ pub struct JigRun {
 }
 
 /// The run the panel animates: the model panel's loop with the controller θ and the
-/// decoupler, its bias current and driver limit, a 0.03 N step on X, Y or both.
+/// decoupler, its bias current and driver limit, a [`PUSH_N`] step on X, Y or both.
 pub fn jig_run(
     model: &sim_core::jig::JigModel,
     decoupler: sim_core::jig::DecouplerChoice,
     theta: &[f64; 4],
-    push: &str,
+    push: Push,
 ) -> Result<JigRun, String> {
     let e = |e: sim_core::SimError| e.to_string();
     let c = sim_core::control::tune::Structure::LeadLag
@@ -43,12 +95,7 @@ pub fn jig_run(
         .map_err(e)?;
     let mut lp = model.loop_template(decoupler).map_err(e)?;
     lp.controllers = [c, c];
-    let f = 0.03;
-    let disturbance_n = match push {
-        "y" => (0.0, f),
-        "both" => (f, f),
-        _ => (f, 0.0),
-    };
+    let disturbance_n = push.disturbance_n(PUSH_N);
     let run = lp
         .run(&RunOptions {
             duration_s: RUN_S,
@@ -96,7 +143,7 @@ pub fn frame_at(jr: &JigRun, t_s: f64) -> Option<JigFrame> {
 #[component]
 pub fn JigPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
-    let (push, set_push) = signal("x".to_string());
+    let (push, set_push) = signal(Push::default());
     let section = NodeRef::<html::Section>::new();
     let key = crate::visible_inputs(section, move || {
         (
@@ -108,7 +155,7 @@ pub fn JigPanel() -> impl IntoView {
     });
     let run = Memo::new(move |_| match key.get() {
         None => Err(crate::PENDING.to_string()),
-        Some((m, d, c, p)) => jig_run(&m, d, &c, &p),
+        Some((m, d, c, p)) => jig_run(&m, d, &c, p),
     });
     let playhead = RwSignal::new(0.0f64);
     let playing = RwSignal::new(false);
@@ -202,10 +249,15 @@ pub fn JigPanel() -> impl IntoView {
                     <option value="2">"2×"</option>
                 </select>
                 <label for="jig-push">"Push"</label>
-                <select id="jig-push" data-testid="jig-push" on:change=move |ev| { set_push.set(event_target_value(&ev)); playhead.set(0.0); }>
-                    <option value="x" selected=true>"0.03 N on X"</option>
-                    <option value="y">"0.03 N on Y"</option>
-                    <option value="both">"both"</option>
+                <select id="jig-push" data-testid="jig-push" on:change=move |ev| {
+                    if let Some(p) = Push::parse(&event_target_value(&ev)) {
+                        set_push.set(p);
+                        playhead.set(0.0);
+                    }
+                }>
+                    {Push::ALL.into_iter().map(|p| view! {
+                        <option value=p.id() selected=move || push.get() == p>{p.label()}</option>
+                    }).collect_view()}
                 </select>
                 <label for="jig-time">"Time (s)"</label>
                 <input id="jig-time" data-testid="jig-time" type="range" min="0" max=RUN_S.to_string() step="0.01"
@@ -244,13 +296,32 @@ mod tests {
     use super::*;
 
     #[test]
+    fn push_ids_labels_and_disturbances() {
+        let ids: Vec<_> = Push::ALL.iter().map(|p| p.id()).collect();
+        assert_eq!(ids, ["x", "y", "both"]);
+        let labels: Vec<_> = Push::ALL.iter().map(|p| p.label()).collect();
+        assert_eq!(labels, ["0.03 N on X", "0.03 N on Y", "both"]);
+        for p in Push::ALL {
+            assert_eq!(Push::parse(p.id()), Some(p));
+        }
+        assert_eq!(Push::default(), Push::X);
+        assert_eq!(Push::parse("X"), None);
+        assert_eq!(Push::parse(""), None);
+        // The labels name the force the run applies.
+        assert!(Push::X.label().starts_with(&format!("{PUSH_N} N")));
+        assert_eq!(Push::X.disturbance_n(0.5), (0.5, 0.0));
+        assert_eq!(Push::Y.disturbance_n(0.5), (0.0, 0.5));
+        assert_eq!(Push::Both.disturbance_n(0.5), (0.5, 0.5));
+    }
+
+    #[test]
     fn frames_follow_the_run() {
         let m = sim_core::jig::JigModel::thesis();
         let r = jig_run(
             &m,
             sim_core::jig::DecouplerChoice::Printed,
             &crate::lab::START,
-            "both",
+            Push::Both,
         )
         .unwrap();
         assert!(r.run.t_s.len() > 100);
@@ -264,7 +335,7 @@ mod tests {
             &m,
             sim_core::jig::DecouplerChoice::Printed,
             &[1.0, 1.0, -1.0, 1.0],
-            "x",
+            Push::X,
         )
         .unwrap();
         assert!(bad.run.saturated_samples > 0 || bad.run.first_lost_s.is_some());
@@ -272,7 +343,7 @@ mod tests {
             &m,
             sim_core::jig::DecouplerChoice::Printed,
             &[f64::NAN, 1.0, 1.0, 1.0],
-            "x"
+            Push::X
         )
         .is_err());
         // The coils are drawn within the model's driver limit.
@@ -282,7 +353,7 @@ mod tests {
             &low,
             sim_core::jig::DecouplerChoice::Printed,
             &crate::lab::START,
-            "both",
+            Push::Both,
         )
         .unwrap();
         let f = frame_at(&r, 0.05).unwrap();

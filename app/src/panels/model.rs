@@ -157,13 +157,16 @@ pub fn ModelPanel() -> impl IntoView {
                 </select>
                 <label for="model-plant">"Plant"</label>
                 <select id="model-plant" data-testid="model-plant" on:change=move |ev| {
-                    let kind = if event_target_value(&ev) == "physical" { PlantKind::Physical } else { PlantKind::Printed };
-                    let mut next = model.get_untracked();
-                    next.plant = kind;
-                    set_error.set(shared.apply(Edit::LoopModel(Box::new(next))).err());
+                    let r = PlantKind::parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|kind| {
+                        let mut next = model.get_untracked();
+                        next.plant = kind;
+                        shared.apply(Edit::LoopModel(Box::new(next)))
+                    });
+                    set_error.set(r.err());
                 }>
-                    <option value="printed" selected=move || !physical()>"printed channels (eqs 5.5–5.8)"</option>
-                    <option value="physical" selected=physical>"the string from its properties"</option>
+                    {PlantKind::ALL.into_iter().map(|k| view! {
+                        <option value=k.id() selected=move || model.with(|m| m.plant == k)>{k.label()}</option>
+                    }).collect_view()}
                 </select>
                 <button data-testid="model-export" on:click=export>"Model (JSON)"</button>
                 <label for="model-import">"Load a model (JSON)"</label>

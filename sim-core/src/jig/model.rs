@@ -51,6 +51,44 @@ pub enum PlantKind {
     Physical,
 }
 
+impl PlantKind {
+    /// Every plant kind, in the picker's order.
+    pub const ALL: [PlantKind; 2] = [PlantKind::Printed, PlantKind::Physical];
+
+    /// The id the picker and model files use ("printed", "physical").
+    #[inline]
+    pub fn id(self) -> &'static str {
+        match self {
+            PlantKind::Printed => "printed",
+            PlantKind::Physical => "physical",
+        }
+    }
+
+    /// The picker's label.
+    #[inline]
+    pub fn label(self) -> &'static str {
+        match self {
+            PlantKind::Printed => "printed channels (eqs 5.5–5.8)",
+            PlantKind::Physical => "the string from its properties",
+        }
+    }
+
+    /// The plant kind of `id` ([`PlantKind::id`]), with a message naming the known ones
+    /// otherwise.
+    #[inline]
+    pub fn parse(id: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.id() == id.trim())
+            .ok_or_else(|| {
+                SimError::InvalidArgument(format!(
+                    "unknown plant “{}” (known: printed, physical)",
+                    id.trim()
+                ))
+            })
+    }
+}
+
 /// The jig: everything the loop, the virtual jig and the instrument need to know about it.
 ///
 /// Serialised with the field names the app's share links have used since they carried a model
@@ -1293,6 +1331,12 @@ mod tests {
             m.loop_template(dec).unwrap();
         }
         assert!(PresetId::parse("nope").is_err());
+        // The plant kinds' ids are their names in model files.
+        for k in PlantKind::ALL {
+            assert_eq!(PlantKind::parse(k.id()).unwrap(), k);
+            assert_eq!(serde_json::to_value(k).unwrap(), k.id());
+        }
+        assert!(PlantKind::parse("nope").is_err());
         // The printed loop is the printed numbers, under the documented reading.
         let (m, dec) = JigModel::preset(PresetId::Thesis);
         let lp = m.loop_template(dec).unwrap();
