@@ -5,6 +5,7 @@ pub mod crash;
 pub mod export;
 pub mod format;
 pub mod header;
+pub mod html;
 pub mod lab;
 
 pub mod panels;

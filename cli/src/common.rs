@@ -230,6 +230,18 @@ pub(crate) fn template(
     plant: &PlantArgs,
     decoupler: Option<DecouplerArg>,
 ) -> CliResult<sim_core::control::closed_loop::ThesisLoop> {
+    Ok(loop_setup(plant, decoupler)?.0)
+}
+
+/// [`template`] with the jig's model it came from (its bias current, driver limit and
+/// sensor set the operating point of a search or a run, as in the page).
+pub(crate) fn loop_setup(
+    plant: &PlantArgs,
+    decoupler: Option<DecouplerArg>,
+) -> CliResult<(
+    sim_core::control::closed_loop::ThesisLoop,
+    sim_core::jig::JigModel,
+)> {
     use sim_core::jig::{DecouplerChoice, PlantKind};
     let (jig, from_file) = jig_model(plant)?;
     let choice = match (jig.plant, decoupler) {
@@ -240,10 +252,11 @@ pub(crate) fn template(
         (_, None) => from_file.unwrap_or(DecouplerChoice::Printed),
     };
     let c = sim_core::control::thesis_table_5_6()[0].controller;
-    jig.thesis_loop(choice, c).map_err(|e| match &plant.model {
+    let lp = jig.thesis_loop(choice, c).map_err(|e| match &plant.model {
         Some(path) => Failure::Data(format!("{}: {e}", path.display())),
         None => Failure::Data(e.to_string()),
-    })
+    })?;
+    Ok((lp, jig))
 }
 
 pub(crate) fn structure_of(s: StructureArg) -> sim_core::control::tune::Structure {

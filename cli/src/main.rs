@@ -57,8 +57,8 @@ fn main() -> ExitCode {
             residuals_csv,
             frequency,
             json,
-            out: None,
-            ..
+            out,
+            plant,
         } if frequency.frequency_domain => cmd::sweep::run(
             &files,
             &model,
@@ -68,12 +68,8 @@ fn main() -> ExitCode {
             raw_m_per_unit,
             residuals_csv,
             &frequency,
+            out.map(|path| (path, plant)),
             json,
-        ),
-        Command::Identify { frequency, .. } if frequency.frequency_domain => Err(
-            "--out with --frequency-domain is not available yet: the page's identification panel \
-             uses a sweep fit as the plant"
-                .into(),
         ),
         Command::Identify {
             files,

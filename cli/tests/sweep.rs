@@ -170,3 +170,61 @@ fn bad_sweep_requests_are_messages() {
     );
     assert_eq!(code, 3, "{err}");
 }
+
+#[test]
+fn a_sweep_fit_is_written_as_the_plant_of_a_model_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = foa(
+        &[
+            "generate", "--kind", "sweep", "--out", "s.csv", "--seed", "4",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = foa(
+        &[
+            "identify",
+            "s.csv",
+            "--frequency-domain",
+            "--out",
+            "m.json",
+            "--plant",
+            "both",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("model written to m.json"), "{err}");
+    let file = sim_core::jig::ModelFile::from_json(
+        &std::fs::read_to_string(dir.path().join("m.json")).unwrap(),
+    )
+    .expect("the model file reads");
+    let sim_core::jig::model::Origin::Identified(id) = &file.model.provenance.origin else {
+        panic!("{:?}", file.model.provenance)
+    };
+    assert_eq!(
+        id.estimator,
+        sim_core::jig::model::Estimator::FrequencyDomain
+    );
+    // Both direct channels are the sweep's fit: ωn² near the printed plant's 171.2 s⁻².
+    for k in [0, 3] {
+        let w2 = file.model.channels[k].stiffness_per_s2;
+        assert!((w2 - 171.2).abs() < 0.05 * 171.2, "{w2}");
+    }
+    assert_eq!(file.model.channels[0], file.model.channels[3]);
+    // A 2×2 plant needs two step files, not a sweep.
+    let (code, _, err) = foa(
+        &[
+            "identify",
+            "s.csv",
+            "--frequency-domain",
+            "--out",
+            "m2.json",
+            "--plant",
+            "2x2",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("two step files"), "{err}");
+}

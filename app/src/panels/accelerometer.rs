@@ -244,12 +244,12 @@ pub fn AccelerometerPanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="acc-kind">"Motion"</label>
-                <select id="acc-kind" data-testid="acc-kind" prop:value=move || motion.with(|m| m.kind.id())
-                    on:change=move |ev| if let Some(k) = MotionKind::parse(&event_target_value(&ev)) { motion.update(|m| m.kind = k) }>
-                    {MotionKind::ALL.into_iter().map(|k| view! {
-                        <option value=k.id() selected=move || motion.with(|m| m.kind == k)>{k.label()}</option>
-                    }).collect_view()}
-                </select>
+                {crate::html::picker(
+                    "acc-kind",
+                    crate::html::items(MotionKind::ALL, |k| k.id().into(), |k| k.label().into()),
+                    Signal::derive(move || motion.with(|m| m.kind.id().to_string())),
+                    Callback::new(move |v: String| if let Some(k) = MotionKind::parse(&v) { motion.update(|m| m.kind = k) }),
+                )}
                 <label for="acc-profile-file">"Profile (CSV: time_s, acceleration_m_s2)"</label>
                 <input id="acc-profile-file" data-testid="acc-profile-file" type="file" accept=".csv,.txt,text/csv"
                     on:change=move |ev: leptos::ev::Event| {

@@ -219,13 +219,12 @@ pub fn BenchPanel() -> impl IntoView {
                         Err(e) => input_error.set(Some(e)),
                     } />
                 <label for="bench-method">"Discretisation"</label>
-                <select id="bench-method" data-testid="bench-method" on:change=move |ev| {
-                    if let Some(m) = DiscretisationPick::parse(&event_target_value(&ev)) { method.set(m) }
-                }>
-                    {DiscretisationPick::ALL.into_iter().map(|m| view! {
-                        <option value=m.id() selected=move || method.get() == m>{m.label()}</option>
-                    }).collect_view()}
-                </select>
+                {crate::html::picker(
+                    "bench-method",
+                    crate::html::items(DiscretisationPick::ALL, |m| m.id().into(), |m| m.label().into()),
+                    Signal::derive(move || method.get().id().to_string()),
+                    Callback::new(move |v: String| if let Some(m) = DiscretisationPick::parse(&v) { method.set(m) }),
+                )}
                 <label for="bench-prewarp">"Pre-warp at (Hz)"</label>
                 <input id="bench-prewarp" data-testid="bench-prewarp" type="number" step="any" min="0.01"
                     disabled=move || !method.get().prewarps()
@@ -235,13 +234,12 @@ pub fn BenchPanel() -> impl IntoView {
                         Err(e) => input_error.set(Some(e)),
                     } />
                 <label for="bench-word">"Q15 coefficients"</label>
-                <select id="bench-word" data-testid="bench-word" on:change=move |ev| {
-                    if let Some(w) = word_of(&event_target_value(&ev)) { word.set(w) }
-                }>
-                    {WORDS.into_iter().map(|w| view! {
-                        <option value=w.bits().to_string() selected=move || word.get() == w>{format!("{}-bit", w.bits())}</option>
-                    }).collect_view()}
-                </select>
+                {crate::html::picker(
+                    "bench-word",
+                    crate::html::items(WORDS, |w| w.bits().to_string(), |w| format!("{}-bit", w.bits())),
+                    Signal::derive(move || word.get().bits().to_string()),
+                    Callback::new(move |v: String| if let Some(w) = word_of(&v) { word.set(w) }),
+                )}
             </div>
             {move || input_error.get().or_else(|| result.get().err().filter(|e| e != crate::PENDING)).map(|e| view! {
                 <p class="error" role="alert" data-testid="bench-error">{e}</p>

@@ -395,23 +395,29 @@ pub fn ControlPanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="ctl-cost">"Cost"</label>
-                <select id="ctl-cost" data-testid="ctl-cost" on:change=move |ev| {
-                    let r = CostKind::parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|c| shared.apply(Edit::Cost(c)));
-                    if let Err(e) = r { live.error.set(Some(e)) }
-                }>
-                    {[CostKind::Iae, CostKind::Ise, CostKind::Itse, CostKind::Itae, CostKind::Hinf].into_iter().map(|k| {
-                        view! { <option value=k.id() selected=move || cost.get() == k>{k.label()}</option> }
-                    }).collect_view()}
-                </select>
+                {crate::html::picker(
+                    "ctl-cost",
+                    crate::html::items([CostKind::Iae, CostKind::Ise, CostKind::Itse, CostKind::Itae, CostKind::Hinf], |k| k.id().into(), |k| k.label().into()),
+                    Signal::derive(move || cost.get().id().to_string()),
+                    Callback::new(move |v: String| {
+                        let r = CostKind::parse(&v).map_err(|e| e.to_string()).and_then(|c| shared.apply(Edit::Cost(c)));
+                        if let Err(e) = r { live.error.set(Some(e)) }
+                    }),
+                )}
                 <label for="ctl-decoupler">"Decoupler"</label>
-                <select id="ctl-decoupler" data-testid="ctl-decoupler" on:change=move |ev| {
-                    let r = DecouplerChoice::parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|d| shared.apply(Edit::Decoupler(d)));
-                    if let Err(e) = r { live.error.set(Some(e)) }
-                }>
-                    <option value="printed" selected=move || decoupler.get() == DecouplerChoice::Printed>"eq 5.13 as printed"</option>
-                    <option value="simple" selected=move || decoupler.get() == DecouplerChoice::Simple>"eq 2.10 from the plant"</option>
-                    <option value="none" selected=move || decoupler.get() == DecouplerChoice::None>"none"</option>
-                </select>
+                {crate::html::picker(
+                    "ctl-decoupler",
+                    vec![
+                        ("printed".into(), "eq 5.13 as printed".into()),
+                        ("simple".into(), "eq 2.10 from the plant".into()),
+                        ("none".into(), "none".into()),
+                    ],
+                    Signal::derive(move || decoupler.get().id().to_string()),
+                    Callback::new(move |v: String| {
+                        let r = DecouplerChoice::parse(&v).map_err(|e| e.to_string()).and_then(|d| shared.apply(Edit::Decoupler(d)));
+                        if let Err(e) = r { live.error.set(Some(e)) }
+                    }),
+                )}
                 {(0..4)
                     .map(|k| {
                         view! {
@@ -472,41 +478,43 @@ pub fn ControlPanel() -> impl IntoView {
                     {move || live.error.get().or(eval_error()).unwrap_or_default()}
                 </p>
             </Show>
-            <dl class="readouts">
-                <dt>"Search"</dt>
-                <dd data-testid="ctl-state" data-value=move || live.state.get().id()>
-                    {move || format!("{} — iteration {}, best cost {}", live.state.get().id(), live.iteration.get(), sig(live.best_cost.get(), 5))}
-                </dd>
-                <dt>"Runs in"</dt>
-                <dd data-testid="ctl-engine" data-value=move || live.engine.get()>
-                    {move || if live.engine.get() == "worker" { "a Web Worker (the page stays free)" } else { "the page, in chunks between frames" }}
-                </dd>
-                <dt>"Search time"</dt>
-                <dd data-testid="ctl-time-ms" data-value=move || live.total_ms.get().map(|v| v.to_string()).unwrap_or_default()
-                    data-chunk-ms=move || live.longest_chunk_ms.get().to_string()>
-                    {move || live.total_ms.get().map(|v| format!("{} ms (longest chunk {} ms)", sig(v, 4), sig(live.longest_chunk_ms.get(), 3))).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Closed loop"</dt>
-                <dd data-testid="ctl-stable" data-value=move || ev().map(|e| e.stable.to_string()).unwrap_or_default()>
-                    {move || match ev() {
-                        Some(e) if e.stable => "stable".to_string(),
-                        Some(e) => format!("unstable (a pole at Re s = {})", sig(e.poles.iter().map(|p| p.re).fold(f64::MIN, f64::max), 4)),
-                        None => "—".into(),
-                    }}
-                </dd>
-                <dt>"Cost"</dt>
-                <dd data-testid="ctl-cost-value" data-value=move || ev().map(|e| e.cost.to_string()).unwrap_or_default()>
-                    {move || ev().map(|e| sig(e.cost, 5)).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Settling time (2%)"</dt>
-                <dd data-testid="ctl-settling-s" data-value=move || ev().and_then(|e| e.settling_time_s).map(|v| v.to_string()).unwrap_or_default()>
-                    {move || ev().and_then(|e| e.settling_time_s).map(|v| format!("{} s", sig(v, 4))).unwrap_or_else(|| "not within 10 s".into())}
-                </dd>
-                <dt>"Peak deflection"</dt>
-                <dd data-testid="ctl-peak-mm">{move || ev().filter(|e| e.stable).map(|e| format!("{} mm{}", sig(e.peak_deflection_m * 1e3, 4), if e.leaves_aperture { " (leaves the aperture)" } else { "" })).unwrap_or_else(|| "—".into())}</dd>
-                <dt>"Peak coil current"</dt>
-                <dd>{move || ev().filter(|e| e.stable).map(|e| format!("{} A", sig(e.peak_current_a, 4))).unwrap_or_else(|| "—".into())}</dd>
-            </dl>
+            <dl class="readouts" inner_html=move || {
+                use crate::html::esc;
+                let dd = |id: &str, value: String, text: String| {
+                    format!("<dd data-testid=\"{id}\" data-value=\"{}\">{}</dd>", esc(&value), esc(&text))
+                };
+                let e = ev();
+                let mut h = String::from("<dt>Search</dt>");
+                let state = live.state.get().id();
+                h += &dd("ctl-state", state.into(), format!("{state} — iteration {}, best cost {}", live.iteration.get(), sig(live.best_cost.get(), 5)));
+                h += "<dt>Runs in</dt>";
+                let engine = live.engine.get();
+                h += &dd("ctl-engine", engine.into(), if engine == "worker" { "a Web Worker (the page stays free)" } else { "the page, in chunks between frames" }.into());
+                h += "<dt>Search time</dt>";
+                let total = live.total_ms.get();
+                let chunk = live.longest_chunk_ms.get();
+                h += &format!(
+                    "<dd data-testid=\"ctl-time-ms\" data-value=\"{}\" data-chunk-ms=\"{chunk}\">{}</dd>",
+                    total.map(|v| v.to_string()).unwrap_or_default(),
+                    total.map(|v| format!("{} ms (longest chunk {} ms)", sig(v, 4), sig(chunk, 3))).unwrap_or_else(|| "—".into())
+                );
+                h += "<dt>Closed loop</dt>";
+                h += &dd("ctl-stable", e.as_ref().map(|e| e.stable.to_string()).unwrap_or_default(), match &e {
+                    Some(e) if e.stable => "stable".to_string(),
+                    Some(e) => format!("unstable (a pole at Re s = {})", sig(e.poles.iter().map(|p| p.re).fold(f64::MIN, f64::max), 4)),
+                    None => "—".into(),
+                });
+                h += "<dt>Cost</dt>";
+                h += &dd("ctl-cost-value", e.as_ref().map(|e| e.cost.to_string()).unwrap_or_default(), e.as_ref().map(|e| sig(e.cost, 5)).unwrap_or_else(|| "—".into()));
+                h += "<dt>Settling time (2%)</dt>";
+                let ts = e.as_ref().and_then(|e| e.settling_time_s);
+                h += &dd("ctl-settling-s", ts.map(|v| v.to_string()).unwrap_or_default(), ts.map(|v| format!("{} s", sig(v, 4))).unwrap_or_else(|| "not within 10 s".into()));
+                let stable = e.as_ref().filter(|e| e.stable);
+                h += "<dt>Peak deflection</dt>";
+                h += &format!("<dd data-testid=\"ctl-peak-mm\">{}</dd>", stable.map(|e| format!("{} mm{}", sig(e.peak_deflection_m * 1e3, 4), if e.leaves_aperture { " (leaves the aperture)" } else { "" })).unwrap_or_else(|| "—".into()));
+                h += "<dt>Peak coil current</dt>";
+                h + &format!("<dd>{}</dd>", stable.map(|e| format!("{} A", sig(e.peak_current_a, 4))).unwrap_or_else(|| "—".into()))
+            }></dl>
             <p class="timing" data-testid="ctl-redraw-timing"
                 data-p95-ms=move || stats.get().p95().map(|v| v.to_string()).unwrap_or_default()
                 data-count=move || stats.get().count().to_string()

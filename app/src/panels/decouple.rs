@@ -118,29 +118,6 @@ pub fn analyse(model: &JigModel, form: DecoupleForm) -> Result<DecoupleView, Str
     })
 }
 
-/// A 2×2 matrix as a table; cell `{id}-{i}{j}` carries its exact value.
-pub(crate) fn matrix_view(
-    id: &'static str,
-    m: impl Fn() -> Option<[[f64; 2]; 2]> + Copy + Send + Sync + 'static,
-) -> impl IntoView {
-    view! {
-        <table class="matrix" data-testid=id>
-            <tbody>
-                {(0..2).map(|i| view! {
-                    <tr>
-                        {(0..2).map(|j| view! {
-                            <td class="num" data-testid=format!("{id}-{i}{j}")
-                                data-value=move || m().map(|v| v[i][j].to_string()).unwrap_or_default()>
-                                {move || m().map(|v| sig(v[i][j], 5)).unwrap_or_else(|| "—".into())}
-                            </td>
-                        }).collect_view()}
-                    </tr>
-                }).collect_view()}
-            </tbody>
-        </table>
-    }
-}
-
 /// Pick a decoupler and see the coupling it leaves.
 #[component]
 pub fn DecouplePanel() -> impl IntoView {
@@ -194,36 +171,41 @@ pub fn DecouplePanel() -> impl IntoView {
             </p>
             <div class="controls">
                 <label for="dec-form">"Decoupler"</label>
-                <select id="dec-form" data-testid="dec-form" on:change=move |ev| {
-                    let v = event_target_value(&ev);
-                    if let Some((f, _, _)) = FORMS.iter().find(|(_, id, _)| *id == v) {
-                        set_form.set(*f);
-                    }
-                }>
-                    {FORMS.iter().map(|(f, id, label)| {
-                        let f = *f;
-                        view! { <option value=*id selected=move || form.get() == f>{*label}</option> }
-                    }).collect_view()}
-                </select>
+                {crate::html::picker(
+                    "dec-form",
+                    FORMS.iter().map(|(_, id, label)| (id.to_string(), label.to_string())).collect(),
+                    Signal::derive(move || {
+                        let f = form.get();
+                        FORMS.iter().find(|(g, _, _)| *g == f).map(|(_, id, _)| id.to_string()).unwrap_or_default()
+                    }),
+                    Callback::new(move |v: String| {
+                        if let Some((f, _, _)) = FORMS.iter().find(|(_, id, _)| *id == v) {
+                            set_form.set(*f);
+                        }
+                    }),
+                )}
             </div>
-            <Show when=move || err().is_some()>
-                <p class="error" role="alert" data-testid="dec-error">{move || err().unwrap_or_default()}</p>
-            </Show>
-            <div class="matrices">
-                <figure><figcaption>"G(0), mm/A"</figcaption>{matrix_view("dec-g0", move || view_ok().map(|v| v.dc_gain))}</figure>
-                <figure><figcaption>"D"</figcaption>{matrix_view("dec-d", move || view_ok().map(|v| v.decoupler))}</figure>
-                <figure><figcaption>"RGA of G(0)"</figcaption>{matrix_view("dec-rga", move || view_ok().map(|v| v.rga))}</figure>
-            </div>
-            <dl class="readouts">
-                <dt>"DC coupling into X, before → after"</dt>
-                <dd data-testid="dec-dc-x" data-value=move || view_ok().map(|v| v.dc_after.0.to_string()).unwrap_or_default()>
-                    {move || view_ok().map(|v| format!("{} → {}", pct(v.dc_before.0), pct(v.dc_after.0))).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"DC coupling into Y, before → after"</dt>
-                <dd data-testid="dec-dc-y" data-value=move || view_ok().map(|v| v.dc_after.1.to_string()).unwrap_or_default()>
-                    {move || view_ok().map(|v| format!("{} → {}", pct(v.dc_before.1), pct(v.dc_after.1))).unwrap_or_else(|| "—".into())}
-                </dd>
-            </dl>
+            <div inner_html=move || {
+                use crate::html::{esc, matrix};
+                let mut h = err().map(|e| format!("<p class=\"error\" role=\"alert\" data-testid=\"dec-error\">{}</p>", esc(&e))).unwrap_or_default();
+                let v = view_ok();
+                h += "<div class=\"matrices\">";
+                h += &matrix("dec-g0", "G(0), mm/A", v.as_ref().map(|v| &v.dc_gain));
+                h += &matrix("dec-d", "D", v.as_ref().map(|v| &v.decoupler));
+                h += &matrix("dec-rga", "RGA of G(0)", v.as_ref().map(|v| &v.rga));
+                h += "</div><dl class=\"readouts\">";
+                for (id, axis, before, after) in [
+                    ("dec-dc-x", "X", v.as_ref().map(|v| v.dc_before.0), v.as_ref().map(|v| v.dc_after.0)),
+                    ("dec-dc-y", "Y", v.as_ref().map(|v| v.dc_before.1), v.as_ref().map(|v| v.dc_after.1)),
+                ] {
+                    h += &format!(
+                        "<dt>DC coupling into {axis}, before → after</dt><dd data-testid=\"{id}\" data-value=\"{}\">{}</dd>",
+                        after.map(|a| a.to_string()).unwrap_or_default(),
+                        match (before, after) { (Some(b), Some(a)) => format!("{} → {}", pct(b), pct(a)), _ => "—".into() }
+                    );
+                }
+                h + "</dl>"
+            }></div>
             <div class="plots">
                 {pointer.canvas(canvas, "dec-plot", (640, 360), "Coupling left before and after decoupling, against frequency", draws)}
             </div>

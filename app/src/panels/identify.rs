@@ -448,8 +448,189 @@ pub fn IdentifyPanel() -> impl IntoView {
         }
     };
     let undo_use = move |_| record.undo_last("ident");
-    let fn_hz = move || report.get().and_then(|r| r.natural_freq_hz);
-    let zeta = move || report.get().and_then(|r| r.damping_ratio);
+    // The read-only blocks as HTML text (see `crate::html`).
+    let readouts_html = move || {
+        use crate::html::{esc, num_cell};
+        let mut h = String::new();
+        let exp = experiment.get();
+        h += &format!(
+            "<p data-testid=\"ident-loaded\" class=\"explain\">{}</p>",
+            esc(&match &exp {
+                Some(e) => format!(
+                    "Loaded “{}”: {} samples over {} s.",
+                    e.name,
+                    e.len(),
+                    sig(e.t_s.last().copied().unwrap_or(0.0) - e.t_s[0], 4)
+                ),
+                None => "No dataset loaded.".to_string(),
+            })
+        );
+        let n = notes.get();
+        if !n.is_empty() {
+            h += "<ul class=\"notes\" data-testid=\"ident-notes\">";
+            for l in &n {
+                h += &format!("<li>{}</li>", esc(l));
+            }
+            h += "</ul>";
+        }
+        if let Some(e) = &exp {
+            h += "<table class=\"repro\" data-testid=\"ident-preview\"><caption>First rows, as read (SI units shown in mm)</caption>\
+                  <thead><tr><th>t (s)</th><th>x (mm)</th><th>y (mm)</th><th>input X</th><th>input Y</th></tr></thead><tbody>";
+            for i in 0..e.len().min(6) {
+                h += "<tr data-testid=\"ident-preview-row\">";
+                h += &num_cell(Some(e.t_s[i]), 5, "");
+                h += &num_cell(e.x_m.as_ref().map(|v| v[i] * 1e3), 5, "");
+                h += &num_cell(e.y_m.as_ref().map(|v| v[i] * 1e3), 5, "");
+                h += &num_cell(e.input_x.as_ref().map(|(_, v)| v[i]), 5, "");
+                h += &num_cell(e.input_y.as_ref().map(|(_, v)| v[i]), 5, "");
+                h += "</tr>";
+            }
+            h += "</tbody></table>";
+        }
+        if let Some(e) = error.get() {
+            h += &format!(
+                "<p class=\"error\" role=\"alert\" data-testid=\"ident-error\">{}</p>",
+                esc(&e)
+            );
+        }
+        let r = report.get();
+        let dd = |id: &str, value: Option<f64>, text: String| {
+            format!(
+                "<dd data-testid=\"{id}\" data-value=\"{}\">{}</dd>",
+                value.map(|v| v.to_string()).unwrap_or_default(),
+                esc(&text)
+            )
+        };
+        let dash = || "—".to_string();
+        h += "<dl class=\"readouts\"><dt>Natural frequency fₙ</dt>";
+        let f = r.as_ref().and_then(|r| r.natural_freq_hz);
+        h += &dd(
+            "ident-fn-hz",
+            f,
+            f.map_or_else(dash, |v| format!("{} Hz", sig(v, 5))),
+        );
+        h += "<dt>Damping ratio ζ</dt>";
+        let z = r.as_ref().and_then(|r| r.damping_ratio);
+        h += &dd("ident-zeta", z, z.map_or_else(dash, |v| sig(v, 4)));
+        h += "<dt>Fit (NRMSE)</dt>";
+        let fit = r.as_ref().map(|r| r.fit_percent);
+        h += &dd(
+            "ident-fit-pct",
+            fit,
+            fit.map_or_else(dash, |v| format!("{} %", sig(v, 4))),
+        );
+        h += "<dt>e = ‖W − Ŵ‖₂ (eq 5.4)</dt>";
+        let en = r.as_ref().map(|r| r.error_norm_m * 1e3);
+        h += &dd(
+            "ident-error-norm-mm",
+            en,
+            en.map_or_else(dash, |v| format!("{} mm", sig(v, 4))),
+        );
+        if let Some(s) = sweep.get() {
+            h += &format!(
+                "<dt>Frequency response (ETFE)</dt><dd data-testid=\"ident-etfe\" data-bins-used=\"{}\" data-coherence=\"{}\" data-freq-fit=\"{}\">{}</dd>",
+                s.bins_used,
+                s.mean_coherence,
+                s.freq_fit_percent,
+                esc(&format!(
+                    "{} of {} bins used, {}–{} Hz (every {} Hz), mean coherence γ² = {}; {} segments, Hann window; frequency-domain fit {} %",
+                    s.bins_used, s.bins, sig(s.band_hz.0, 3), sig(s.band_hz.1, 3), sig(s.bin_hz, 3),
+                    sig(s.mean_coherence, 3), s.segments, sig(s.freq_fit_percent, 4)
+                ))
+            );
+        }
+        h += "<dt>Sample grid used</dt>";
+        h += &match &r {
+            Some(r) => format!(
+                "<dd data-testid=\"ident-grid\" data-dt-s=\"{}\" data-samples=\"{}\">{} samples every {} s ({} s)</dd>",
+                r.grid.dt_s, r.grid.samples, r.grid.samples, sig(r.grid.dt_s, 4), sig(r.grid.duration_s, 4)
+            ),
+            None => "<dd data-testid=\"ident-grid\" data-dt-s=\"\" data-samples=\"\">—</dd>".into(),
+        };
+        h += "<dt>Time</dt>";
+        let ms = elapsed_ms.get();
+        h += &dd(
+            "ident-time-ms",
+            ms,
+            ms.map_or_else(dash, |v| format!("{} ms", sig(v, 3))),
+        );
+        h + "</dl>"
+    };
+    let tables_html = move || {
+        use crate::html::{esc, num_cell};
+        let mut h = String::new();
+        let r = report.get();
+        h += "<table class=\"repro\" data-testid=\"ident-params\"><thead><tr><th>parameter</th><th>value</th><th>95% interval</th></tr></thead><tbody>";
+        for p in r.iter().flat_map(|r| &r.params) {
+            let ci = p.ci95.map_or("—".into(), |(a, b)| {
+                format!("[{}, {}]", sig(a, 5), sig(b, 5))
+            });
+            h += &format!(
+                "<tr data-testid=\"ident-param-{}\"><td>{}</td>",
+                esc(&p.name),
+                esc(&p.name)
+            );
+            h += &num_cell(Some(p.value), 6, "");
+            h += &format!("<td class=\"num\">{ci}</td></tr>");
+        }
+        h += "</tbody></table>";
+        if r.is_none() {
+            if let Some(m) = shared.model.get() {
+                h += &format!(
+                    "<div data-testid=\"ident-shared-model\"><p class=\"explain\">{}</p><table class=\"repro\"><thead><tr><th>parameter</th><th>value</th></tr></thead><tbody>",
+                    esc(&format!(
+                        "Kept from your last session or a shared link: model “{}” fitted to {} ({} % fit). Load the data and run the fit again to see the overlay and intervals.",
+                        m.model.label(), m.experiment, sig(m.fit_percent, 4)
+                    ))
+                );
+                for (name, value, _) in &m.params {
+                    h += &format!(
+                        "<tr data-testid=\"ident-shared-{}\"><td>{}</td>",
+                        esc(name),
+                        esc(name)
+                    );
+                    h += &num_cell(Some(*value), 6, "");
+                    h += "</tr>";
+                }
+                h += "</tbody></table></div>";
+            }
+        }
+        if let Some((c, ms)) = comparison.get() {
+            h += &format!(
+                "<p data-testid=\"ident-recommended\" data-value=\"{}\">{}</p>",
+                esc(&c.recommended.label()),
+                esc(&format!(
+                    "Recommended: {} — {} ({} models in {} ms)",
+                    c.recommended,
+                    c.reason,
+                    c.rows.len(),
+                    sig(ms, 3)
+                ))
+            );
+            h += "<table class=\"repro\" data-testid=\"ident-compare-table\"><thead><tr><th>model</th><th>fit</th><th>‖W − Ŵ‖₂</th><th>AIC</th><th>fₙ</th><th>ζ</th></tr></thead><tbody>";
+            for row in &c.rows {
+                h += &format!(
+                    "<tr data-testid=\"ident-compare-{}\"><td>{}</td>",
+                    esc(&row.model.label()),
+                    esc(&row.model.label())
+                );
+                h += &num_cell(Some(row.mean_fit_percent), 4, " %");
+                h += &format!(
+                    "<td class=\"num\">{} mm</td>",
+                    sig(row.mean_error_m * 1e3, 4)
+                );
+                h += &num_cell(Some(row.aic), 6, "");
+                h += &format!(
+                    "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
+                    row.natural_freq_hz
+                        .map_or("—".into(), |(m, _)| format!("{} Hz", sig(m, 5))),
+                    row.damping_ratio.map_or("—".into(), |(m, _)| sig(m, 4))
+                );
+            }
+            h += "</tbody></table>";
+        }
+        h
+    };
     view! {
         <section class="panel" aria-labelledby="ident-title">
             <h2 id="ident-title">"Identification"</h2>
@@ -477,23 +658,19 @@ pub fn IdentifyPanel() -> impl IntoView {
                 <label for="ident-file">"or your CSV"</label>
                 <input id="ident-file" data-testid="ident-file" type="file" accept=".csv,text/csv" on:change=on_file />
                 <label for="ident-model">"Model"</label>
-                <select id="ident-model" data-testid="ident-model" on:change=move |ev| {
-                    if let Ok(m) = ModelKind::parse(&event_target_value(&ev)) { set_model.set(m) }
-                }>
-                    {MODELS
-                        .iter()
-                        .map(|(v, label)| view! { <option value=v.label()>{*label}</option> })
-                        .collect_view()}
-                </select>
+                {crate::html::picker(
+                    "ident-model",
+                    MODELS.iter().map(|(m, label)| (m.label(), label.to_string())).collect(),
+                    Signal::derive(move || model.get().label()),
+                    Callback::new(move |v: String| if let Ok(m) = ModelKind::parse(&v) { set_model.set(m) }),
+                )}
                 <label for="ident-method">"Estimator"</label>
-                <select id="ident-method" data-testid="ident-method" on:change=move |ev| {
-                    if let Some(m) = FitMethod::parse(&event_target_value(&ev)) { set_method.set(m) }
-                }>
-                    {FitMethod::ALL
-                        .iter()
-                        .map(|m| view! { <option value=m.id()>{m.label()}</option> })
-                        .collect_view()}
-                </select>
+                {crate::html::picker(
+                    "ident-method",
+                    crate::html::items(FitMethod::ALL, |m| m.id().into(), |m| m.label().into()),
+                    Signal::derive(move || method.get().id().to_string()),
+                    Callback::new(move |v: String| if let Some(m) = FitMethod::parse(&v) { set_method.set(m) }),
+                )}
                 <button data-testid="ident-run" on:click=run disabled=move || experiment.get().is_none() || fitting.get()>"Identify"</button>
                 <button data-testid="ident-compare" disabled=move || experiment.get().is_none() || fitting.get() on:click=move |_| {
                     let Some(exp) = experiment.get_untracked() else { return };
@@ -563,73 +740,7 @@ pub fn IdentifyPanel() -> impl IntoView {
             >
                 "…or drop a CSV file here (columns time_s and x_mm / y_mm / x_m …, optional inputs; see public/data/README.md)"
             </div>
-            <p data-testid="ident-loaded" class="explain">
-                {move || match experiment.get() {
-                    Some(e) => format!("Loaded “{}”: {} samples over {} s.", e.name, e.len(),
-                        sig(e.t_s.last().copied().unwrap_or(0.0) - e.t_s[0], 4)),
-                    None => "No dataset loaded.".to_string(),
-                }}
-            </p>
-            <Show when=move || !notes.get().is_empty()>
-                <ul class="notes" data-testid="ident-notes">
-                    {move || notes.get().into_iter().map(|n| view! { <li>{n}</li> }).collect_view()}
-                </ul>
-            </Show>
-            <Show when=move || experiment.get().is_some()>
-                <table class="repro" data-testid="ident-preview">
-                    <caption>"First rows, as read (SI units shown in mm)"</caption>
-                    <thead><tr><th>"t (s)"</th><th>"x (mm)"</th><th>"y (mm)"</th><th>"input X"</th><th>"input Y"</th></tr></thead>
-                    <tbody>
-                        {move || experiment.get().map(|e| {
-                            let cell = |v: Option<f64>, k: f64| v.map(|v| sig(v * k, 5)).unwrap_or_else(|| "—".into());
-                            (0..e.len().min(6)).map(|i| view! {
-                                <tr data-testid="ident-preview-row">
-                                    <td class="num">{sig(e.t_s[i], 5)}</td>
-                                    <td class="num">{cell(e.x_m.as_ref().map(|v| v[i]), 1e3)}</td>
-                                    <td class="num">{cell(e.y_m.as_ref().map(|v| v[i]), 1e3)}</td>
-                                    <td class="num">{cell(e.input_x.as_ref().map(|(_, v)| v[i]), 1.0)}</td>
-                                    <td class="num">{cell(e.input_y.as_ref().map(|(_, v)| v[i]), 1.0)}</td>
-                                </tr>
-                            }).collect_view()
-                        })}
-                    </tbody>
-                </table>
-            </Show>
-            <Show when=move || error.get().is_some()>
-                <p class="error" role="alert" data-testid="ident-error">{move || error.get().unwrap_or_default()}</p>
-            </Show>
-            <dl class="readouts">
-                <dt>"Natural frequency fₙ"</dt>
-                <dd data-testid="ident-fn-hz" data-value=move || fn_hz().map(|v| v.to_string()).unwrap_or_default()>
-                    {move || fn_hz().map(|v| format!("{} Hz", sig(v, 5))).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Damping ratio ζ"</dt>
-                <dd data-testid="ident-zeta" data-value=move || zeta().map(|v| v.to_string()).unwrap_or_default()>
-                    {move || zeta().map(|v| sig(v, 4)).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Fit (NRMSE)"</dt>
-                <dd data-testid="ident-fit-pct">{move || report.get().map(|r| format!("{} %", sig(r.fit_percent, 4))).unwrap_or_else(|| "—".into())}</dd>
-                <dt>"e = ‖W − Ŵ‖₂ (eq 5.4)"</dt>
-                <dd>{move || report.get().map(|r| format!("{} mm", sig(r.error_norm_m * 1e3, 4))).unwrap_or_else(|| "—".into())}</dd>
-                <Show when=move || sweep.get().is_some()>
-                    <dt>"Frequency response (ETFE)"</dt>
-                    <dd data-testid="ident-etfe" data-bins-used=move || sweep.get().map(|s| s.bins_used.to_string()).unwrap_or_default()
-                        data-coherence=move || sweep.get().map(|s| s.mean_coherence.to_string()).unwrap_or_default()
-                        data-freq-fit=move || sweep.get().map(|s| s.freq_fit_percent.to_string()).unwrap_or_default()>
-                        {move || sweep.get().map(|s| format!(
-                            "{} of {} bins used, {}–{} Hz (every {} Hz), mean coherence γ² = {}; {} segments, Hann window; frequency-domain fit {} %",
-                            s.bins_used, s.bins, sig(s.band_hz.0, 3), sig(s.band_hz.1, 3), sig(s.bin_hz, 3),
-                            sig(s.mean_coherence, 3), s.segments, sig(s.freq_fit_percent, 4)))}
-                    </dd>
-                </Show>
-                <dt>"Sample grid used"</dt>
-                <dd data-testid="ident-grid" data-dt-s=move || report.get().map(|r| r.grid.dt_s.to_string()).unwrap_or_default()
-                    data-samples=move || report.get().map(|r| r.grid.samples.to_string()).unwrap_or_default()>
-                    {move || report.get().map(|r| format!("{} samples every {} s ({} s)", r.grid.samples, sig(r.grid.dt_s, 4), sig(r.grid.duration_s, 4))).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Time"</dt>
-                <dd data-testid="ident-time-ms">{move || elapsed_ms.get().map(|v| format!("{} ms", sig(v, 3))).unwrap_or_else(|| "—".into())}</dd>
-            </dl>
+            <div inner_html=readouts_html></div>
             <Show when=move || identified().is_some() || record.can_undo()>
                 <div class="controls" data-testid="ident-use">
                     {move || identified().map(|(ch, _)| {
@@ -647,62 +758,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                 </div>
             </Show>
             {record.status_view("ident")}
-            <table class="repro" data-testid="ident-params">
-                <thead><tr><th>"parameter"</th><th>"value"</th><th>"95% interval"</th></tr></thead>
-                <tbody>
-                    {move || report.get().map(|r| r.params.into_iter().map(|p| {
-                        let ci = p.ci95.map(|(a, b)| format!("[{}, {}]", sig(a, 5), sig(b, 5))).unwrap_or_else(|| "—".into());
-                        view! {
-                            <tr data-testid=format!("ident-param-{}", p.name)>
-                                <td>{p.name.clone()}</td>
-                                <td class="num" data-value=p.value.to_string()>{sig(p.value, 6)}</td>
-                                <td class="num">{ci}</td>
-                            </tr>
-                        }
-                    }).collect_view())}
-                </tbody>
-            </table>
-            <Show when=move || report.get().is_none() && shared.model.get().is_some()>
-                <div data-testid="ident-shared-model">
-                    <p class="explain">
-                        {move || shared.model.get().map(|m| format!(
-                            "Kept from your last session or a shared link: model “{}” fitted to {} ({} % fit). Load the data and run the fit again to see the overlay and intervals.",
-                            m.model.label(), m.experiment, sig(m.fit_percent, 4)
-                        ))}
-                    </p>
-                    <table class="repro">
-                        <thead><tr><th>"parameter"</th><th>"value"</th></tr></thead>
-                        <tbody>
-                            {move || shared.model.get().map(|m| m.params.into_iter().map(|(name, value, _)| view! {
-                                <tr data-testid=format!("ident-shared-{name}")>
-                                    <td>{name.clone()}</td>
-                                    <td class="num" data-value=value.to_string()>{sig(value, 6)}</td>
-                                </tr>
-                            }).collect_view())}
-                        </tbody>
-                    </table>
-                </div>
-            </Show>
-            <Show when=move || comparison.get().is_some()>
-                <p data-testid="ident-recommended" data-value=move || comparison.get().map(|(c, _)| c.recommended.label()).unwrap_or_default()>
-                    {move || comparison.get().map(|(c, ms)| format!("Recommended: {} — {} ({} models in {} ms)", c.recommended, c.reason, c.rows.len(), sig(ms, 3)))}
-                </p>
-                <table class="repro" data-testid="ident-compare-table">
-                    <thead><tr><th>"model"</th><th>"fit"</th><th>"‖W − Ŵ‖₂"</th><th>"AIC"</th><th>"fₙ"</th><th>"ζ"</th></tr></thead>
-                    <tbody>
-                        {move || comparison.get().map(|(c, _)| c.rows.into_iter().map(|r| view! {
-                            <tr data-testid=format!("ident-compare-{}", r.model)>
-                                <td>{r.model.label()}</td>
-                                <td class="num" data-value=r.mean_fit_percent.to_string()>{format!("{} %", sig(r.mean_fit_percent, 4))}</td>
-                                <td class="num">{format!("{} mm", sig(r.mean_error_m * 1e3, 4))}</td>
-                                <td class="num" data-value=r.aic.to_string()>{sig(r.aic, 6)}</td>
-                                <td class="num">{r.natural_freq_hz.map(|(m, _)| format!("{} Hz", sig(m, 5))).unwrap_or_else(|| "—".into())}</td>
-                                <td class="num">{r.damping_ratio.map(|(m, _)| sig(m, 4)).unwrap_or_else(|| "—".into())}</td>
-                            </tr>
-                        }).collect_view())}
-                    </tbody>
-                </table>
-            </Show>
+            <div inner_html=tables_html></div>
             <super::identify_cross::CrossFitSection record />
             <div class="controls exports">
                 <button data-testid="ident-export-json" disabled=move || report.get().is_none() on:click=move |_| {

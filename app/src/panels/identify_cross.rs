@@ -3,9 +3,10 @@
 //! fitted with its residuals and intervals, the G(0), RGA and eq 2.10 decoupler they make,
 //! and "Use as the plant" for all four.
 
-use super::decouple::{analyse as decouple_view, matrix_view, DecoupleForm};
+use super::decouple::{analyse as decouple_view, DecoupleForm};
 use super::identify::{fetch_text, picked_file, read_file, UseRecord};
 use crate::format::sig;
+use crate::html::{esc, matrix, num_cell};
 use crate::lab::{CompareProgress, FitMethod, LoadedFile, MODELS};
 use crate::plots::draw_fit;
 use crate::worker::{FromWorker, ToWorker};
@@ -18,6 +19,7 @@ use sim_core::control::decouple::StaticForm;
 use sim_core::identify::data::{Experiment, InputKind};
 use sim_core::identify::fit::{FitReport, CROSS_CHANNELS};
 use sim_core::identify::models::ModelKind;
+use sim_core::jig::JigModel;
 use std::collections::VecDeque;
 
 /// The sample pair shipped in `public/data/`: an X step and a Y step of the virtual jig.
@@ -189,22 +191,20 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
         }
     };
     // The plant the four fits make (the rest of the current model kept), and its coupling.
-    let candidate = Memo::new(move |_| {
+    // Plain closures, not memos: they are cheap, and a memo of a new type costs the page
+    // kilobytes of reactive code.
+    let candidate = move || -> Option<Result<JigModel, String>> {
         let r = result.get()?;
-        let base = shared.loop_model.get();
         Some(
-            base.with_cross_fit(&r.fits, r.inputs(), r.method.estimator())
+            shared
+                .loop_model
+                .get()
+                .with_cross_fit(&r.fits, r.inputs(), r.method.estimator())
                 .map_err(|e| e.to_string()),
         )
-    });
-    let coupling = Memo::new(move |_| {
-        candidate.with(|c| match c {
-            Some(Ok(m)) => decouple_view(m, DecoupleForm::Computed(StaticForm::Simple)).ok(),
-            _ => None,
-        })
-    });
+    };
     let use_fit = move |_| {
-        let Some(Ok(next)) = candidate.get_untracked() else {
+        let Some(Ok(next)) = untrack(candidate) else {
             return;
         };
         let names = result
@@ -216,152 +216,182 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
             format!("The plant's four channels are now the 2×2 fit to {names}; every loop panel uses it."),
         );
     };
-    let canvases: [NodeRef<html::Canvas>; 4] = std::array::from_fn(|_| NodeRef::new());
+    let canvas = NodeRef::<html::Canvas>::new();
     let (draws, set_draws) = signal(0u32);
+    // The four fits on one canvas, a 2×2 grid in the matrix's order.
     Effect::new(move |_| {
         let unit = shared.length_unit.get();
-        let Some(r) = result.get() else { return };
-        for (k, ((name, from_x, _), f)) in CROSS_CHANNELS.iter().zip(&r.fits).enumerate() {
-            let Some(c) = canvases[k].get() else { continue };
-            let t = if *from_x { &r.x.t_s } else { &r.y.t_s };
-            let measured: Vec<f64> = f
-                .fitted
-                .iter()
-                .zip(&f.residuals)
-                .map(|(a, b)| a + b)
-                .collect();
-            let caption = format!(
-                "{name} from {}: {} % fit",
-                f.experiment,
-                sig(f.fit_percent, 4)
-            );
-            let drawn = CanvasBackend::with_canvas_object(c)
-                .ok_or_else(|| "the browser gave no 2D context for a 2×2 fit canvas".to_string())
-                .and_then(|b| {
-                    draw_fit(
-                        &b.into_drawing_area(),
-                        t,
-                        &measured,
-                        &f.fitted,
-                        &caption,
-                        unit,
-                    )
-                });
-            if let Err(e) = drawn {
-                error.set(Some(e));
-            }
+        let (Some(r), Some(c)) = (result.get(), canvas.get()) else {
+            return;
+        };
+        let drawn = CanvasBackend::with_canvas_object(c)
+            .ok_or_else(|| "the browser gave no 2D context for the 2×2 fit canvas".to_string())
+            .and_then(|b| {
+                let root = b.into_drawing_area();
+                let cells = root.split_evenly((2, 2));
+                // Grid order G_XX, G_XY / G_YX, G_YY is CROSS_CHANNELS's order.
+                for (((name, from_x, _), f), area) in CROSS_CHANNELS.iter().zip(&r.fits).zip(&cells)
+                {
+                    let t = if *from_x { &r.x.t_s } else { &r.y.t_s };
+                    let measured: Vec<f64> = f
+                        .fitted
+                        .iter()
+                        .zip(&f.residuals)
+                        .map(|(a, b)| a + b)
+                        .collect();
+                    let caption = format!("{name}: {} % fit", sig(f.fit_percent, 4));
+                    draw_fit(area, t, &measured, &f.fitted, &caption, unit)?;
+                }
+                Ok(())
+            });
+        if let Err(e) = drawn {
+            error.set(Some(e));
         }
         set_draws.update(|n| *n += 1);
     });
-    let channel_rows = move || {
-        result.get().map(|r| {
-            CROSS_CHANNELS
-                .iter()
-                .zip(r.fits)
-                .map(|((name, ..), f)| {
-                    let cell = |key: &str, scale: f64| {
-                        let p = f.params.iter().find(|p| p.name == key);
-                        let value = p.map(|p| p.value * scale);
-                        let ci = p.and_then(|p| p.ci95).map(|(a, b)| format!(" [{}, {}]", sig(a * scale, 4), sig(b * scale, 4)));
-                        view! {
-                            <td class="num" data-value=value.map(|v| v.to_string()).unwrap_or_default()>
-                                {value.map(|v| sig(v, 5)).unwrap_or_else(|| "—".into())}{ci.unwrap_or_default()}
-                            </td>
-                        }
-                    };
-                    view! {
-                        <tr data-testid=format!("cross-fit-{}", name.replace('_', "").to_ascii_lowercase())
-                            data-fit=f.fit_percent.to_string() data-converged=f.converged.to_string()>
-                            <td>{*name}</td>
-                            <td>{f.experiment.clone()}</td>
-                            <td class="num">{format!("{} %", sig(f.fit_percent, 4))}</td>
-                            <td class="num">{f.natural_freq_hz.map(|v| format!("{} Hz", sig(v, 5))).unwrap_or_else(|| "—".into())}</td>
-                            <td class="num">{f.damping_ratio.map(|v| sig(v, 4)).unwrap_or_else(|| "—".into())}</td>
-                            {cell("gain_m_s2_per_unit", 1e3)}
-                            {cell("damping_coeff_per_s", 1.0)}
-                            {cell("omega_sq_rad2_s2", 1.0)}
-                        </tr>
-                    }
-                })
-                .collect_view()
-        })
+    // Everything read-only is one HTML text (numbers and escaped names): a table of views per
+    // cell would cost the page tens of kilobytes of generated rendering code.
+    let body = move || {
+        let mut h = String::new();
+        for (e, axis) in [(x_exp.get(), "x"), (y_exp.get(), "y")] {
+            h += &format!(
+                "<p class=\"explain\" data-testid=\"cross-loaded-{axis}\">{}</p>",
+                esc(&loaded_line(&e, &axis.to_ascii_uppercase()))
+            );
+        }
+        let state = if busy.get() {
+            match progress.get() {
+                Some(p) => format!("fitting in the worker… {} of 4 channels done", p.done),
+                None => "fitting in the worker…".into(),
+            }
+        } else {
+            String::new()
+        };
+        h += &format!(
+            "<p role=\"status\" data-testid=\"cross-state\" data-value=\"{}\">{state}</p>",
+            if busy.get() { "fitting" } else { "idle" }
+        );
+        let n = notes.get();
+        if !n.is_empty() {
+            h += "<ul class=\"notes\" data-testid=\"cross-notes\">";
+            for l in n {
+                h += &format!("<li>{}</li>", esc(&l));
+            }
+            h += "</ul>";
+        }
+        if let Some(e) = error.get() {
+            h += &format!(
+                "<p class=\"error\" role=\"alert\" data-testid=\"cross-error\">{}</p>",
+                esc(&e)
+            );
+        }
+        if let Some(r) = result.get() {
+            h += &fits_table(&r);
+            let model = candidate();
+            let coupling = match &model {
+                Some(Ok(m)) => decouple_view(m, DecoupleForm::Computed(StaticForm::Simple)).ok(),
+                _ => None,
+            };
+            if let Some(v) = coupling {
+                h += "<div class=\"matrices\">";
+                for (id, caption, m) in [
+                    ("cross-g0", "G(0) of the fits, mm/A", v.dc_gain),
+                    ("cross-rga", "Relative gain array", v.rga),
+                    ("cross-d", "Decoupler D (eq 2.10)", v.decoupler),
+                ] {
+                    h += &matrix(id, caption, Some(&m));
+                }
+                h += "</div>";
+            }
+            if let Some(Err(e)) = model {
+                h += &format!(
+                    "<p class=\"error\" data-testid=\"cross-use-refused\">Not usable as the plant: {}</p>",
+                    esc(&e)
+                );
+            }
+        }
+        h
     };
     view! {
-        <div class="subpanel" data-testid="cross">
-            <h3 id="cross-title">"2×2 plant from an X step and a Y step (section 4.2)"</h3>
-            <p class="explain">
-                "The X experiment gives G_XX and G_YX, the Y experiment G_XY and G_YY (G_XY from input Y "
-                "to output X, as in eq 2.10). Both must record both axes at one rate."
-            </p>
-            <div class="controls">
-                <label for="cross-x-file">"X-step CSV"</label>
-                <input id="cross-x-file" data-testid="cross-x-file" type="file" accept=".csv,text/csv" on:change=on_file(true) />
-                <label for="cross-y-file">"Y-step CSV"</label>
-                <input id="cross-y-file" data-testid="cross-y-file" type="file" accept=".csv,text/csv" on:change=on_file(false) />
-                <button data-testid="cross-samples" on:click=load_samples>"Load the sample pair"</button>
-                <label for="cross-model">"Model"</label>
-                <select id="cross-model" data-testid="cross-model" on:change=move |ev| {
-                    if let Ok(m) = ModelKind::parse(&event_target_value(&ev)) { model.set(m) }
-                }>
-                    {MODELS.iter().filter(|(m, _)| *m != ModelKind::FreeDecay)
-                        .map(|(m, label)| view! { <option value=m.label()>{*label}</option> })
-                        .collect_view()}
-                </select>
-                <label for="cross-method">"Estimator"</label>
-                <select id="cross-method" data-testid="cross-method" on:change=move |ev| {
-                    if let Some(m) = FitMethod::parse(&event_target_value(&ev)) { method.set(m) }
-                }>
-                    {[FitMethod::Lm, FitMethod::Nm].iter()
-                        .map(|m| view! { <option value=m.id()>{m.label()}</option> })
-                        .collect_view()}
-                </select>
-                <button data-testid="cross-run" on:click=run
-                    disabled=move || busy.get() || x_exp.with(Option::is_none) || y_exp.with(Option::is_none)>"Identify 2×2"</button>
-                <button data-testid="cross-cancel" disabled=move || !busy.get() on:click=move |_| {
-                    worker.with_value(|w| if let Some(w) = w { w.cancel_hard() });
-                }>"Cancel"</button>
-                <span data-testid="cross-state" data-value=move || if busy.get() { "fitting" } else { "idle" } role="status">
-                    {move || busy.get().then(|| match progress.get() {
-                        Some(p) => format!("fitting in the worker… {} of 4 channels done", p.done),
-                        None => "fitting in the worker…".to_string(),
-                    })}
-                </span>
-            </div>
-            <p class="explain" data-testid="cross-loaded-x">{move || loaded_line(&x_exp.get(), "X")}</p>
-            <p class="explain" data-testid="cross-loaded-y">{move || loaded_line(&y_exp.get(), "Y")}</p>
-            <Show when=move || !notes.with(Vec::is_empty)>
-                <ul class="notes" data-testid="cross-notes">{move || notes.get().into_iter().map(|n| view! { <li>{n}</li> }).collect_view()}</ul>
-            </Show>
-            <Show when=move || error.with(Option::is_some)>
-                <p class="error" role="alert" data-testid="cross-error">{move || error.get().unwrap_or_default()}</p>
-            </Show>
-            <Show when=move || result.with(Option::is_some)>
-                <table class="repro" data-testid="cross-fits">
-                    <caption>{move || result.get().map(|r| format!("{} fits of {} in {} ms; 95% intervals in brackets", r.fits[0].model, r.method.label(), sig(r.elapsed_ms, 3)))}</caption>
-                    <thead><tr><th>"channel"</th><th>"experiment"</th><th>"fit"</th><th>"fₙ"</th><th>"ζ"</th><th>"k (mm·s⁻²/A)"</th><th>"c (s⁻¹)"</th><th>"ωn² (s⁻²)"</th></tr></thead>
-                    <tbody>{channel_rows}</tbody>
-                </table>
-                <div class="plots" data-testid="cross-plots" data-draws=move || draws.get().to_string()>
-                    {CROSS_CHANNELS.iter().zip(canvases).map(|((name, ..), c)| view! {
-                        <canvas node_ref=c data-testid=format!("cross-plot-{}", name.replace('_', "").to_ascii_lowercase())
-                            width="380" height="300" aria-label=format!("{name}: measured and fitted, with residuals")></canvas>
-                    }).collect_view()}
-                </div>
-                <div class="matrices">
-                    <figure><figcaption>"G(0) of the fits, mm/A"</figcaption>{matrix_view("cross-g0", move || coupling.get().map(|v| v.dc_gain))}</figure>
-                    <figure><figcaption>"Relative gain array"</figcaption>{matrix_view("cross-rga", move || coupling.get().map(|v| v.rga))}</figure>
-                    <figure><figcaption>"Decoupler D (eq 2.10)"</figcaption>{matrix_view("cross-d", move || coupling.get().map(|v| v.decoupler))}</figure>
-                </div>
+            <div class="subpanel" data-testid="cross">
+                <h3 id="cross-title">"2×2 plant from an X step and a Y step (section 4.2)"</h3>
+                <p class="explain">
+                    "The X experiment gives G_XX and G_YX, the Y experiment G_XY and G_YY (G_XY from input Y "
+                    "to output X, as in eq 2.10). Both must record both axes at one rate."
+                </p>
                 <div class="controls">
-                    <button data-testid="cross-use" disabled=move || !matches!(candidate.get(), Some(Ok(_))) on:click=use_fit>"Use as the plant (all four channels)"</button>
-                    <button data-testid="cross-undo" disabled=move || !record.can_undo() on:click=move |_| record.undo_last("cross")>"Undo"</button>
-                    {move || match candidate.get() {
-                        Some(Err(e)) => Some(view! { <span class="error" data-testid="cross-use-refused">{format!("Not usable as the plant: {e}")}</span> }),
-                        _ => None,
-                    }}
+                    <label for="cross-x-file">"X-step CSV"</label>
+                    <input id="cross-x-file" data-testid="cross-x-file" type="file" accept=".csv,text/csv" on:change=on_file(true) />
+                    <label for="cross-y-file">"Y-step CSV"</label>
+                    <input id="cross-y-file" data-testid="cross-y-file" type="file" accept=".csv,text/csv" on:change=on_file(false) />
+                    <button data-testid="cross-samples" on:click=load_samples>"Load the sample pair"</button>
+                    <label for="cross-model">"Model"</label>
+    {crate::html::picker(
+                        "cross-model",
+                        MODELS.iter().filter(|(m, _)| *m != ModelKind::FreeDecay).map(|(m, label)| (m.label(), label.to_string())).collect(),
+                        Signal::derive(move || model.get().label()),
+                        Callback::new(move |v: String| if let Ok(m) = ModelKind::parse(&v) { model.set(m) }),
+                    )}
+                    <label for="cross-method">"Estimator"</label>
+    {crate::html::picker(
+                        "cross-method",
+                        crate::html::items([FitMethod::Lm, FitMethod::Nm], |m| m.id().into(), |m| m.label().into()),
+                        Signal::derive(move || method.get().id().to_string()),
+                        Callback::new(move |v: String| if let Some(m) = FitMethod::parse(&v) { method.set(m) }),
+                    )}
+                    <button data-testid="cross-run" on:click=run
+                        disabled=move || busy.get() || x_exp.with(Option::is_none) || y_exp.with(Option::is_none)>"Identify 2×2"</button>
+                    <button data-testid="cross-cancel" disabled=move || !busy.get() on:click=move |_| {
+                        worker.with_value(|w| if let Some(w) = w { w.cancel_hard() });
+                    }>"Cancel"</button>
                 </div>
-            </Show>
-            {record.status_view("cross")}
-        </div>
+                <div inner_html=body></div>
+                <canvas node_ref=canvas data-testid="cross-plot" data-draws=move || draws.get().to_string()
+                    hidden=move || result.with(Option::is_none)
+                    width="760" height="600" aria-label="The four channels: measured and fitted, with residuals"></canvas>
+                <div class="controls">
+                    <button data-testid="cross-use" disabled=move || !matches!(candidate(), Some(Ok(_))) on:click=use_fit>"Use as the plant (all four channels)"</button>
+                    <button data-testid="cross-undo" disabled=move || !record.can_undo() on:click=move |_| record.undo_last("cross")>"Undo"</button>
+                </div>
+                {record.status_view("cross")}
+            </div>
+        }
+}
+
+/// The four fits: channel, experiment, fit, fₙ, ζ, and k, c, ωn² with their 95 % intervals
+/// (row `cross-fit-gxx` …; the parameters' cells carry `data-value`).
+fn fits_table(r: &CrossResult) -> String {
+    let mut h = format!(
+        "<table class=\"repro\" data-testid=\"cross-fits\"><caption>{} fits by {} in {} ms; 95% intervals in brackets</caption>\
+         <thead><tr><th>channel</th><th>experiment</th><th>fit</th><th>fₙ</th><th>ζ</th><th>k (mm·s⁻²/A)</th><th>c (s⁻¹)</th><th>ωn² (s⁻²)</th></tr></thead><tbody>",
+        r.fits[0].model,
+        esc(r.method.label()),
+        sig(r.elapsed_ms, 3)
+    );
+    for ((name, ..), f) in CROSS_CHANNELS.iter().zip(&r.fits) {
+        let id = name.replace('_', "").to_ascii_lowercase();
+        h += &format!(
+            "<tr data-testid=\"cross-fit-{id}\" data-fit=\"{}\" data-converged=\"{}\"><td>{name}</td><td>{}</td><td class=\"num\">{} %</td><td class=\"num\">{}</td><td class=\"num\">{}</td>",
+            f.fit_percent,
+            f.converged,
+            esc(&f.experiment),
+            sig(f.fit_percent, 4),
+            f.natural_freq_hz.map_or("—".into(), |v| format!("{} Hz", sig(v, 5))),
+            f.damping_ratio.map_or("—".into(), |v| sig(v, 4)),
+        );
+        for (key, scale) in [
+            ("gain_m_s2_per_unit", 1e3),
+            ("damping_coeff_per_s", 1.0),
+            ("omega_sq_rad2_s2", 1.0),
+        ] {
+            let p = f.params.iter().find(|p| p.name == key);
+            let ci = p
+                .and_then(|p| p.ci95)
+                .map(|(a, b)| format!(" [{}, {}]", sig(a * scale, 4), sig(b * scale, 4)))
+                .unwrap_or_default();
+            h += &num_cell(p.map(|p| p.value * scale), 5, &ci);
+        }
+        h += "</tr>";
     }
+    h + "</tbody></table>"
 }

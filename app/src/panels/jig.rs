@@ -105,6 +105,7 @@ pub fn jig_run(
                 max_current_a: model.driver_max_current_a,
                 ..Default::default()
             },
+            sensor: model.sensor,
             ..RunOptions::default()
         })
         .map_err(e)?;
@@ -249,16 +250,15 @@ pub fn JigPanel() -> impl IntoView {
                     <option value="2">"2×"</option>
                 </select>
                 <label for="jig-push">"Push"</label>
-                <select id="jig-push" data-testid="jig-push" on:change=move |ev| {
-                    if let Some(p) = Push::parse(&event_target_value(&ev)) {
+                {crate::html::picker(
+                    "jig-push",
+                    crate::html::items(Push::ALL, |p| p.id().into(), |p| p.label().into()),
+                    Signal::derive(move || push.get().id().to_string()),
+                    Callback::new(move |v: String| if let Some(p) = Push::parse(&v) {
                         set_push.set(p);
                         playhead.set(0.0);
-                    }
-                }>
-                    {Push::ALL.into_iter().map(|p| view! {
-                        <option value=p.id() selected=move || push.get() == p>{p.label()}</option>
-                    }).collect_view()}
-                </select>
+                    }),
+                )}
                 <label for="jig-time">"Time (s)"</label>
                 <input id="jig-time" data-testid="jig-time" type="range" min="0" max=RUN_S.to_string() step="0.01"
                     prop:value=move || playhead.get().to_string()

@@ -156,18 +156,19 @@ pub fn ModelPanel() -> impl IntoView {
                     <option value="" disabled=true selected=move || preset.get().is_none()>"custom (edited)"</option>
                 </select>
                 <label for="model-plant">"Plant"</label>
-                <select id="model-plant" data-testid="model-plant" on:change=move |ev| {
-                    let r = PlantKind::parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|kind| {
-                        let mut next = model.get_untracked();
-                        next.plant = kind;
-                        shared.apply(Edit::LoopModel(Box::new(next)))
-                    });
-                    set_error.set(r.err());
-                }>
-                    {PlantKind::ALL.into_iter().map(|k| view! {
-                        <option value=k.id() selected=move || model.with(|m| m.plant == k)>{k.label()}</option>
-                    }).collect_view()}
-                </select>
+                {crate::html::picker(
+                    "model-plant",
+                    crate::html::items(PlantKind::ALL, |k| k.id().into(), |k| k.label().into()),
+                    Signal::derive(move || model.with(|m| m.plant.id().to_string())),
+                    Callback::new(move |v: String| {
+                        let r = PlantKind::parse(&v).map_err(|e| e.to_string()).and_then(|kind| {
+                            let mut next = model.get_untracked();
+                            next.plant = kind;
+                            shared.apply(Edit::LoopModel(Box::new(next)))
+                        });
+                        set_error.set(r.err());
+                    }),
+                )}
                 <button data-testid="model-export" on:click=export>"Model (JSON)"</button>
                 <label for="model-import">"Load a model (JSON)"</label>
                 <input id="model-import" data-testid="model-import" type="file" accept=".json,application/json" on:change=import />

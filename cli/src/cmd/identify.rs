@@ -89,7 +89,16 @@ pub(crate) fn run(
     };
     if let Some((path, PlantFit::TwoByTwo)) = &model_out {
         // Each file is fitted on both outputs against its own input (section 4.2).
-        return write_model(&exps, &[], method, fit_opts, PlantFit::TwoByTwo, path, json);
+        return write_model(
+            &exps,
+            &[],
+            method,
+            fit_opts,
+            PlantFit::TwoByTwo,
+            path,
+            json,
+            sim_core::jig::model::Estimator::StepLeastSquares,
+        );
     }
     let cmp = fit_models(&exps, &models, &fit_opts).map_err(|e| Failure::Data(e.to_string()))?;
     if let Some((path, plant)) = &model_out {
@@ -101,6 +110,7 @@ pub(crate) fn run(
             *plant,
             path,
             false,
+            sim_core::jig::model::Estimator::StepLeastSquares,
         )?;
     }
     if let Some(path) = &residuals_csv {
@@ -227,7 +237,8 @@ pub(crate) fn run(
 
 /// The thesis's model with the identified channels put in (provenance: these experiments),
 /// the eq 2.10 decoupler from them, written as a model file; one line on standard error.
-fn write_model(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn write_model(
     exps: &[Experiment],
     fits: &[sim_core::identify::fit::FitReport],
     method: Method,
@@ -235,11 +246,11 @@ fn write_model(
     plant: PlantFit,
     path: &std::path::Path,
     print_fits: bool,
+    step: sim_core::jig::model::Estimator,
 ) -> CliResult<()> {
     use sim_core::identify::data::InputKind;
     use sim_core::identify::fit::CROSS_CHANNELS;
-    use sim_core::jig::model::{ChannelId, Estimator};
-    let step = Estimator::StepLeastSquares;
+    use sim_core::jig::model::ChannelId;
     let input_kind = |e: &Experiment, x: bool| {
         let input = if x { &e.input_x } else { &e.input_y };
         input.as_ref().map_or(InputKind::Step, |(k, _)| *k)

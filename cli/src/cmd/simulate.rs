@@ -2,7 +2,7 @@
 //! (saturation, quantisation, aperture loss).
 
 use crate::args::{DecouplerArg, PlantArgs, StructureArg};
-use crate::common::{four_numbers, outln, print_evaluation, structure_of, template, CliResult};
+use crate::common::{four_numbers, loop_setup, outln, print_evaluation, structure_of, CliResult};
 
 pub(crate) fn run(
     controller: &str,
@@ -15,11 +15,13 @@ pub(crate) fn run(
 ) -> CliResult<()> {
     let theta = four_numbers(controller)?;
     let structure = structure_of(structure);
-    let lp = template(plant, decoupler)?;
+    let (lp, model) = loop_setup(plant, decoupler)?;
     let spec = sim_core::control::tune::TuneSpec {
         structure,
         horizon_s: duration_s,
         disturbance_n: disturbance,
+        bias_a: model.bias_current_a,
+        max_current_a: model.driver_max_current_a,
         ..sim_core::control::tune::TuneSpec::default()
     };
     let tuner = sim_core::control::tune::Tuner::new(lp.clone(), spec).map_err(|e| e.to_string())?;
@@ -31,6 +33,12 @@ pub(crate) fn run(
         .run(&sim_core::control::closed_loop::RunOptions {
             duration_s,
             disturbance_n: disturbance,
+            bias_a: model.bias_current_a,
+            driver: sim_core::physics::electromagnet::Driver {
+                max_current_a: model.driver_max_current_a,
+                ..Default::default()
+            },
+            sensor: model.sensor,
             ..sim_core::control::closed_loop::RunOptions::default()
         })
         .map_err(|e| e.to_string())?;

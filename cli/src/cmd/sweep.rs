@@ -102,10 +102,18 @@ pub(crate) fn run(
     raw_m_per_unit: f64,
     residuals_csv: Option<PathBuf>,
     args: &FrequencyArgs,
+    model_out: Option<(PathBuf, crate::args::PlantFit)>,
     json: bool,
 ) -> CliResult<()> {
     if files.is_empty() {
         return Err("give at least one CSV file (see foa identify --help)".into());
+    }
+    if let Some((_, plant)) = &model_out {
+        if *plant == crate::args::PlantFit::TwoByTwo || files.len() != 1 {
+            return Err(
+                "--out with --frequency-domain writes the channel of one sweep file (--plant channel or both); a 2×2 plant is fitted from two step files".into(),
+            );
+        }
     }
     if model.trim() != "second-order" {
         return Err(format!(
@@ -148,6 +156,24 @@ pub(crate) fn run(
                 .map_err(|e| Failure::Data(format!("{}: {e}", i.path.display())))
         })
         .collect::<CliResult<_>>()?;
+    if let Some((path, plant)) = &model_out {
+        let exps: Vec<_> = imported.iter().map(|i| i.experiment.clone()).collect();
+        let reports: Vec<_> = fits.iter().map(|f| f.report.clone()).collect();
+        crate::cmd::identify::write_model(
+            &exps,
+            &reports,
+            sim_core::identify::fit::Method::LevenbergMarquardt,
+            sim_core::identify::fit::FitOptions {
+                output_x: opts.output_x,
+                input_x: opts.input_x,
+                ..Default::default()
+            },
+            *plant,
+            path,
+            false,
+            sim_core::jig::model::Estimator::FrequencyDomain,
+        )?;
+    }
     if let Some(path) = &residuals_csv {
         let mut out = String::from("model,experiment,time_s,measured_m,fitted_m,residual_m\n");
         for (f, i) in fits.iter().zip(&imported) {

@@ -3,7 +3,7 @@
 
 use crate::args::{CostArg, DecouplerArg, PlantArgs, StructureArg};
 use crate::common::{
-    errln, four_numbers, outln, print_evaluation, structure_of, template, CliResult,
+    errln, four_numbers, loop_setup, outln, print_evaluation, structure_of, CliResult,
 };
 
 #[allow(clippy::too_many_arguments)]
@@ -25,7 +25,10 @@ pub(crate) fn run(
 ) -> CliResult<()> {
     use sim_core::control::CostKind;
     let theta0 = four_numbers(start)?;
+    let (lp, model) = loop_setup(plant, decoupler)?;
     let spec = sim_core::control::tune::TuneSpec {
+        bias_a: model.bias_current_a,
+        max_current_a: model.driver_max_current_a,
         cost: match cost {
             CostArg::Ise => CostKind::Ise,
             CostArg::Iae => CostKind::Iae,
@@ -41,7 +44,6 @@ pub(crate) fn run(
         max_iterations,
         ..sim_core::control::tune::TuneSpec::default()
     };
-    let lp = template(plant, decoupler)?;
     if compare {
         let rows =
             sim_core::control::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
