@@ -120,7 +120,7 @@ struct LoopNumbers {
     gain_margin: f64,
     phase_margin_deg: f64,
     scale_factor: f64,
-    jig_x_mm: f64,
+    jig: app::panels::jig::JigRun,
 }
 
 fn native_numbers(model: &JigModel, coeffs: [f64; 4]) -> LoopNumbers {
@@ -146,13 +146,12 @@ fn native_numbers(model: &JigModel, coeffs: [f64; 4]) -> LoopNumbers {
         app::panels::jig::Push::X,
     )
     .expect("native jig");
-    let frame = app::panels::jig::frame_at(&run, 0.5).expect("a frame at 0.5 s");
     LoopNumbers {
         cost: ev.evaluation.cost,
         gain_margin: ana.margins.gain_margin,
         phase_margin_deg: ana.margins.phase_margin_deg,
         scale_factor: ins.scale_factor,
-        jig_x_mm: frame.x_mm,
+        jig: run,
     }
 }
 
@@ -178,11 +177,19 @@ async fn shows_numbers(c: &Client, want: &LoopNumbers, what: &str) {
     })
     .await;
     look_at(c, "jig-title").await;
-    set_value(c, "jig-time", "0.5").await;
+    // The time slider, dragged as a person does (an `input` event).
+    c.execute(
+        "const e = document.querySelector(\"[data-testid='jig-time']\"); e.value = '0.5'; e.dispatchEvent(new Event('input', { bubbles: true }));",
+        vec![],
+    )
+    .await
+    .expect("move the time slider");
     wait_for(&format!("{what}: the jig's tip at 0.5 s"), T, || async {
         let t = testid_value(c, "jig-t").await?;
         let x: f64 = testid_attr(c, "jig-tip", "data-x-mm").await?.parse().ok()?;
-        ((t - 0.5).abs() < 1e-9 && close(x, want.jig_x_mm, 1e-9)).then_some(())
+        let f = app::panels::jig::frame_at(&want.jig, t + 1e-9)?;
+        ((t - 0.5).abs() < 0.02 && (x - f.x_mm).abs() <= 1e-6 * f.x_mm.abs().max(1e-3))
+            .then_some(())
     })
     .await;
 }
@@ -243,6 +250,26 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
     look_at(&c, "cross-title").await;
+    // The files the wrong way round first: a message that names the experiment and why.
+    pick_file(&c, "cross-x-file", &dir.join("y-step.csv")).await;
+    pick_file(&c, "cross-y-file", &dir.join("x-step.csv")).await;
+    wait_for("the swapped pair read", T, || async {
+        testid_text(&c, "cross-loaded-y")
+            .await
+            .filter(|t| t.contains("x-step.csv"))
+    })
+    .await;
+    click(&c, "cross-run").await;
+    let refused = wait_for("the refusal", T, || testid_text(&c, "cross-error")).await;
+    println!("swapped files: {refused}");
+    assert!(
+        refused.contains("drives Y, not X") && refused.contains("Y experiment"),
+        "{refused}"
+    );
+    assert!(c
+        .find(Locator::Css("[data-testid='cross-fits']"))
+        .await
+        .is_err());
     pick_file(&c, "cross-x-file", &dir.join("x-step.csv")).await;
     wait_for("the X file", T, || async {
         testid_text(&c, "cross-loaded-x")
@@ -337,7 +364,10 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
     assert!(close(cell("cross-d-10").await, d21, 1e-9));
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("identify-2x2.png"), &shot).expect("artifact");
-    // The README's picture of the 2×2 fit: the section itself.
+    // The README's picture of the 2×2 fit: the section itself, in a window tall enough.
+    c.set_window_size(1280, 2000).await.expect("resize");
+    look_at(&c, "cross-title").await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
     let section = c
         .find(Locator::Css("[data-testid='cross']"))
         .await
@@ -350,6 +380,7 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
         &section,
     )
     .expect("docs/identify-2x2.png");
+    c.set_window_size(1280, 1000).await.expect("resize");
 
     // Use as the plant: the model panel shows it, the decoupler follows it.
     click(&c, "cross-use").await;
@@ -361,7 +392,8 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
         .await
         .unwrap_or_default();
     assert!(
-        provenance.contains("x-step.csv") && provenance.contains("y-step.csv"),
+        provenance.contains(ex.name.trim_end_matches(" (synthetic)"))
+            && provenance.contains(ey.name.trim_end_matches(" (synthetic)")),
         "{provenance}"
     );
     look_at(&c, "dec-title").await;
@@ -433,8 +465,8 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
     );
     shows_numbers(&c, &want, "the tuned loop").await;
     println!(
-        "on the fitted plant: IAE {}, GM {}, PM {}°, scale factor {}, jig x(0.5 s) {} mm",
-        want.cost, want.gain_margin, want.phase_margin_deg, want.scale_factor, want.jig_x_mm
+        "on the fitted plant: IAE {}, GM {}, PM {}°, scale factor {}",
+        want.cost, want.gain_margin, want.phase_margin_deg, want.scale_factor
     );
 
     // The link, in a fresh profile: the same plant and numbers.

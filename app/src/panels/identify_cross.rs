@@ -43,10 +43,10 @@ impl CrossResult {
     }
 }
 
-fn loaded_line(e: &Option<Experiment>, axis: &str) -> String {
+fn loaded_line(e: &Option<Experiment>, file: &str, axis: &str) -> String {
     match e {
         Some(e) => format!(
-            "{axis} experiment: “{}”, {} samples every {} s.",
+            "{axis} experiment: {file} (“{}”), {} samples every {} s.",
             e.name,
             e.len(),
             e.uniform_dt_s().map_or("—".into(), |d| sig(d, 4))
@@ -63,7 +63,23 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
     let y_exp = RwSignal::new(None::<Experiment>);
     let notes = RwSignal::new(Vec::<String>::new());
     // Which slot each file read in the worker fills, in the order they were sent.
-    let pending = StoredValue::new(VecDeque::<bool>::new());
+    // The files waiting to be read, (to X, name, text); the front one is in the worker, which
+    // answers one job at a time (a second send would drop the first's answer).
+    let pending = StoredValue::new(VecDeque::<(bool, String, String)>::new());
+    let worker = StoredValue::new_local(None::<WorkerClient>);
+    let send_front = move || {
+        if let Some((name, text)) =
+            pending.with_value(|q| q.front().map(|(_, n, t)| (n.clone(), t.clone())))
+        {
+            worker.with_value(|w| {
+                if let Some(w) = w {
+                    w.send(ToWorker::Parse { text, name })
+                }
+            });
+        }
+    };
+    // The file names of the X and the Y experiment.
+    let files = RwSignal::new([String::new(), String::new()]);
     let model = RwSignal::new(ModelKind::SecondOrder);
     let method = RwSignal::new(FitMethod::Lm);
     let result = RwSignal::new(None::<CrossResult>);
@@ -79,10 +95,12 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
                 experiment,
                 notes: n,
             } = *f;
-            let to_x = pending
+            let (to_x, file, _) = pending
                 .try_update_value(|q| q.pop_front())
                 .flatten()
-                .unwrap_or(true);
+                .unwrap_or((true, String::new(), String::new()));
+            send_front();
+            files.update(|f| f[usize::from(!to_x)] = file);
             let axis = if to_x { "X" } else { "Y" };
             notes.update(|all| {
                 all.retain(|l| !l.starts_with(axis));
@@ -108,10 +126,14 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
                 error.set(None);
             }
         }
-        FromWorker::ParseFailed(e) | FromWorker::FitFailed(e) | FromWorker::Failed(e) => {
+        FromWorker::ParseFailed(e) => {
             pending.update_value(|q| {
                 q.pop_front();
             });
+            send_front();
+            error.set(Some(e));
+        }
+        FromWorker::FitFailed(e) | FromWorker::Failed(e) => {
             busy.set(false);
             error.set(Some(e));
         }
@@ -122,7 +144,6 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
         busy.set(false);
         error.set(Some(why.message()));
     };
-    let worker = StoredValue::new_local(None::<WorkerClient>);
     let send = move |msg: ToWorker| -> bool {
         if worker.with_value(Option::is_none) {
             worker.set_value(WorkerClient::spawn(on_result, on_lost));
@@ -139,9 +160,16 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
         })
     };
     let load_text = move |to_x: bool, text: String, name: String| {
-        pending.update_value(|q| q.push_back(to_x));
-        if !send(ToWorker::Parse { text, name }) {
-            pending.update_value(VecDeque::clear);
+        // A file read replaces a running fit (its answer would be dropped).
+        busy.set(false);
+        pending.update_value(|q| q.push_back((to_x, name, text)));
+        if pending.with_value(VecDeque::len) == 1 {
+            let first = pending.with_value(|q| q.front().map(|(_, n, t)| (n.clone(), t.clone())));
+            if let Some((name, text)) = first {
+                if !send(ToWorker::Parse { text, name }) {
+                    pending.update_value(VecDeque::clear);
+                }
+            }
         }
     };
     let on_file = move |to_x: bool| {
@@ -253,10 +281,11 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
     // cell would cost the page tens of kilobytes of generated rendering code.
     let body = move || {
         let mut h = String::new();
-        for (e, axis) in [(x_exp.get(), "x"), (y_exp.get(), "y")] {
+        let [fx, fy] = files.get();
+        for (e, file, axis) in [(x_exp.get(), fx, "x"), (y_exp.get(), fy, "y")] {
             h += &format!(
                 "<p class=\"explain\" data-testid=\"cross-loaded-{axis}\">{}</p>",
-                esc(&loaded_line(&e, &axis.to_ascii_uppercase()))
+                esc(&loaded_line(&e, &file, &axis.to_ascii_uppercase()))
             );
         }
         let state = if busy.get() {
@@ -313,7 +342,7 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
         h
     };
     view! {
-            <div class="subpanel" data-testid="cross">
+            <section class="subpanel" data-testid="cross" aria-labelledby="cross-title">
                 <h3 id="cross-title">"2×2 plant from an X step and a Y step (section 4.2)"</h3>
                 <p class="explain">
                     "The X experiment gives G_XX and G_YX, the Y experiment G_XY and G_YY (G_XY from input Y "
@@ -348,13 +377,13 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
                 <div inner_html=body></div>
                 <canvas node_ref=canvas data-testid="cross-plot" data-draws=move || draws.get().to_string()
                     hidden=move || result.with(Option::is_none)
-                    width="760" height="600" aria-label="The four channels: measured and fitted, with residuals"></canvas>
+                    width="960" height="760" aria-label="The four channels: measured and fitted, with residuals"></canvas>
                 <div class="controls">
                     <button data-testid="cross-use" disabled=move || !matches!(candidate(), Some(Ok(_))) on:click=use_fit>"Use as the plant (all four channels)"</button>
                     <button data-testid="cross-undo" disabled=move || !record.can_undo() on:click=move |_| record.undo_last("cross")>"Undo"</button>
                 </div>
                 {record.status_view("cross")}
-            </div>
+            </section>
         }
 }
 
