@@ -12,9 +12,10 @@ use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters_canvas::CanvasBackend;
-use sim_core::analysis::margins::{margins_ss, Margins};
+use sim_core::analysis::margins::Margins;
+use sim_core::control::loop_analysis::{LoopAnalysis, ResponseAnalysis, ResponseSpectra};
 use sim_core::lti::freq::logspace;
-use sim_core::{Bode, Complex64, Continuous, Lti, StateSpace};
+use sim_core::{Bode, Complex64};
 
 /// Points of the Bode grid (0.1 to 1000 rad/s).
 pub const BODE_POINTS: usize = 400;
@@ -55,22 +56,6 @@ pub struct AnalysisView {
 /// Highest frequency of the spectrum plot, Hz (the 100 Hz sensor's Nyquist frequency).
 pub const SPECTRUM_MAX_HZ: f64 = 50.0;
 
-/// The spectra of the X and Y responses (mm, sampled every `dt_s`) and the X peak.
-fn spectra(x_mm: &[f64], y_mm: &[f64], dt_s: f64) -> ([Vec<f64>; 3], Option<f64>) {
-    use sim_core::numerics::spectrum::{amplitude_spectrum, Window};
-    let (Ok(sx), Ok(sy)) = (
-        amplitude_spectrum(x_mm, dt_s, Window::Hann, 1),
-        amplitude_spectrum(y_mm, dt_s, Window::Hann, 1),
-    ) else {
-        return (Default::default(), None);
-    };
-    let (f, ax) = sx.up_to(SPECTRUM_MAX_HZ);
-    let (_, ay) = sy.up_to(SPECTRUM_MAX_HZ);
-    // The first bins hold what the mean removal and the window leave of the settled offset.
-    let first = (4 * (sx.freq_hz.len() - 1) / x_mm.len().max(1)).max(1);
-    ([f.to_vec(), ax.to_vec(), ay.to_vec()], sx.peak_hz(first))
-}
-
 /// Amplitudes in dB re 1 unit (after `scale`), floored 120 dB below the largest so that a
 /// zero (a perfectly decoupled axis) stays on the plot.
 fn amplitude_db(a: &[f64], b: &[f64], scale: f64) -> (Vec<f64>, Vec<f64>) {
@@ -93,86 +78,55 @@ pub fn analyse(key: &crate::LoopKey) -> Result<AnalysisView, String> {
 }
 
 /// The analysis of an evaluated loop (shared with the control panel, so its evaluation and
-/// step response are not computed twice).
+/// step response are not computed twice): sim-core's [`LoopAnalysis`] of the X axis and
+/// [`ResponseAnalysis`] and [`ResponseSpectra`] of the evaluation's response, with the
+/// deflections in mm.
 pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
+    use crate::timing::timed;
     let e = |e: sim_core::SimError| e.to_string();
     let (tuner, coeffs) = (&le.tuner, &le.key.coeffs);
     let mut lp = tuner.template.clone();
     let c = tuner.spec.structure.controller(coeffs).map_err(e)?;
     lp.controllers = [c, c];
-    use crate::timing::timed;
-    let l = timed("loop gain", || lp.axis_loop_gain(0)).map_err(e)?;
-    let one = StateSpace::gain(nalgebra::DMatrix::identity(1, 1), Continuous).map_err(e)?;
-    let t = l.feedback(&one, -1.0).map_err(e)?;
     let omega = logspace(-1.0, 3.0, BODE_POINTS);
-    // Hessenberg-form frequency responses: O(n²) a point, any loop.
-    let fr = |sys: &StateSpace| timed("frequency responses", || sys.freq_response(&omega));
-    let open = fr(&l).map_err(e)?.bode(0, 0).map_err(e)?;
-    let closed = fr(&t).map_err(e)?.bode(0, 0).map_err(e)?;
-    let margins = timed("margins", || margins_ss(&l)).map_err(e)?;
-    let nyquist = open
-        .mag
-        .iter()
-        .zip(&open.phase_deg)
-        .map(|(m, p)| {
-            let (mag, ph) = (*m, p.to_radians());
-            (mag * ph.cos(), mag * ph.sin())
-        })
-        .unzip();
-    let zeros = timed("zeros", || {
-        l.to_tf(0, 0).and_then(|g| g.zeros()).unwrap_or_default()
-    });
-    let ev = &le.evaluation;
-    let portrait = match le.trajectory.as_ref().map(|t| (&t.t_s, &t.x_m)) {
-        Some((ts, x)) if ts.len() > 2 => {
-            let dt = ts[1] - ts[0];
-            let v: Vec<f64> = (0..x.len())
-                .map(|k| {
-                    let (a, b) = (k.saturating_sub(1), (k + 1).min(x.len() - 1));
-                    (x[b] - x[a]) / ((b - a) as f64 * dt) * 1e3
-                })
-                .collect();
-            (x.iter().map(|v| v * 1e3).collect(), v)
-        }
-        _ => (Vec::new(), Vec::new()),
-    };
+    let la = timed("loop analysis", || LoopAnalysis::of_axis(&lp, 0, &omega)).map_err(e)?;
+    let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
     let kf = tuner.template.reading.force_per_control_current_n_per_a;
-    let (responses, peak_control_force_n) = match &le.trajectory {
-        Some(tr) if tr.control_current_a.0.len() == tr.t_s.len() => {
-            let mm = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
+    let (mut portrait, mut responses, mut forces_n, mut peak_control_force_n) = Default::default();
+    if let Some(tr) = &le.trajectory {
+        let r = ResponseAnalysis::of(tr, kf);
+        portrait = (mm(&r.portrait.0), mm(&r.portrait.1));
+        if let Some(peak) = r.peak_control_force_n {
             let (ix, iy) = &tr.control_current_a;
-            let peak = ix.iter().chain(iy).fold(0.0f64, |a, v| a.max(v.abs())) * kf.abs();
-            (
-                [
-                    tr.t_s.clone(),
-                    mm(&tr.x_m),
-                    mm(&tr.y_m),
-                    ix.clone(),
-                    iy.clone(),
-                ],
-                Some(peak),
-            )
+            responses = [
+                tr.t_s.clone(),
+                mm(&tr.x_m),
+                mm(&tr.y_m),
+                ix.clone(),
+                iy.clone(),
+            ];
+            forces_n = r.control_force_n;
+            peak_control_force_n = Some(peak);
         }
-        _ => (Default::default(), None),
-    };
-    let forces_n = [
-        responses[3].iter().map(|i| kf * i).collect(),
-        responses[4].iter().map(|i| kf * i).collect(),
-    ];
+    }
     let (spectrum, spectrum_peak_hz) = match &responses {
-        [t, x, y, ..] if t.len() > 8 => timed("spectra", || spectra(x, y, t[1] - t[0])),
-        _ => (Default::default(), None),
+        [t, x, y, ..] if t.len() > 8 => timed("spectra", || {
+            ResponseSpectra::of(x, y, t[1] - t[0], SPECTRUM_MAX_HZ)
+                .map(|s| ([s.freq_hz, s.x, s.y], s.x_peak_hz))
+                .unwrap_or_default()
+        }),
+        _ => Default::default(),
     };
     Ok(AnalysisView {
-        open,
-        closed,
-        margins,
-        poles: ev.poles.clone(),
-        zeros,
+        open: la.open,
+        closed: la.closed,
+        margins: la.margins,
+        poles: le.evaluation.poles.clone(),
+        zeros: la.zeros,
         responses,
         peak_control_force_n,
         forces_n,
-        nyquist,
+        nyquist: la.nyquist,
         portrait,
         spectrum,
         spectrum_peak_hz,
@@ -446,25 +400,19 @@ mod tests {
         let [fx, _] = &v.forces_n;
         assert!((fx[500] - kf * tr.control_current_a.0[500]).abs() <= 1e-15);
         assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
-        // The Nyquist points are L(jω) on the Bode grid.
-        let tuner = crate::lab::tuner(
-            &sim_core::jig::JigModel::thesis(),
-            sim_core::control::CostKind::Iae,
-            sim_core::jig::DecouplerChoice::Printed,
-        )
-        .unwrap();
-        let mut lp = tuner.template.clone();
-        let c = tuner.spec.structure.controller(&crate::lab::START).unwrap();
+        // The curves, margins and zeros are sim-core's loop analysis of the same loop (which
+        // checks them against L evaluated directly), the portrait its response analysis in mm.
+        let mut lp = le.tuner.template.clone();
+        let c = le.tuner.spec.structure.controller(&le.key.coeffs).unwrap();
         lp.controllers = [c, c];
-        let l = lp.axis_loop_gain(0).unwrap();
-        for k in [0, 123, BODE_POINTS - 1] {
-            let w = v.open.omega_rad_s[k];
-            let g = sim_core::Lti::eval(&l, sim_core::Complex64::new(0.0, w)).unwrap()[(0, 0)];
-            let got = sim_core::Complex64::new(v.nyquist.0[k], v.nyquist.1[k]);
-            assert!(
-                (got - g).norm() <= 1e-9 * g.norm().max(1e-12),
-                "ω = {w}: {got} vs {g}"
-            );
-        }
+        let omega = logspace(-1.0, 3.0, BODE_POINTS);
+        let la = LoopAnalysis::of_axis(&lp, 0, &omega).unwrap();
+        assert_eq!(
+            (&v.open, &v.closed, &v.nyquist),
+            (&la.open, &la.closed, &la.nyquist)
+        );
+        assert_eq!((&v.margins, &v.zeros), (&la.margins, &la.zeros));
+        let r = ResponseAnalysis::of(tr, kf);
+        assert_eq!(v.portrait.1[500], r.portrait.1[500] * 1e3);
     }
 }

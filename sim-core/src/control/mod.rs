@@ -1,11 +1,14 @@
 //! Controller structures: the lead-lag of eq 4.4 and the coefficients printed in Table 5.6;
 //! [`digital`]: the same controllers discretised for a digital board; [`export`]: as C, Rust
-//! and python-control source.
+//! and python-control source; [`loop_analysis`]: one axis's loop gain, closed loop, margins,
+//! Nyquist points and zeros, and what its disturbance response shows (phase portrait, control
+//! forces, spectra).
 
 pub mod closed_loop;
 pub mod decouple;
 pub mod digital;
 pub mod export;
+pub mod loop_analysis;
 pub mod tune;
 
 use crate::error::{ensure_finite, Result, SimError};

@@ -1,0 +1,349 @@
+//! The analysis of one axis of the two-axis loop, as data for a display that draws it:
+//!
+//! - [`LoopAnalysis`]: the loop gain L(s) of one axis broken at its controller's output with
+//!   the other axis's loop closed ([`ThesisLoop::axis_loop_gain`]), its closed loop
+//!   T = L/(1 + L), both on a frequency grid, L's exact margins, its Nyquist points and zeros;
+//! - [`ResponseAnalysis`]: from the loop's disturbance response ([`Trajectory`]), the tip's
+//!   phase portrait (x, ẋ), the control forces k_F·i_c and their peak;
+//! - [`ResponseSpectra`]: the amplitude spectra of the two deflections and the frequency of
+//!   the X deflection's strongest peak.
+//!
+//! Units are the loop's (SI) except where a signal is passed in: the spectra are in the unit of
+//! the samples given. The caller chooses the display units (mm, dB) and draws.
+
+use crate::analysis::margins::{margins, Margins};
+use crate::control::closed_loop::ThesisLoop;
+use crate::control::tune::Trajectory;
+use crate::error::{Result, SimError};
+use crate::lti::freq::Bode;
+use crate::lti::ss::StateSpace;
+use crate::lti::{Continuous, Lti};
+use crate::numerics::spectrum::{amplitude_spectrum, Window};
+use num_complex::Complex64;
+
+/// One axis's loop in the frequency domain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopAnalysis {
+    /// The loop gain L(jω) = C(jω)·P_eff(jω) on the grid, with
+    /// P_eff = P_ii − P_ij·C·P_ji/(1 + C·P_jj) (the other axis's loop closed).
+    pub open: Bode,
+    /// The axis's closed loop T(jω) = L/(1 + L) (negative unity feedback) on the grid.
+    pub closed: Bode,
+    /// L's gain, phase and delay margins and the Nyquist count Z − P
+    /// ([`crate::analysis::margins`] conventions).
+    pub margins: Margins,
+    /// L(jω) on the grid as (Re, Im) = |L|·(cos ∠L, sin ∠L), for a Nyquist plot.
+    pub nyquist: (Vec<f64>, Vec<f64>),
+    /// Zeros of L: the roots of its transfer function's numerator (empty when it has none or
+    /// they cannot be found).
+    pub zeros: Vec<Complex64>,
+}
+
+impl LoopAnalysis {
+    /// The analysis of axis `axis` (0: X, 1: Y) of `lp` (its controllers set) on the
+    /// frequencies `omega_rad_s`.
+    ///
+    /// L is the state-space loop gain of [`ThesisLoop::axis_loop_gain`]; T = L/(1 + L) is its
+    /// negative-feedback closure through a unit gain. Both are evaluated as C(jωI − A)⁻¹B + D
+    /// on one Hessenberg reduction each (O(n²) a point, any loop). The margins are found
+    /// exactly at the crossings of L's transfer function: the gain crossover ω_gc where
+    /// |L(jω_gc)| = 1 gives the phase margin 180° + ∠L(jω_gc), the phase crossover ω_pc where
+    /// ∠L(jω_pc) = −180° gives the gain margin 1/|L(jω_pc)|.
+    pub fn of_axis(lp: &ThesisLoop, axis: usize, omega_rad_s: &[f64]) -> Result<Self> {
+        let l = lp.axis_loop_gain(axis)?;
+        let one = StateSpace::gain(nalgebra::DMatrix::identity(1, 1), Continuous)?;
+        let t = l.feedback(&one, -1.0)?;
+        let open = l.freq_response(omega_rad_s)?.bode(0, 0)?;
+        let closed = t.freq_response(omega_rad_s)?.bode(0, 0)?;
+        // One transfer function for the margins and the zeros.
+        let tf = l.to_tf(0, 0)?;
+        let margins = margins(&tf)?;
+        let zeros = tf.zeros().unwrap_or_default();
+        let nyquist = open
+            .mag
+            .iter()
+            .zip(&open.phase_deg)
+            .map(|(m, p)| {
+                let (mag, ph) = (*m, p.to_radians());
+                (mag * ph.cos(), mag * ph.sin())
+            })
+            .unzip();
+        Ok(Self {
+            open,
+            closed,
+            margins,
+            nyquist,
+            zeros,
+        })
+    }
+}
+
+/// What a disturbance response shows besides the deflections themselves.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ResponseAnalysis {
+    /// The tip's X deflection x_k (m) and its velocity ẋ_k (m/s) by central differences,
+    /// ẋ_k = (x_{k+1} − x_{k−1})/(2Δt), one-sided at the two ends: the phase portrait. Empty
+    /// for a response of fewer than three samples.
+    pub portrait: (Vec<f64>, Vec<f64>),
+    /// The control forces F = k_F·i_c of the X and Y coil pairs, N (eqs 4.13, 5.12); empty
+    /// when the response has no control currents.
+    pub control_force_n: [Vec<f64>; 2],
+    /// The largest control force |k_F|·max|i_c| over both pairs and the whole response, N
+    /// (eq 1.2); `None` when the response has no control currents.
+    pub peak_control_force_n: Option<f64>,
+}
+
+impl ResponseAnalysis {
+    /// The analysis of the response `tr` sampled every `tr.t_s[1] − tr.t_s[0]`, with the
+    /// force per unit control current `k_f_n_per_a` (k_F, N/A).
+    pub fn of(tr: &Trajectory, k_f_n_per_a: f64) -> Self {
+        let (ts, x) = (&tr.t_s, &tr.x_m);
+        let portrait = if ts.len() > 2 {
+            let dt = ts[1] - ts[0];
+            let v: Vec<f64> = (0..x.len())
+                .map(|k| {
+                    let (a, b) = (k.saturating_sub(1), (k + 1).min(x.len() - 1));
+                    (x[b] - x[a]) / ((b - a) as f64 * dt)
+                })
+                .collect();
+            (x.clone(), v)
+        } else {
+            Default::default()
+        };
+        let (ix, iy) = &tr.control_current_a;
+        let (control_force_n, peak_control_force_n) = if ix.len() == ts.len() {
+            let force = |i: &[f64]| i.iter().map(|i| k_f_n_per_a * i).collect();
+            let peak = ix.iter().chain(iy).fold(0.0f64, |a, v| a.max(v.abs())) * k_f_n_per_a.abs();
+            ([force(ix), force(iy)], Some(peak))
+        } else {
+            Default::default()
+        };
+        Self {
+            portrait,
+            control_force_n,
+            peak_control_force_n,
+        }
+    }
+}
+
+/// The amplitude spectra of a response's X and Y deflections.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ResponseSpectra {
+    /// Bin frequencies from 0 up to the highest asked for, Hz.
+    pub freq_hz: Vec<f64>,
+    /// Amplitudes of X at those bins, in the unit of the samples given.
+    pub x: Vec<f64>,
+    /// Amplitudes of Y at those bins.
+    pub y: Vec<f64>,
+    /// Frequency of X's largest bin over the whole spectrum (to the Nyquist frequency), refined
+    /// by a parabola through it and its neighbours, Hz; the bins below 4·(N/2)/n (N the padded
+    /// length, n the samples) are skipped: they hold what the mean removal and the window
+    /// leave of a settled offset.
+    pub x_peak_hz: Option<f64>,
+}
+
+impl ResponseSpectra {
+    /// The one-sided amplitude spectra (mean removed, Hann window, zero-padded to a power of
+    /// two; see [`amplitude_spectrum`]) of `x` and `y`, sampled every `dt_s`, kept up to
+    /// `max_hz`. Refused for fewer than 9 samples or signals of different lengths.
+    pub fn of(x: &[f64], y: &[f64], dt_s: f64, max_hz: f64) -> Result<Self> {
+        if x.len() <= 8 || x.len() != y.len() {
+            return Err(SimError::InvalidArgument(format!(
+                "spectra need two signals of the same length, more than 8 samples (got {} and {})",
+                x.len(),
+                y.len()
+            )));
+        }
+        let sx = amplitude_spectrum(x, dt_s, Window::Hann, 1)?;
+        let sy = amplitude_spectrum(y, dt_s, Window::Hann, 1)?;
+        let (f, ax) = sx.up_to(max_hz);
+        let (_, ay) = sy.up_to(max_hz);
+        let first = (4 * (sx.freq_hz.len() - 1) / x.len()).max(1);
+        Ok(Self {
+            freq_hz: f.to_vec(),
+            x: ax.to_vec(),
+            y: ay.to_vec(),
+            x_peak_hz: sx.peak_hz(first),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::tune::{TuneSpec, Tuner};
+    use crate::control::LeadLag;
+    use crate::jig::{DecouplerChoice, JigModel};
+    use crate::lti::freq::logspace;
+
+    const START: LeadLag = LeadLag {
+        a1: 20.0,
+        a2: 100.0,
+        a3: 40.0,
+        a4: 400.0,
+    };
+
+    fn thesis_loop(decoupler: DecouplerChoice) -> ThesisLoop {
+        JigModel::thesis().thesis_loop(decoupler, START).unwrap()
+    }
+
+    fn l_at(lp: &ThesisLoop, w: f64) -> Complex64 {
+        lp.axis_loop_gain(0)
+            .unwrap()
+            .eval(Complex64::new(0.0, w))
+            .unwrap()[(0, 0)]
+    }
+
+    #[test]
+    fn the_curves_are_the_loop_gain_and_its_closed_loop_evaluated_directly() {
+        let lp = thesis_loop(DecouplerChoice::Printed);
+        let omega = logspace(-1.0, 3.0, 400);
+        let a = LoopAnalysis::of_axis(&lp, 0, &omega).unwrap();
+        assert_eq!(a.open.omega_rad_s, omega);
+        assert_eq!((a.nyquist.0.len(), a.closed.mag.len()), (400, 400));
+        for k in [0, 57, 123, 250, 399] {
+            let w = omega[k];
+            let l = l_at(&lp, w);
+            let got = Complex64::new(a.nyquist.0[k], a.nyquist.1[k]);
+            assert!((got - l).norm() <= 1e-9 * l.norm(), "ω = {w}: {got} vs {l}");
+            assert!((a.open.mag[k] - l.norm()).abs() <= 1e-9 * l.norm());
+            let t = l / (1.0 + l);
+            assert!(
+                (a.closed.mag[k] - t.norm()).abs() <= 1e-8 * t.norm(),
+                "ω = {w}: |T| {} vs {}",
+                a.closed.mag[k],
+                t.norm()
+            );
+        }
+    }
+
+    #[test]
+    fn the_margins_are_read_where_the_loop_gain_crosses() {
+        let controllers = [
+            START,
+            LeadLag {
+                a1: 45.0,
+                a2: 30.0,
+                a3: 16.0,
+                a4: 50.0,
+            },
+            LeadLag {
+                a1: 60.0,
+                a2: 900.0,
+                a3: 20.0,
+                a4: 5.0,
+            },
+        ];
+        let (mut gain_crossings, mut phase_crossings) = (0, 0);
+        for decoupler in [DecouplerChoice::Printed, DecouplerChoice::None] {
+            for c in controllers {
+                let lp = JigModel::thesis().thesis_loop(decoupler, c).unwrap();
+                let a = LoopAnalysis::of_axis(&lp, 0, &[1.0, 10.0]).unwrap();
+                let m = &a.margins;
+                // Every gain crossover: |L(jω_gc)| = 1, the phase margin 180° + ∠L there.
+                for g in &m.gain_crossings {
+                    let l = l_at(&lp, g.omega_rad_s);
+                    assert!((l.norm() - 1.0).abs() < 1e-9, "|L(jω_gc)| = {}", l.norm());
+                    let pm = (l.arg().to_degrees() + 360.0).rem_euclid(360.0) - 180.0;
+                    assert!((pm - g.phase_margin_deg).abs() < 1e-6, "{pm} vs {g:?}");
+                    gain_crossings += 1;
+                }
+                // Every phase crossover: L(jω_pc) is real and negative, and scaled by the gain
+                // margin it reaches −1: 1 + GM·L(jω_pc) = 0.
+                for p in &m.phase_crossings {
+                    let l = l_at(&lp, p.omega_rad_s);
+                    assert!(l.re < 0.0 && l.im.abs() < 1e-9 * l.norm(), "L(jω_pc) = {l}");
+                    let miss = (1.0 + p.gain_margin * l).norm();
+                    assert!(miss < 1e-9, "|1 + GM·L(jω_pc)| = {miss}");
+                    phase_crossings += 1;
+                }
+                // The reported margins are among them, and the Nyquist verdict is the whole
+                // loop's poles' verdict.
+                if let Some(w) = m.phase_margin_omega_rad_s {
+                    assert!(m.gain_crossings.iter().any(|g| g.omega_rad_s == w));
+                }
+                if let Some(w) = m.gain_margin_omega_rad_s {
+                    assert!(m.phase_crossings.iter().any(|p| p.omega_rad_s == w));
+                }
+                let poles = lp.linear().unwrap().poles().unwrap();
+                let stable = poles.iter().all(|p| p.re < 0.0);
+                assert_eq!(stable, m.closed_loop_rhp_poles == 0, "{decoupler:?} {c:?}");
+            }
+        }
+        assert!(gain_crossings >= 6 && phase_crossings >= 6);
+    }
+
+    #[test]
+    fn the_zeros_are_where_the_loop_gain_vanishes() {
+        let lp = thesis_loop(DecouplerChoice::Printed);
+        let a = LoopAnalysis::of_axis(&lp, 0, &[1.0]).unwrap();
+        assert!(!a.zeros.is_empty());
+        let tf = lp.axis_loop_gain(0).unwrap().to_tf(0, 0).unwrap();
+        let num = tf.num();
+        assert_eq!(a.zeros.len(), num.degree());
+        for z in &a.zeros {
+            // |N(z)| against the size of its terms, Σ|c_i|·|z|^i.
+            let terms: f64 = num
+                .coeffs()
+                .iter()
+                .enumerate()
+                .map(|(i, c)| c.abs() * z.norm().powi(i as i32))
+                .sum();
+            let n = num.eval_complex(*z).norm();
+            assert!(n <= 1e-9 * terms, "N({z}) = {n} (terms {terms})");
+        }
+    }
+
+    #[test]
+    fn the_response_gives_the_portrait_and_the_forces() {
+        let lp = thesis_loop(DecouplerChoice::Printed);
+        let tuner = Tuner::new(lp.clone(), TuneSpec::default()).unwrap();
+        let theta = [START.a1, START.a2, START.a3, START.a4];
+        let (ev, tr) = tuner.evaluate_with_trajectory(&theta).unwrap();
+        let tr = tr.expect("a stable loop");
+        let kf = lp.reading.force_per_control_current_n_per_a;
+        let r = ResponseAnalysis::of(&tr, kf);
+        let (x, v) = &r.portrait;
+        assert_eq!(x, &tr.x_m);
+        let dt = tr.t_s[1] - tr.t_s[0];
+        assert_eq!(v[0], (tr.x_m[1] - tr.x_m[0]) / dt);
+        let k = 500;
+        assert!((v[k] - (tr.x_m[k + 1] - tr.x_m[k - 1]) / (2.0 * dt)).abs() <= 1e-12 * v[k].abs());
+        // The peak force is k_F times the evaluation's peak control current.
+        let want = (ev.peak_current_a - tuner.spec.bias_a) * kf.abs();
+        let got = r.peak_control_force_n.unwrap();
+        assert!((got - want).abs() <= 1e-9 * want, "{got} vs {want}");
+        assert_eq!(r.control_force_n[1][k], kf * tr.control_current_a.1[k]);
+        // A response without currents has no forces.
+        let bare = Trajectory {
+            control_current_a: (Vec::new(), Vec::new()),
+            ..tr
+        };
+        let r = ResponseAnalysis::of(&bare, kf);
+        assert!(r.peak_control_force_n.is_none() && r.control_force_n[0].is_empty());
+        assert!(!r.portrait.0.is_empty());
+    }
+
+    #[test]
+    fn the_spectra_find_the_tone_and_stop_at_the_highest_frequency() {
+        let (n, dt) = (10_001, 1e-3);
+        let tone = |f: f64, a: f64| -> Vec<f64> {
+            (0..n)
+                .map(|k| 3.0 + a * (std::f64::consts::TAU * f * k as f64 * dt).sin())
+                .collect()
+        };
+        let s = ResponseSpectra::of(&tone(13.2, 2.0), &tone(80.0, 1.0), dt, 50.0).unwrap();
+        assert!(s.freq_hz.last().is_some_and(|&f| f <= 50.0));
+        assert_eq!((s.x.len(), s.y.len()), (s.freq_hz.len(), s.freq_hz.len()));
+        let peak = s.x_peak_hz.unwrap();
+        assert!((peak - 13.2).abs() < 0.02, "{peak}");
+        // Y's tone lies above the bins kept.
+        assert!(
+            s.y.iter().all(|a| *a < 0.05),
+            "{:?}",
+            s.y.iter().fold(0.0f64, |m, a| m.max(*a))
+        );
+        assert!(ResponseSpectra::of(&[1.0; 8], &[1.0; 8], dt, 50.0).is_err());
+        assert!(ResponseSpectra::of(&[1.0; 20], &[1.0; 19], dt, 50.0).is_err());
+    }
+}
