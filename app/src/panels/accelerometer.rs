@@ -5,10 +5,10 @@
 
 use crate::format::sig;
 use crate::plots::draw_two_series;
+use crate::plots::Canvas;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::instrument::accelerometer::{
     instrument, run, AccelRun, FrameMotion, Instrument, Profile,
 };
@@ -131,7 +131,7 @@ pub fn AccelerometerPanel() -> impl IntoView {
         let Some(c) = canvas.get() else { return };
         if let Ok((_, run)) = r {
             crate::timing::timed("accelerometer plot", || {
-                let _ = CanvasBackend::with_canvas_object(c).map(|b| {
+                let _ = Canvas::new(c).map(|b| {
                     pointer.keep(draw_two_series(
                         &b.into_drawing_area(),
                         &run.t_s,

@@ -4,6 +4,7 @@
 //! the disturbance.
 
 use crate::format::sig;
+use crate::plots::Canvas;
 use crate::plots::{
     draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero, draw_two_series, LoopMarks,
 };
@@ -11,7 +12,6 @@ use crate::pointer::Readout;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::analysis::margins::Margins;
 use sim_core::control::loop_analysis::{LoopAnalysis, ResponseAnalysis, ResponseSpectra};
 use sim_core::lti::freq::logspace;
@@ -190,7 +190,7 @@ pub fn AnalysisPanel() -> impl IntoView {
         };
         let Ok(v) = a else { return };
         let area = |c: web_sys::HtmlCanvasElement| {
-            CanvasBackend::with_canvas_object(c)
+            Canvas::new(c)
                 .map(|b| b.into_drawing_area())
                 .ok_or_else(|| "the browser gave no 2D context".to_string())
         };

@@ -3,10 +3,10 @@
 
 use crate::format::sig;
 use crate::plots::draw_mode_shape;
+use crate::plots::Canvas;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::physics::beam::{cantilever_modes, BeamProperties, CantileverMode};
 
 /// Modes offered in the selector.
@@ -49,7 +49,7 @@ pub fn BeamPanel() -> impl IntoView {
             Some(m) => {
                 let (xi, phi) = m.normalised_shape(POINTS);
                 let caption = format!("mode {}: {} Hz", mode.get(), sig(m.freq_hz, 4));
-                CanvasBackend::with_canvas_object(c.clone())
+                Canvas::new(c.clone())
                     .ok_or_else(|| "the browser gave no 2D context for the mode canvas".to_string())
                     .and_then(|b| {
                         draw_mode_shape(

@@ -5,6 +5,7 @@
 
 use crate::format::sig;
 use crate::lab::tuner;
+use crate::plots::Canvas;
 use crate::plots::{draw_time_response, StepMarks};
 use crate::share::Edit;
 use crate::timing::now_ms;
@@ -14,7 +15,6 @@ use leptos::html;
 use leptos::prelude::LocalStorage;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::control::tune::{ComparisonRow, Evaluation, TuneRun};
 use sim_core::control::CostKind;
 use sim_core::jig::DecouplerChoice;
@@ -251,7 +251,7 @@ pub fn ControlPanel() -> impl IntoView {
                         band: None,
                         settling_time_s: ev.settling_time_s,
                     };
-                    CanvasBackend::with_canvas_object(c.clone())
+                    Canvas::new(c.clone())
                         .ok_or_else(|| "the browser gave no 2D context".to_string())
                         .and_then(|b| {
                             pointer.keep(draw_time_response(

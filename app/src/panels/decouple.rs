@@ -3,11 +3,11 @@
 //! printed), the relative gain array, and how much cross-coupling is left at each frequency.
 
 use crate::format::sig;
+use crate::plots::Canvas;
 use crate::plots::{draw_coupling, CouplingCurves};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::control::decouple::{
     relative_gain_array, residual_coupling, static_decoupler, StaticForm,
 };
@@ -162,7 +162,7 @@ pub fn DecouplePanel() -> impl IntoView {
         let unit = shared.freq_unit.get();
         let Some(c) = canvas.get() else { return };
         if let Ok(v) = a {
-            let r = CanvasBackend::with_canvas_object(c)
+            let r = Canvas::new(c)
                 .ok_or_else(|| "the browser gave no 2D context".to_string())
                 .and_then(|b| pointer.keep(draw_coupling(&b.into_drawing_area(), &v.curves, unit)));
             set_plot_error.set(r.err());

@@ -5,13 +5,13 @@
 use crate::format::sig;
 use crate::lab::{CompareProgress, FitProgress, LoadedFile, MODELS};
 use crate::plots::draw_fit;
+use crate::plots::Canvas;
 use crate::share::Edit;
 use crate::worker::{FromWorker, ToWorker};
 use crate::worker_client::{Lost, WorkerClient};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::identify::data::Experiment;
 use sim_core::identify::fit::{Comparison, FitReport};
 use sim_core::identify::models::ModelKind;
@@ -279,7 +279,7 @@ pub fn IdentifyPanel() -> impl IntoView {
             .map(|(f, e)| f + e)
             .collect();
         let caption = format!("{}: measured (grey) and fitted (blue)", r.model);
-        let result = CanvasBackend::with_canvas_object(c.clone())
+        let result = Canvas::new(c.clone())
             .ok_or_else(|| "the browser gave no 2D context for the fit canvas".to_string())
             .and_then(|b| {
                 pointer.keep(draw_fit(

@@ -5,11 +5,11 @@
 //! control panel's controller and decoupler, after a step force on the tip.
 
 use crate::format::sig;
+use crate::plots::Canvas;
 use crate::plots::{draw_jig_top, draw_mode_shape, JigFrame};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::control::closed_loop::{LoopRun, RunOptions};
 use sim_core::physics::beam::{cantilever_modes, BeamProperties};
 
@@ -127,13 +127,10 @@ pub fn JigPanel() -> impl IntoView {
         let (Some(tc), Some(sc)) = (top.get(), side.get()) else {
             return;
         };
-        if let Some(b) = CanvasBackend::with_canvas_object(tc) {
+        if let Some(b) = Canvas::new(tc) {
             let _ = draw_jig_top(&b.into_drawing_area(), &f);
         }
-        if let (Some(b), Some(m)) = (
-            CanvasBackend::with_canvas_object(sc),
-            modes.as_ref().and_then(|m| m.first()),
-        ) {
+        if let (Some(b), Some(m)) = (Canvas::new(sc), modes.as_ref().and_then(|m| m.first())) {
             let (xi, phi) = m.normalised_shape(120);
             // Deflection relative to the aperture radius (20 mm), the first mode's shape.
             let scale = f.x_mm / 20.0;

@@ -2,13 +2,13 @@
 //! the damping coefficient changes.
 
 use crate::format::sig;
+use crate::plots::Canvas;
 use crate::plots::{draw_bode, draw_time_response, FreqUnit, LengthUnit, StepMarks};
 use crate::state::{parse_damping, PlantParams, DAMPING_MAX, DAMPING_MIN, DAMPING_STEP};
 use crate::timing::RedrawStats;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
 use sim_core::SisoOverview;
 use web_sys::HtmlCanvasElement;
 
@@ -21,7 +21,7 @@ fn draw_all(
     o: &SisoOverview,
     unit: FreqUnit,
 ) -> Result<(), String> {
-    let step_root = CanvasBackend::with_canvas_object(step_canvas.clone())
+    let step_root = Canvas::new(step_canvas.clone())
         .ok_or("the browser gave no 2D context for the step-response canvas")?
         .into_drawing_area();
     let marks = StepMarks {
@@ -37,7 +37,7 @@ fn draw_all(
         "y, unit-step response",
         &marks,
     ))?;
-    let bode_root = CanvasBackend::with_canvas_object(bode_canvas.clone())
+    let bode_root = Canvas::new(bode_canvas.clone())
         .ok_or("the browser gave no 2D context for the Bode canvas")?
         .into_drawing_area();
     bode_pointer.keep(draw_bode(

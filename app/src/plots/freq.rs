@@ -2,8 +2,8 @@
 //! ratios) and the loop's Nyquist plot.
 
 use super::{
-    chart_map, err, finite_points, freq_chart, padded_range, plane_chart, thin, Charts, FreqUnit,
-    PlotError, MAX_LINE_POINTS,
+    chart_map, draw_legend, err, finite_points, freq_chart, padded_range, plane_chart, thin,
+    Charts, FreqUnit, PlotError, MAX_LINE_POINTS,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -135,25 +135,16 @@ pub fn draw_coupling<DB: DrawingBackend>(
         (flo, fhi),
         (y0.max(-200.0), y1),
     )?;
-    for (p, (_, colour, name)) in pts.into_iter().zip(series.iter()) {
-        let colour = *colour;
+    for (p, (_, colour, _)) in pts.into_iter().zip(series.iter()) {
         chart
             .draw_series(LineSeries::new(
                 p.into_iter().map(|(x, y)| (x, y.max(-200.0))),
                 colour.stroke_width(2),
             ))
-            .map_err(err)?
-            .label(*name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
-            });
+            .map_err(err)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    let legend: Vec<_> = series.iter().map(|(_, c, name)| (*name, *c, 2)).collect();
+    draw_legend(&chart, &legend)?;
     let map = chart_map(&chart, true, (unit.label(), "coupling ratio (dB)"));
     root.present().map_err(err)?;
     Ok(vec![map])

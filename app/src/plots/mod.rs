@@ -12,6 +12,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+mod canvas;
 mod fit;
 mod freq;
 mod jig;
@@ -20,6 +21,7 @@ mod plane;
 mod test_support;
 mod time;
 
+pub use canvas::Canvas;
 pub use fit::draw_fit;
 pub use freq::{draw_bode, draw_coupling, draw_loop_bode, draw_nyquist, CouplingCurves, LoopMarks};
 pub use jig::{draw_jig_top, draw_mode_shape, JigFrame};
@@ -81,6 +83,50 @@ const LIGHT_LINES: usize = 4;
 
 /// Most points a line plot draws.
 const MAX_LINE_POINTS: usize = 1200;
+
+/// A legend line: the label and the colour and width of its sample line.
+type LegendEntry<'a> = (&'a str, RGBColor, u32);
+
+/// Draws a legend at the middle right of a chart's plotting area, as plotters' series labels
+/// look (a translucent white box with a black border, a 16-pixel sample line and the label in
+/// 12-pixel sans-serif per entry), with the labels measured by the backend.
+fn draw_legend<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+    chart: &ChartContext<'_, DB, CT>,
+    entries: &[LegendEntry<'_>],
+) -> Result<(), PlotError> {
+    const MARGIN: i32 = 10;
+    const SAMPLE_AREA: i32 = 30;
+    const LINE_HEIGHT: f64 = 1.25;
+    let area = chart.plotting_area().strip_coord_spec();
+    let style: TextStyle = ("sans-serif", 12).into_font().into();
+    let mut lines = Vec::with_capacity(entries.len());
+    let (mut w, mut h) = (0, 0);
+    for (k, (label, _, _)) in entries.iter().enumerate() {
+        let (dx, dy) = area.estimate_text_size(label, &style).map_err(err)?;
+        let y = (k as f64 * 12.0 * LINE_HEIGHT).round() as i32;
+        (w, h) = (w.max(dx as i32), h.max(y + dy as i32));
+        lines.push((y, dy as i32));
+    }
+    let (w, h) = (w + SAMPLE_AREA + 2 * MARGIN, h + 2 * MARGIN);
+    let (aw, ah) = area.dim_in_pixel();
+    let (x0, y0) = (aw as i32 - w - 5, (ah as i32 - h) / 2);
+    let corners = [(x0, y0), (x0 + w, y0 + h)];
+    area.draw(&Rectangle::new(corners, WHITE.mix(0.8).filled()))
+        .map_err(err)?;
+    area.draw(&Rectangle::new(corners, BLACK)).map_err(err)?;
+    for ((label, colour, width), (y, dy)) in entries.iter().zip(lines) {
+        let top = y0 + MARGIN + y;
+        area.draw_text(label, &style, (x0 + MARGIN + SAMPLE_AREA, top))
+            .map_err(err)?;
+        let mid = top + dy / 2;
+        area.draw(&PathElement::new(
+            vec![(x0 + MARGIN, mid), (x0 + MARGIN + 16, mid)],
+            colour.stroke_width(*width),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
 
 /// A padded range covering the values; a degenerate range is widened so the axis is valid.
 fn padded_range(values: impl Iterator<Item = f64>, pad_frac: f64) -> (f64, f64) {

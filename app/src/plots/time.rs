@@ -2,8 +2,8 @@
 //! series against one x, and the phase portrait.
 
 use super::{
-    chart_map, err, finite_points, padded_range, plane_chart, thin, Charts, PlotError, LIGHT_LINES,
-    MAX_LINE_POINTS,
+    chart_map, draw_legend, err, finite_points, padded_range, plane_chart, thin, Charts, PlotError,
+    LIGHT_LINES, MAX_LINE_POINTS,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -142,20 +142,11 @@ pub fn draw_two_series<DB: DrawingBackend>(
     let grey = RGBColor(140, 140, 140);
     chart
         .draw_series(LineSeries::new(pa, grey.stroke_width(2)))
-        .map_err(err)?
-        .label(labels.0)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], grey.stroke_width(2)));
+        .map_err(err)?;
     chart
         .draw_series(LineSeries::new(pb, BLUE.stroke_width(1)))
-        .map_err(err)?
-        .label(labels.1)
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
         .map_err(err)?;
+    draw_legend(&chart, &[(labels.0, grey, 2), (labels.1, BLUE, 2)])?;
     let map = chart_map(&chart, false, (x_desc, y_desc));
     root.present().map_err(err)?;
     Ok(vec![map])
