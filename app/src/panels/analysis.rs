@@ -133,6 +133,14 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     })
 }
 
+/// The numbers the panel's read-outs show.
+#[derive(Debug, Clone, PartialEq)]
+struct Readouts {
+    margins: Margins,
+    peak_control_force_n: Option<f64>,
+    spectrum_peak_hz: Option<f64>,
+}
+
 fn db(v: f64) -> String {
     if v.is_finite() {
         format!("{} dB", sig(20.0 * v.log10(), 4))
@@ -172,8 +180,9 @@ pub fn AnalysisPanel() -> impl IntoView {
     let readout = Readout::new();
     let fc_canvas = NodeRef::<html::Canvas>::new();
     let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp] = [(); 8].map(|_| readout.pointer());
+    // The view is read in place (a clone of it per reader would copy every curve).
     Effect::new(move |_| {
-        let a = analysis.get();
+        analysis.track();
         let unit = shared.freq_unit.get();
         let length = shared.length_unit.get();
         let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic), Some(fc), Some(sc)) = (
@@ -188,96 +197,109 @@ pub fn AnalysisPanel() -> impl IntoView {
         ) else {
             return;
         };
-        let Ok(v) = a else { return };
-        let area = |c: web_sys::HtmlCanvasElement| {
-            Canvas::new(c)
-                .map(|b| b.into_drawing_area())
-                .ok_or_else(|| "the browser gave no 2D context".to_string())
-        };
-        let marks = LoopMarks {
-            gain_crossover_rad_s: v.margins.phase_margin_omega_rad_s,
-            phase_crossover_rad_s: v.margins.gain_margin_omega_rad_s,
-        };
-        // The view holds deflections in mm; the plots show them in the chosen unit.
-        let k = length.per_m() / 1e3;
-        let scaled = |v: &[f64]| v.iter().map(|x| x * k).collect::<Vec<f64>>();
-        let u = length.symbol();
-        use crate::timing::timed;
-        let r = timed("bode plot", || {
-            p_bode.keep(area(bc).and_then(|a| draw_loop_bode(&a, &v.open, &v.closed, unit, &marks)))
-        })
-        .and_then(|_| {
-            timed("pole-zero plot", || {
-                p_pz.keep(area(pc).and_then(|a| draw_pole_zero(&a, &v.poles, &v.zeros)))
+        analysis.with_untracked(|a| {
+            let Ok(v) = a else { return };
+            let area = |c: web_sys::HtmlCanvasElement| {
+                Canvas::new(c)
+                    .map(|b| b.into_drawing_area())
+                    .ok_or_else(|| "the browser gave no 2D context".to_string())
+            };
+            let marks = LoopMarks {
+                gain_crossover_rad_s: v.margins.phase_margin_omega_rad_s,
+                phase_crossover_rad_s: v.margins.gain_margin_omega_rad_s,
+            };
+            // The view holds deflections in mm; the plots show them in the chosen unit.
+            let k = length.per_m() / 1e3;
+            let scaled = |v: &[f64]| v.iter().map(|x| x * k).collect::<Vec<f64>>();
+            let u = length.symbol();
+            use crate::timing::timed;
+            let r = timed("bode plot", || {
+                p_bode.keep(
+                    area(bc).and_then(|a| draw_loop_bode(&a, &v.open, &v.closed, unit, &marks)),
+                )
             })
-        })
-        .and_then(|_| {
-            timed("portrait plot", || {
-                let (x, xd) = (scaled(&v.portrait.0), scaled(&v.portrait.1));
-                p_pp.keep(area(qc).and_then(|a| draw_phase_portrait(&a, &x, &xd, u)))
+            .and_then(|_| {
+                timed("pole-zero plot", || {
+                    p_pz.keep(area(pc).and_then(|a| draw_pole_zero(&a, &v.poles, &v.zeros)))
+                })
             })
-        })
-        .and_then(|_| {
-            timed("nyquist plot", || {
-                p_ny.keep(area(nc).and_then(|a| draw_nyquist(&a, &v.nyquist.0, &v.nyquist.1)))
+            .and_then(|_| {
+                timed("portrait plot", || {
+                    let (x, xd) = (scaled(&v.portrait.0), scaled(&v.portrait.1));
+                    p_pp.keep(area(qc).and_then(|a| draw_phase_portrait(&a, &x, &xd, u)))
+                })
             })
-        })
-        .and_then(|_| {
-            timed("response plots", || {
-                let [t, x, y, ix, iy] = &v.responses;
-                let desc = format!("tip deflection ({u})");
-                p_xy.keep(area(xc).and_then(|a| {
-                    draw_two_series(
-                        &a,
-                        t,
-                        &scaled(x),
-                        &scaled(y),
-                        ("time (s)", &desc),
-                        ("X", "Y"),
-                    )
-                }))?;
-                p_ic.keep(area(ic).and_then(|a| {
-                    draw_two_series(
-                        &a,
-                        t,
-                        ix,
-                        iy,
-                        ("time (s)", "control current (A)"),
-                        ("i_c X", "i_c Y"),
-                    )
-                }))?;
-                let [fx, fy] = &v.forces_n;
-                p_fc.keep(area(fc).and_then(|a| {
-                    draw_two_series(
-                        &a,
-                        t,
-                        fx,
-                        fy,
-                        ("time (s)", "control force k_F·i_c (N)"),
-                        ("X", "Y"),
-                    )
-                }))
+            .and_then(|_| {
+                timed("nyquist plot", || {
+                    p_ny.keep(area(nc).and_then(|a| draw_nyquist(&a, &v.nyquist.0, &v.nyquist.1)))
+                })
             })
-        })
-        .and_then(|_| {
-            timed("spectrum plot", || {
-                let [f, ax, ay] = &v.spectrum;
-                let fx: Vec<f64> = f.iter().map(|f| unit.from_hz(*f)).collect();
-                let (dx, dy) = amplitude_db(ax, ay, k);
-                let desc = format!("amplitude (dB re 1 {u})");
-                p_sp.keep(area(sc).and_then(|a| {
-                    draw_two_series(&a, &fx, &dx, &dy, (unit.label(), &desc), ("X", "Y"))
-                }))
+            .and_then(|_| {
+                timed("response plots", || {
+                    let [t, x, y, ix, iy] = &v.responses;
+                    let desc = format!("tip deflection ({u})");
+                    p_xy.keep(area(xc).and_then(|a| {
+                        draw_two_series(
+                            &a,
+                            t,
+                            &scaled(x),
+                            &scaled(y),
+                            ("time (s)", &desc),
+                            ("X", "Y"),
+                        )
+                    }))?;
+                    p_ic.keep(area(ic).and_then(|a| {
+                        draw_two_series(
+                            &a,
+                            t,
+                            ix,
+                            iy,
+                            ("time (s)", "control current (A)"),
+                            ("i_c X", "i_c Y"),
+                        )
+                    }))?;
+                    let [fx, fy] = &v.forces_n;
+                    p_fc.keep(area(fc).and_then(|a| {
+                        draw_two_series(
+                            &a,
+                            t,
+                            fx,
+                            fy,
+                            ("time (s)", "control force k_F·i_c (N)"),
+                            ("X", "Y"),
+                        )
+                    }))
+                })
             })
+            .and_then(|_| {
+                timed("spectrum plot", || {
+                    let [f, ax, ay] = &v.spectrum;
+                    let fx: Vec<f64> = f.iter().map(|f| unit.from_hz(*f)).collect();
+                    let (dx, dy) = amplitude_db(ax, ay, k);
+                    let desc = format!("amplitude (dB re 1 {u})");
+                    p_sp.keep(area(sc).and_then(|a| {
+                        draw_two_series(&a, &fx, &dx, &dy, (unit.label(), &desc), ("X", "Y"))
+                    }))
+                })
+            });
+            set_plot_error.set(r.err());
+            set_draws.update(|n| *n += 1);
         });
-        set_plot_error.set(r.err());
-        set_draws.update(|n| *n += 1);
     });
-    let ok = move || analysis.get().ok();
+    // What the read-outs show, apart from the curves.
+    let readouts = Memo::new(move |_| {
+        analysis.with(|a| {
+            a.as_ref().ok().map(|v| Readouts {
+                margins: v.margins.clone(),
+                peak_control_force_n: v.peak_control_force_n,
+                spectrum_peak_hz: v.spectrum_peak_hz,
+            })
+        })
+    });
+    let ok = move || readouts.get();
     let err = move || {
         analysis
-            .get()
-            .err()
+            .with(|a| a.as_ref().err().cloned())
             .filter(|e| e != crate::PENDING)
             .or(plot_error.get())
     };
