@@ -15,6 +15,7 @@ use plotters::prelude::IntoDrawingArea;
 use sim_core::analysis::margins::Margins;
 use sim_core::control::loop_analysis::{LoopAnalysis, ResponseAnalysis, ResponseSpectra};
 use sim_core::lti::freq::logspace;
+use sim_core::numerics::spectrum::SpectrumPlan;
 use sim_core::{Bode, Complex64};
 
 /// Points of the Bode grid (0.1 to 1000 rad/s).
@@ -72,6 +73,23 @@ fn amplitude_db(a: &[f64], b: &[f64], scale: f64) -> (Vec<f64>, Vec<f64>) {
     (db(a), db(b))
 }
 
+thread_local! {
+    /// The spectra's window and transform for the responses' length (the same move after
+    /// move): made once, not per move.
+    static PLAN: std::cell::RefCell<Option<SpectrumPlan>> = const { std::cell::RefCell::new(None) };
+}
+
+/// [`ResponseSpectra::of`] the deflections `x`, `y` (mm), with the kept plan when it fits.
+fn spectra(x: &[f64], y: &[f64], dt_s: f64) -> sim_core::Result<ResponseSpectra> {
+    PLAN.with_borrow_mut(|plan| {
+        let plan = match plan.take() {
+            Some(p) if ResponseSpectra::plan_fits(&p, x.len()) => plan.insert(p),
+            _ => plan.insert(ResponseSpectra::plan(x.len())?),
+        };
+        ResponseSpectra::with_plan(plan, x, y, dt_s, SPECTRUM_MAX_HZ)
+    })
+}
+
 /// The analysis of the control panel's setup and coefficients.
 pub fn analyse(key: &crate::LoopKey) -> Result<AnalysisView, String> {
     analyse_loop(&crate::LoopEval::compute(key)?)
@@ -111,7 +129,7 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     }
     let (spectrum, spectrum_peak_hz) = match &responses {
         [t, x, y, ..] if t.len() > 8 => timed("spectra", || {
-            ResponseSpectra::of(x, y, t[1] - t[0], SPECTRUM_MAX_HZ)
+            spectra(x, y, t[1] - t[0])
                 .map(|s| ([s.freq_hz, s.x, s.y], s.x_peak_hz))
                 .unwrap_or_default()
         }),

@@ -18,7 +18,7 @@ use crate::error::{Result, SimError};
 use crate::lti::freq::Bode;
 use crate::lti::ss::StateSpace;
 use crate::lti::{Continuous, Lti};
-use crate::numerics::spectrum::{amplitude_spectrum, Window};
+use crate::numerics::spectrum::{SpectrumPlan, Window};
 use num_complex::Complex64;
 
 /// One axis's loop in the frequency domain.
@@ -144,18 +144,41 @@ pub struct ResponseSpectra {
 
 impl ResponseSpectra {
     /// The one-sided amplitude spectra (mean removed, Hann window, zero-padded to a power of
-    /// two; see [`amplitude_spectrum`]) of `x` and `y`, sampled every `dt_s`, kept up to
+    /// two; see [`crate::numerics::spectrum::amplitude_spectrum`]) of `x` and `y`, sampled every `dt_s`, kept up to
     /// `max_hz`. Refused for fewer than 9 samples or signals of different lengths.
     pub fn of(x: &[f64], y: &[f64], dt_s: f64, max_hz: f64) -> Result<Self> {
-        if x.len() <= 8 || x.len() != y.len() {
+        Self::with_plan(&Self::plan(x.len())?, x, y, dt_s, max_hz)
+    }
+
+    /// The plan of the spectra of `samples`-long responses (window weights and transform),
+    /// to keep for [`ResponseSpectra::with_plan`] while the length stays.
+    pub fn plan(samples: usize) -> Result<SpectrumPlan> {
+        SpectrumPlan::new(samples, Window::Hann, 1)
+    }
+
+    /// Whether `plan` is the plan of `samples`-long responses.
+    pub fn plan_fits(plan: &SpectrumPlan, samples: usize) -> bool {
+        plan.fits(samples, Window::Hann, 1)
+    }
+
+    /// [`ResponseSpectra::of`] with the plan of [`ResponseSpectra::plan`] made already (the
+    /// same numbers).
+    pub fn with_plan(
+        plan: &SpectrumPlan,
+        x: &[f64],
+        y: &[f64],
+        dt_s: f64,
+        max_hz: f64,
+    ) -> Result<Self> {
+        if x.len() <= 8 || x.len() != y.len() || !Self::plan_fits(plan, x.len()) {
             return Err(SimError::InvalidArgument(format!(
-                "spectra need two signals of the same length, more than 8 samples (got {} and {})",
+                "spectra need two signals of the same length, more than 8 samples, and their plan (got {} and {})",
                 x.len(),
                 y.len()
             )));
         }
-        let sx = amplitude_spectrum(x, dt_s, Window::Hann, 1)?;
-        let sy = amplitude_spectrum(y, dt_s, Window::Hann, 1)?;
+        let sx = plan.spectrum(x, dt_s)?;
+        let sy = plan.spectrum(y, dt_s)?;
         let (f, ax) = sx.up_to(max_hz);
         let (_, ay) = sy.up_to(max_hz);
         let first = (4 * (sx.freq_hz.len() - 1) / x.len()).max(1);
@@ -343,6 +366,11 @@ mod tests {
             "{:?}",
             s.y.iter().fold(0.0f64, |m, a| m.max(*a))
         );
+        // A kept plan gives the same numbers.
+        let plan = ResponseSpectra::plan(n).unwrap();
+        let again = ResponseSpectra::with_plan(&plan, &tone(13.2, 2.0), &tone(80.0, 1.0), dt, 50.0);
+        assert_eq!(again.unwrap(), s);
+        assert!(ResponseSpectra::with_plan(&plan, &[1.0; 20], &[1.0; 20], dt, 50.0).is_err());
         assert!(ResponseSpectra::of(&[1.0; 8], &[1.0; 8], dt, 50.0).is_err());
         assert!(ResponseSpectra::of(&[1.0; 20], &[1.0; 19], dt, 50.0).is_err());
     }

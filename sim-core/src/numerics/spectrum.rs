@@ -48,52 +48,120 @@ pub fn amplitude_spectrum(
     window: Window,
     pad_factor: usize,
 ) -> Result<Spectrum> {
-    let n = y.len();
-    if !(4..=MAX_SAMPLES).contains(&n) {
-        return Err(SimError::InvalidArgument(format!(
-            "a spectrum needs 4 to {MAX_SAMPLES} samples (got {n})"
-        )));
+    SpectrumPlan::new(y.len(), window, pad_factor)?.spectrum(y, dt_s)
+}
+
+/// What every spectrum of signals of one length shares: the window's weights w_k (a cosine
+/// each for Hann), their sum Σw and the plan of the padded transform (a sine and a cosine per
+/// twiddle factor). Made once, it gives each signal's [`amplitude_spectrum`] (the same
+/// numbers) for the cost of the transform alone.
+pub struct SpectrumPlan {
+    weights: Vec<f64>,
+    sum_w: f64,
+    window: Window,
+    pad_factor: usize,
+    /// The padded length N.
+    len: usize,
+    fft: rustfft::algorithm::Radix4<f64>,
+}
+
+impl std::fmt::Debug for SpectrumPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpectrumPlan")
+            .field("samples", &self.weights.len())
+            .field("window", &self.window)
+            .field("pad_factor", &self.pad_factor)
+            .field("padded_len", &self.len)
+            .finish_non_exhaustive()
     }
-    ensure_finite("signal", y.iter())?;
-    ensure_finite("sample interval", [dt_s].iter())?;
-    if dt_s <= 0.0 || !(1..=64).contains(&pad_factor) {
-        return Err(SimError::InvalidArgument(
-            "the sample interval must be positive and the padding factor 1…64".into(),
-        ));
+}
+
+impl SpectrumPlan {
+    /// The plan for signals of `samples` samples, `window` applied, zero-padded to the power
+    /// of two at or above `pad_factor`·`samples`.
+    pub fn new(samples: usize, window: Window, pad_factor: usize) -> Result<Self> {
+        let n = samples;
+        if !(4..=MAX_SAMPLES).contains(&n) {
+            return Err(SimError::InvalidArgument(format!(
+                "a spectrum needs 4 to {MAX_SAMPLES} samples (got {n})"
+            )));
+        }
+        if !(1..=64).contains(&pad_factor) {
+            return Err(SimError::InvalidArgument(
+                "the sample interval must be positive and the padding factor 1…64".into(),
+            ));
+        }
+        let weights: Vec<f64> = (0..n).map(|k| window.weight(k, n)).collect();
+        let mut sum_w = 0.0;
+        for w in &weights {
+            sum_w += w;
+        }
+        // The padded length is a power of two, so Radix-4 alone does it: naming the algorithm
+        // (rather than asking `FftPlanner`) keeps the planner's other algorithms out of the wasm.
+        let len = (pad_factor * n).next_power_of_two();
+        let fft = rustfft::algorithm::Radix4::new(len, rustfft::FftDirection::Forward);
+        Ok(Self {
+            weights,
+            sum_w,
+            window,
+            pad_factor,
+            len,
+            fft,
+        })
     }
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let len = (pad_factor * n).next_power_of_two();
-    let mut sum_w = 0.0;
-    let mut buf: Vec<Complex<f64>> = (0..len)
-        .map(|k| {
-            if k < n {
-                let w = window.weight(k, n);
-                sum_w += w;
-                Complex::new((y[k] - mean) * w, 0.0)
-            } else {
-                Complex::new(0.0, 0.0)
-            }
+
+    /// Whether this is the plan for `samples` samples, `window` and `pad_factor`.
+    pub fn fits(&self, samples: usize, window: Window, pad_factor: usize) -> bool {
+        (self.weights.len(), self.window, self.pad_factor) == (samples, window, pad_factor)
+    }
+
+    /// The amplitude spectrum of `y` (of the plan's length) sampled every `dt_s`: mean removed,
+    /// the window applied, zero-padded; bin k of the padded length N reads
+    /// 2|Y_k|/Σw (|Y_k|/Σw at DC and at N/2).
+    pub fn spectrum(&self, y: &[f64], dt_s: f64) -> Result<Spectrum> {
+        let n = self.weights.len();
+        if y.len() != n {
+            return Err(SimError::Dimension(format!(
+                "the spectrum's plan is for {n} samples (got {})",
+                y.len()
+            )));
+        }
+        ensure_finite("signal", y.iter())?;
+        ensure_finite("sample interval", [dt_s].iter())?;
+        if dt_s <= 0.0 {
+            return Err(SimError::InvalidArgument(
+                "the sample interval must be positive and the padding factor 1…64".into(),
+            ));
+        }
+        let mean = y.iter().sum::<f64>() / n as f64;
+        let len = self.len;
+        let mut buf: Vec<Complex<f64>> = (0..len)
+            .map(|k| {
+                if k < n {
+                    Complex::new((y[k] - mean) * self.weights[k], 0.0)
+                } else {
+                    Complex::new(0.0, 0.0)
+                }
+            })
+            .collect();
+        use rustfft::Fft;
+        self.fft.process(&mut buf);
+        let half = len / 2;
+        let df = 1.0 / (len as f64 * dt_s);
+        let amplitude = buf[..=half]
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let one_sided = if k == 0 || k == half { 1.0 } else { 2.0 };
+                one_sided * c.norm() / self.sum_w
+            })
+            .collect();
+        Ok(Spectrum {
+            freq_hz: (0..=half).map(|k| k as f64 * df).collect(),
+            amplitude,
+            samples: n,
         })
-        .collect();
-    // The padded length is a power of two, so Radix-4 alone does it: naming the algorithm
-    // (rather than asking `FftPlanner`) keeps the planner's other algorithms out of the wasm.
-    use rustfft::Fft;
-    rustfft::algorithm::Radix4::new(len, rustfft::FftDirection::Forward).process(&mut buf);
-    let half = len / 2;
-    let df = 1.0 / (len as f64 * dt_s);
-    let amplitude = buf[..=half]
-        .iter()
-        .enumerate()
-        .map(|(k, c)| {
-            let one_sided = if k == 0 || k == half { 1.0 } else { 2.0 };
-            one_sided * c.norm() / sum_w
-        })
-        .collect();
-    Ok(Spectrum {
-        freq_hz: (0..=half).map(|k| k as f64 * df).collect(),
-        amplitude,
-        samples: n,
-    })
+    }
 }
 
 impl Spectrum {
@@ -209,6 +277,20 @@ mod tests {
             (from_bins - energy).abs() < 1e-9 * energy,
             "{from_bins} vs {energy}"
         );
+    }
+
+    #[test]
+    fn a_plan_gives_the_same_spectra_for_every_signal_of_its_length() {
+        let (n, dt) = (1500, 1e-3);
+        let plan = SpectrumPlan::new(n, Window::Hann, 2).unwrap();
+        assert!(plan.fits(n, Window::Hann, 2) && !plan.fits(n, Window::Hann, 1));
+        for f in [3.0, 17.5, 120.0] {
+            let y = sine(n, dt, f, 1.5, 0.25);
+            let once = amplitude_spectrum(&y, dt, Window::Hann, 2).unwrap();
+            assert_eq!(plan.spectrum(&y, dt).unwrap(), once, "bit for bit");
+        }
+        assert!(plan.spectrum(&[0.0; 10], dt).is_err());
+        assert!(plan.spectrum(&sine(n, dt, 1.0, 1.0, 0.0), 0.0).is_err());
     }
 
     #[test]
