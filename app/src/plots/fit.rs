@@ -1,8 +1,8 @@
 //! An identification fit: measured against fitted displacement, and the residuals.
 
 use super::{
-    chart_map, err, finite_points, padded_range, thin, Charts, LengthUnit, PlotError, LIGHT_LINES,
-    MAX_LINE_POINTS,
+    chart_map, err, line_budget, line_points, padded_range, Charts, LengthUnit, PlotError,
+    LIGHT_LINES,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -25,9 +25,10 @@ pub fn draw_fit<DB: DrawingBackend>(
     let mm = |v: &[f64]| v.iter().map(|x| x * unit.per_m()).collect::<Vec<f64>>();
     let (meas, fit) = (mm(measured_m), mm(fitted_m));
     let res: Vec<f64> = meas.iter().zip(&fit).map(|(a, b)| a - b).collect();
-    let pm = thin(finite_points(t_s, &meas), MAX_LINE_POINTS);
-    let pf = thin(finite_points(t_s, &fit), MAX_LINE_POINTS);
-    let pr = thin(finite_points(t_s, &res), MAX_LINE_POINTS);
+    let budget = line_budget(root.dim_in_pixel().0);
+    let pm = line_points(t_s, &meas, budget);
+    let pf = line_points(t_s, &fit, budget);
+    let pr = line_points(t_s, &res, budget);
     let (t0, t1) = padded_range(pm.iter().map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(pm.iter().chain(&pf).map(|p| p.1), 0.05);
     let (r0, r1) = padded_range(pr.iter().map(|p| p.1), 0.1);

@@ -2,7 +2,7 @@
 //! ratios) and the loop's Nyquist plot.
 
 use super::{
-    chart_map, draw_legend, err, finite_points, freq_chart, padded_range, plane_chart, thin,
+    chart_map, draw_legend, err, finite_points, freq_chart, line_points, padded_range, plane_chart,
     Charts, FreqUnit, PlotError, MAX_LINE_POINTS,
 };
 use plotters::coord::Shift;
@@ -257,7 +257,7 @@ pub fn draw_nyquist<DB: DrawingBackend>(
     im: &[f64],
 ) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let pts = thin(finite_points(re, im), MAX_LINE_POINTS);
+    let pts = line_points(re, im, MAX_LINE_POINTS);
     const REACH: f64 = 10.0;
     let near: Vec<(f64, f64)> = pts
         .iter()

@@ -49,32 +49,64 @@ fn finite_points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 /// first and last sample. A canvas a few hundred pixels wide shows no more, the envelope of an
 /// oscillation survives (every-k-th sampling would alias it), and a 10 000-point line would
 /// cost a frame.
+#[cfg(test)]
 fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    if points.len() <= max || max < 4 {
-        return points;
+    let n = points.len();
+    thin_n(points.into_iter(), n, max)
+}
+
+/// The finite (x, y) pairs, thinned as [`thin`] does to at most about `max` points, without
+/// collecting every pair first.
+fn line_points(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
+    let finite = || {
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| (*a, *b))
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+    };
+    let n = finite().count();
+    thin_n(finite(), n, max)
+}
+
+/// [`thin`] over `n` points from an iterator.
+fn thin_n(mut points: impl Iterator<Item = (f64, f64)>, n: usize, max: usize) -> Vec<(f64, f64)> {
+    if n <= max || max < 4 {
+        return points.collect();
     }
     let buckets = max / 2 - 1;
-    let size = points.len().div_ceil(buckets);
+    let size = n.div_ceil(buckets);
     let mut out = Vec::with_capacity(max);
-    out.push(points[0]);
-    for chunk in points[1..points.len() - 1].chunks(size) {
-        let (mut lo, mut hi) = (0, 0);
-        for (i, p) in chunk.iter().enumerate() {
-            if p.1 < chunk[lo].1 {
-                lo = i;
+    out.extend(points.next());
+    let mut middle = n - 2;
+    while middle > 0 {
+        let len = size.min(middle);
+        middle -= len;
+        // The bucket's lowest and highest points with their places in it (the first of equals).
+        let Some(p0) = points.next() else { break };
+        let (mut lo, mut hi) = ((0, p0), (0, p0));
+        for (i, p) in (1..len).zip(points.by_ref()) {
+            if p.1 < lo.1 .1 {
+                lo = (i, p);
             }
-            if p.1 > chunk[hi].1 {
-                hi = i;
+            if p.1 > hi.1 .1 {
+                hi = (i, p);
             }
         }
-        let (a, b) = (lo.min(hi), lo.max(hi));
-        out.push(chunk[a]);
-        if b != a {
-            out.push(chunk[b]);
+        let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+        out.push(a.1);
+        if b.0 != a.0 {
+            out.push(b.1);
         }
     }
-    out.push(points[points.len() - 1]);
+    out.extend(points.next());
     out
+}
+
+/// Most points a line on a canvas `width_px` wide draws: two per pixel column of the widest
+/// plotting area it can have (the canvas less its margins and y labels), which keeps the
+/// lowest and highest sample of every column, and never more than [`MAX_LINE_POINTS`].
+fn line_budget(width_px: u32) -> usize {
+    (2 * width_px.saturating_sub(2 * 12 + 64) as usize).clamp(64, MAX_LINE_POINTS)
 }
 
 /// Light grid lines between two labelled ones (plotters draws up to ten, each a canvas stroke:
@@ -359,6 +391,15 @@ mod tests {
         assert!(hi > 0.999 && lo < -0.999, "{lo}..{hi}");
         assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "order kept");
         assert_eq!(thin(pts[..50].to_vec(), 1200).len(), 50);
+        // Filtering and thinning in one pass gives the same points as one after the other.
+        let (mut x, mut y): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
+        (x[17], y[4000]) = (f64::NAN, f64::INFINITY);
+        let finite = finite_points(&x, &y);
+        for max in [5, 100, 864, 1200, 20_000] {
+            assert_eq!(line_points(&x, &y, max), thin(finite.clone(), max), "{max}");
+        }
+        assert_eq!(line_budget(520), 864);
+        assert_eq!(line_budget(2000), MAX_LINE_POINTS);
     }
 
     #[test]

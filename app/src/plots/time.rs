@@ -2,8 +2,8 @@
 //! series against one x, and the phase portrait.
 
 use super::{
-    chart_map, draw_legend, err, finite_points, padded_range, plane_chart, thin, Charts, PlotError,
-    LIGHT_LINES, MAX_LINE_POINTS,
+    chart_map, draw_legend, err, line_budget, line_points, padded_range, plane_chart, Charts,
+    PlotError, LIGHT_LINES, MAX_LINE_POINTS,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -28,7 +28,7 @@ pub fn draw_time_response<DB: DrawingBackend>(
     marks: &StepMarks,
 ) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let pts = thin(finite_points(t_s, y), MAX_LINE_POINTS);
+    let pts = line_points(t_s, y, line_budget(root.dim_in_pixel().0));
     let (t0, t1) = padded_range(pts.iter().map(|p| p.0), 0.0);
     let extra = marks.y_final.into_iter();
     let (y0, y1) = padded_range(pts.iter().map(|p| p.1).chain(extra), 0.05);
@@ -83,7 +83,8 @@ pub fn draw_phase_portrait<DB: DrawingBackend>(
 ) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let desc = (format!("x ({unit})"), format!("dx/dt ({unit}/s)"));
-    let pts = thin(finite_points(x, v), MAX_LINE_POINTS);
+    // A path in the plane, not a function of x: thinned no further than the common budget.
+    let pts = line_points(x, v, MAX_LINE_POINTS);
     let (x0, x1) = padded_range(pts.iter().map(|p| p.0), 0.05);
     let (y0, y1) = padded_range(pts.iter().map(|p| p.1), 0.05);
     let (mut chart, map) = plane_chart(
@@ -119,10 +120,8 @@ pub fn draw_two_series<DB: DrawingBackend>(
     labels: (&str, &str),
 ) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let (pa, pb) = (
-        thin(finite_points(x, a), MAX_LINE_POINTS),
-        thin(finite_points(x, b), MAX_LINE_POINTS),
-    );
+    let budget = line_budget(root.dim_in_pixel().0);
+    let (pa, pb) = (line_points(x, a, budget), line_points(x, b, budget));
     let (t0, t1) = padded_range(pa.iter().chain(&pb).map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(pa.iter().chain(&pb).map(|p| p.1), 0.05);
     let mut chart = ChartBuilder::on(root)
