@@ -152,7 +152,6 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
 }
 
 /// The numbers the panel's read-outs show.
-#[derive(Debug, Clone, PartialEq)]
 struct Readouts {
     margins: Margins,
     peak_control_force_n: Option<f64>,
@@ -304,8 +303,8 @@ pub fn AnalysisPanel() -> impl IntoView {
             set_draws.update(|n| *n += 1);
         });
     });
-    // What the read-outs show, apart from the curves.
-    let readouts = Memo::new(move |_| {
+    // What the read-outs show, without the curves.
+    let ok = move || {
         analysis.with(|a| {
             a.as_ref().ok().map(|v| Readouts {
                 margins: v.margins.clone(),
@@ -313,8 +312,7 @@ pub fn AnalysisPanel() -> impl IntoView {
                 spectrum_peak_hz: v.spectrum_peak_hz,
             })
         })
-    });
-    let ok = move || readouts.get();
+    };
     let err = move || {
         analysis
             .with(|a| a.as_ref().err().cloned())
