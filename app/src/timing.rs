@@ -7,10 +7,12 @@ use std::collections::VecDeque;
 pub fn now_ms() -> f64 {
     #[cfg(target_arch = "wasm32")]
     {
-        web_sys::window()
-            .and_then(|w| w.performance())
-            .map(|p| p.now())
-            .unwrap_or(0.0)
+        thread_local! {
+            // The clock, looked up once (each part of an update reads it twice).
+            static CLOCK: Option<web_sys::Performance> =
+                web_sys::window().and_then(|w| w.performance());
+        }
+        CLOCK.with(|c| c.as_ref().map(|p| p.now()).unwrap_or(0.0))
     }
     #[cfg(not(target_arch = "wasm32"))]
     {

@@ -61,6 +61,26 @@ fn key(c: BackendColor) -> ColourKey {
 /// A font as a comparable key: style, size (its bits), family.
 type FontKey = (String, u64, String);
 
+fn font_key<S: BackendTextStyle>(style: &S) -> FontKey {
+    (
+        style.style().as_str().to_string(),
+        style.size().to_bits(),
+        style.family().as_str().to_string(),
+    )
+}
+
+/// How many measured texts are kept.
+const MEASURED_MAX: usize = 64;
+
+/// A measured text: its font, the text and its size in pixels.
+type Measured = (FontKey, String, (u32, u32));
+
+thread_local! {
+    /// Texts measured already (captions and legend lines, the same on every redraw), with their
+    /// font and size in pixels: measured once per page.
+    static MEASURED: RefCell<Vec<Measured>> = const { RefCell::new(Vec::new()) };
+}
+
 /// What the context was last told (so an unchanged style is not sent again) and the path not
 /// yet stroked.
 #[derive(Default)]
@@ -121,11 +141,7 @@ impl Canvas {
     }
 
     fn set_font<S: BackendTextStyle>(&self, style: &S) {
-        let k = (
-            style.style().as_str().to_string(),
-            style.size().to_bits(),
-            style.family().as_str().to_string(),
-        );
+        let k = font_key(style);
         let mut s = self.state.borrow_mut();
         if s.font.as_ref() != Some(&k) {
             self.ctx
@@ -383,10 +399,26 @@ impl DrawingBackend for Canvas {
         text: &str,
         style: &S,
     ) -> Result<(u32, u32), DrawingErrorKind<CanvasError>> {
+        let font = font_key(style);
+        let known = MEASURED.with_borrow(|m| {
+            m.iter()
+                .find(|(f, t, _)| *f == font && t == text)
+                .map(|e| e.2)
+        });
+        if let Some(size) = known {
+            return Ok(size);
+        }
         self.set_font(style);
         let m = self.ctx.measure_text(text).map_err(js_err)?;
         // The advance width, and the height the font's ascent and descent span.
         let h = m.font_bounding_box_ascent() + m.font_bounding_box_descent();
-        Ok((m.width().round() as u32, h.round() as u32))
+        let size = (m.width().round() as u32, h.round() as u32);
+        MEASURED.with_borrow_mut(|m| {
+            if m.len() >= MEASURED_MAX {
+                m.remove(0);
+            }
+            m.push((font, text.to_string(), size));
+        });
+        Ok(size)
     }
 }

@@ -55,20 +55,59 @@ fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     thin_n(points.into_iter(), n, max)
 }
 
-/// The finite (x, y) pairs, thinned as [`thin`] does to at most about `max` points, without
-/// collecting every pair first.
+/// The finite (x, y) pairs, thinned as [`thin`] does to at most about `max` points, in one pass
+/// over the samples without collecting the pairs first: the buckets are counted in samples from
+/// the first finite pair to the last, and a bucket keeps the lowest and highest of its finite
+/// pairs (for finite data, exactly [`thin`]'s points).
 fn line_points(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
-    let finite = || {
-        x.iter()
-            .zip(y)
-            .map(|(a, b)| (*a, *b))
-            .filter(|(a, b)| a.is_finite() && b.is_finite())
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let finite = |i: usize| x[i].is_finite() && y[i].is_finite();
+    let (Some(first), Some(last)) = ((0..n).find(|&i| finite(i)), (0..n).rfind(|&i| finite(i)))
+    else {
+        return Vec::new();
     };
-    let n = finite().count();
-    thin_n(finite(), n, max)
+    let span = last - first + 1;
+    if span <= max || max < 4 {
+        return (first..=last)
+            .filter(|&i| finite(i))
+            .map(|i| (x[i], y[i]))
+            .collect();
+    }
+    let size = span.div_ceil(max / 2 - 1);
+    let mut out = Vec::with_capacity(max);
+    out.push((x[first], y[first]));
+    let mut start = first + 1;
+    while start < last {
+        let end = (start + size).min(last);
+        // The bucket's lowest and highest finite pairs (the first of equals).
+        let (mut lo, mut hi) = (usize::MAX, usize::MAX);
+        for i in start..end {
+            if !finite(i) {
+                continue;
+            }
+            if lo == usize::MAX || y[i] < y[lo] {
+                lo = i;
+            }
+            if hi == usize::MAX || y[i] > y[hi] {
+                hi = i;
+            }
+        }
+        if lo != usize::MAX {
+            let (a, b) = (lo.min(hi), lo.max(hi));
+            out.push((x[a], y[a]));
+            if b != a {
+                out.push((x[b], y[b]));
+            }
+        }
+        start = end;
+    }
+    out.push((x[last], y[last]));
+    out
 }
 
 /// [`thin`] over `n` points from an iterator.
+#[cfg(test)]
 fn thin_n(mut points: impl Iterator<Item = (f64, f64)>, n: usize, max: usize) -> Vec<(f64, f64)> {
     if n <= max || max < 4 {
         return points.collect();
@@ -391,13 +430,17 @@ mod tests {
         assert!(hi > 0.999 && lo < -0.999, "{lo}..{hi}");
         assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "order kept");
         assert_eq!(thin(pts[..50].to_vec(), 1200).len(), 50);
-        // Filtering and thinning in one pass gives the same points as one after the other.
+        // Filtering and thinning in one pass gives the same points as one after the other on
+        // finite data; with gaps, no non-finite pair and the first and last finite ones kept.
         let (mut x, mut y): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
-        (x[17], y[4000]) = (f64::NAN, f64::INFINITY);
-        let finite = finite_points(&x, &y);
         for max in [5, 100, 864, 1200, 20_000] {
-            assert_eq!(line_points(&x, &y, max), thin(finite.clone(), max), "{max}");
+            assert_eq!(line_points(&x, &y, max), thin(pts.clone(), max), "{max}");
         }
+        (x[0], y[4000], y[9999]) = (f64::NAN, f64::INFINITY, f64::NAN);
+        let out = line_points(&x, &y, 864);
+        assert!(out.len() <= 864 && out.iter().all(|p| p.0.is_finite() && p.1.is_finite()));
+        assert_eq!((out[0], out[out.len() - 1]), (pts[1], pts[9998]));
+        assert!(line_points(&[f64::NAN], &[1.0], 10).is_empty());
         assert_eq!(line_budget(520), 864);
         assert_eq!(line_budget(2000), MAX_LINE_POINTS);
     }
