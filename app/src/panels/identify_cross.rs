@@ -14,7 +14,7 @@ use crate::worker_client::{Lost, WorkerClient};
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use plotters_canvas::CanvasBackend;
+use crate::plots::Canvas;
 use sim_core::control::decouple::StaticForm;
 use sim_core::identify::data::{Experiment, InputKind};
 use sim_core::identify::fit::{FitReport, CROSS_CHANNELS};
@@ -252,7 +252,7 @@ pub fn CrossFitSection(record: UseRecord) -> impl IntoView {
         let (Some(r), Some(c)) = (result.get(), canvas.get()) else {
             return;
         };
-        let drawn = CanvasBackend::with_canvas_object(c)
+        let drawn = Canvas::new(c)
             .ok_or_else(|| "the browser gave no 2D context for the 2×2 fit canvas".to_string())
             .and_then(|b| {
                 let root = b.into_drawing_area();

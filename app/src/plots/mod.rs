@@ -12,6 +12,7 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+mod canvas;
 mod fit;
 mod freq;
 mod jig;
@@ -20,6 +21,7 @@ mod plane;
 mod test_support;
 mod time;
 
+pub use canvas::Canvas;
 pub use fit::draw_fit;
 pub use freq::{draw_bode, draw_coupling, draw_loop_bode, draw_nyquist, CouplingCurves, LoopMarks};
 pub use jig::{draw_jig_top, draw_mode_shape, JigFrame};
@@ -47,32 +49,103 @@ fn finite_points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 /// first and last sample. A canvas a few hundred pixels wide shows no more, the envelope of an
 /// oscillation survives (every-k-th sampling would alias it), and a 10 000-point line would
 /// cost a frame.
+#[cfg(test)]
 fn thin(points: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
-    if points.len() <= max || max < 4 {
-        return points;
+    let n = points.len();
+    thin_n(points.into_iter(), n, max)
+}
+
+/// The finite (x, y) pairs, thinned as [`thin`] does to at most about `max` points, in one pass
+/// over the samples without collecting the pairs first: the buckets are counted in samples from
+/// the first finite pair to the last, and a bucket keeps the lowest and highest of its finite
+/// pairs (for finite data, exactly [`thin`]'s points).
+fn line_points(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    let (x, y) = (&x[..n], &y[..n]);
+    let finite = |i: usize| x[i].is_finite() && y[i].is_finite();
+    let (Some(first), Some(last)) = ((0..n).find(|&i| finite(i)), (0..n).rfind(|&i| finite(i)))
+    else {
+        return Vec::new();
+    };
+    let span = last - first + 1;
+    if span <= max || max < 4 {
+        return (first..=last)
+            .filter(|&i| finite(i))
+            .map(|i| (x[i], y[i]))
+            .collect();
     }
-    let buckets = max / 2 - 1;
-    let size = points.len().div_ceil(buckets);
+    let size = span.div_ceil(max / 2 - 1);
     let mut out = Vec::with_capacity(max);
-    out.push(points[0]);
-    for chunk in points[1..points.len() - 1].chunks(size) {
-        let (mut lo, mut hi) = (0, 0);
-        for (i, p) in chunk.iter().enumerate() {
-            if p.1 < chunk[lo].1 {
+    out.push((x[first], y[first]));
+    let mut start = first + 1;
+    while start < last {
+        let end = (start + size).min(last);
+        // The bucket's lowest and highest finite pairs (the first of equals).
+        let (mut lo, mut hi) = (usize::MAX, usize::MAX);
+        for i in start..end {
+            if !finite(i) {
+                continue;
+            }
+            if lo == usize::MAX || y[i] < y[lo] {
                 lo = i;
             }
-            if p.1 > chunk[hi].1 {
+            if hi == usize::MAX || y[i] > y[hi] {
                 hi = i;
             }
         }
-        let (a, b) = (lo.min(hi), lo.max(hi));
-        out.push(chunk[a]);
-        if b != a {
-            out.push(chunk[b]);
+        if lo != usize::MAX {
+            let (a, b) = (lo.min(hi), lo.max(hi));
+            out.push((x[a], y[a]));
+            if b != a {
+                out.push((x[b], y[b]));
+            }
+        }
+        start = end;
+    }
+    out.push((x[last], y[last]));
+    out
+}
+
+/// [`thin`] over `n` points from an iterator.
+#[cfg(test)]
+fn thin_n(mut points: impl Iterator<Item = (f64, f64)>, n: usize, max: usize) -> Vec<(f64, f64)> {
+    if n <= max || max < 4 {
+        return points.collect();
+    }
+    let buckets = max / 2 - 1;
+    let size = n.div_ceil(buckets);
+    let mut out = Vec::with_capacity(max);
+    out.extend(points.next());
+    let mut middle = n - 2;
+    while middle > 0 {
+        let len = size.min(middle);
+        middle -= len;
+        // The bucket's lowest and highest points with their places in it (the first of equals).
+        let Some(p0) = points.next() else { break };
+        let (mut lo, mut hi) = ((0, p0), (0, p0));
+        for (i, p) in (1..len).zip(points.by_ref()) {
+            if p.1 < lo.1 .1 {
+                lo = (i, p);
+            }
+            if p.1 > hi.1 .1 {
+                hi = (i, p);
+            }
+        }
+        let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+        out.push(a.1);
+        if b.0 != a.0 {
+            out.push(b.1);
         }
     }
-    out.push(points[points.len() - 1]);
+    out.extend(points.next());
     out
+}
+
+/// Most points a line on a canvas `width_px` wide draws: two per pixel column of the widest
+/// plotting area it can have (the canvas less its margins and y labels), which keeps the
+/// lowest and highest sample of every column, and never more than [`MAX_LINE_POINTS`].
+fn line_budget(width_px: u32) -> usize {
+    (2 * width_px.saturating_sub(2 * 12 + 64) as usize).clamp(64, MAX_LINE_POINTS)
 }
 
 /// Light grid lines between two labelled ones (plotters draws up to ten, each a canvas stroke:
@@ -81,6 +154,50 @@ const LIGHT_LINES: usize = 4;
 
 /// Most points a line plot draws.
 const MAX_LINE_POINTS: usize = 1200;
+
+/// A legend line: the label and the colour and width of its sample line.
+type LegendEntry<'a> = (&'a str, RGBColor, u32);
+
+/// Draws a legend at the middle right of a chart's plotting area, as plotters' series labels
+/// look (a translucent white box with a black border, a 16-pixel sample line and the label in
+/// 12-pixel sans-serif per entry), with the labels measured by the backend.
+fn draw_legend<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
+    chart: &ChartContext<'_, DB, CT>,
+    entries: &[LegendEntry<'_>],
+) -> Result<(), PlotError> {
+    const MARGIN: i32 = 10;
+    const SAMPLE_AREA: i32 = 30;
+    const LINE_HEIGHT: f64 = 1.25;
+    let area = chart.plotting_area().strip_coord_spec();
+    let style: TextStyle = ("sans-serif", 12).into_font().into();
+    let mut lines = Vec::with_capacity(entries.len());
+    let (mut w, mut h) = (0, 0);
+    for (k, (label, _, _)) in entries.iter().enumerate() {
+        let (dx, dy) = area.estimate_text_size(label, &style).map_err(err)?;
+        let y = (k as f64 * 12.0 * LINE_HEIGHT).round() as i32;
+        (w, h) = (w.max(dx as i32), h.max(y + dy as i32));
+        lines.push((y, dy as i32));
+    }
+    let (w, h) = (w + SAMPLE_AREA + 2 * MARGIN, h + 2 * MARGIN);
+    let (aw, ah) = area.dim_in_pixel();
+    let (x0, y0) = (aw as i32 - w - 5, (ah as i32 - h) / 2);
+    let corners = [(x0, y0), (x0 + w, y0 + h)];
+    area.draw(&Rectangle::new(corners, WHITE.mix(0.8).filled()))
+        .map_err(err)?;
+    area.draw(&Rectangle::new(corners, BLACK)).map_err(err)?;
+    for ((label, colour, width), (y, dy)) in entries.iter().zip(lines) {
+        let top = y0 + MARGIN + y;
+        area.draw_text(label, &style, (x0 + MARGIN + SAMPLE_AREA, top))
+            .map_err(err)?;
+        let mid = top + dy / 2;
+        area.draw(&PathElement::new(
+            vec![(x0 + MARGIN, mid), (x0 + MARGIN + 16, mid)],
+            colour.stroke_width(*width),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}
 
 /// A padded range covering the values; a degenerate range is widened so the axis is valid.
 fn padded_range(values: impl Iterator<Item = f64>, pad_frac: f64) -> (f64, f64) {
@@ -313,6 +430,19 @@ mod tests {
         assert!(hi > 0.999 && lo < -0.999, "{lo}..{hi}");
         assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "order kept");
         assert_eq!(thin(pts[..50].to_vec(), 1200).len(), 50);
+        // Filtering and thinning in one pass gives the same points as one after the other on
+        // finite data; with gaps, no non-finite pair and the first and last finite ones kept.
+        let (mut x, mut y): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
+        for max in [5, 100, 864, 1200, 20_000] {
+            assert_eq!(line_points(&x, &y, max), thin(pts.clone(), max), "{max}");
+        }
+        (x[0], y[4000], y[9999]) = (f64::NAN, f64::INFINITY, f64::NAN);
+        let out = line_points(&x, &y, 864);
+        assert!(out.len() <= 864 && out.iter().all(|p| p.0.is_finite() && p.1.is_finite()));
+        assert_eq!((out[0], out[out.len() - 1]), (pts[1], pts[9998]));
+        assert!(line_points(&[f64::NAN], &[1.0], 10).is_empty());
+        assert_eq!(line_budget(520), 864);
+        assert_eq!(line_budget(2000), MAX_LINE_POINTS);
     }
 
     #[test]
