@@ -398,3 +398,19 @@ pub async fn pick_file(c: &Client, testid: &str, path: &Path) {
         .await
         .unwrap_or_else(|e| panic!("cannot pick {} in {testid}: {e}", path.display()));
 }
+
+/// Clicks "Copy link" and returns the link the page shows (`#v1.` + the state).
+pub async fn copy_link(c: &Client) -> String {
+    click(c, "share-copy").await;
+    wait_for("the link", Duration::from_secs(60), || async {
+        c.find(Locator::Css("[data-testid='share-url']"))
+            .await
+            .ok()?
+            .prop("value")
+            .await
+            .ok()
+            .flatten()
+            .filter(|v| v.contains("#v1."))
+    })
+    .await
+}

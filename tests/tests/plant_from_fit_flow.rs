@@ -132,18 +132,7 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
 
     // The link carries the identified plant into a fresh profile: the same plant, decoupler
     // and loop numbers there.
-    click(&c, "share-copy").await;
-    let link = wait_for("the link", T, || async {
-        c.find(Locator::Css("[data-testid='share-url']"))
-            .await
-            .ok()?
-            .prop("value")
-            .await
-            .ok()
-            .flatten()
-            .filter(|v| v.contains("#v1."))
-    })
-    .await;
+    let link = foa_tests::copy_link(&c).await;
     let other = driver.browser(1280, 900).await;
     other.goto(&link).await.expect("open the link");
     control_idle(&other).await;

@@ -57,23 +57,7 @@ async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
     control_idle(&a).await;
     assert_eq!(readings(&a).await, changed, "work lost on reload");
 
-    a.find(Locator::Css("[data-testid='share-copy']"))
-        .await
-        .expect("copy button")
-        .click()
-        .await
-        .expect("copy link");
-    let link = wait_for("the link", T, || async {
-        a.find(Locator::Css("[data-testid='share-url']"))
-            .await
-            .ok()?
-            .prop("value")
-            .await
-            .ok()
-            .flatten()
-            .filter(|v| v.contains("#v1."))
-    })
-    .await;
+    let link = foa_tests::copy_link(&a).await;
     println!("share link: {} characters", link.len());
     assert!(link.len() <= 2000, "link of {} characters", link.len());
     a.close().await.expect("close A");

@@ -471,18 +471,7 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
 
     // The link, in a fresh profile: the same plant and numbers.
     tokio::time::sleep(Duration::from_millis(600)).await;
-    click(&c, "share-copy").await;
-    let link = wait_for("the link", T, || async {
-        c.find(Locator::Css("[data-testid='share-url']"))
-            .await
-            .ok()?
-            .prop("value")
-            .await
-            .ok()
-            .flatten()
-            .filter(|v| v.contains("#v1."))
-    })
-    .await;
+    let link = foa_tests::copy_link(&c).await;
     let other = driver.browser(1280, 1000).await;
     other.goto(&link).await.expect("open the link");
     control_idle(&other).await;
