@@ -253,10 +253,10 @@ pub fn AccelerometerPanel() -> impl IntoView {
                 <label for="acc-profile-file">"Profile (CSV: time_s, acceleration_m_s2)"</label>
                 <input id="acc-profile-file" data-testid="acc-profile-file" type="file" accept=".csv,.txt,text/csv"
                     on:change=move |ev: leptos::ev::Event| {
-                        if let Some(file) = crate::panels::identify::picked_file(&ev) {
+                        if let Some(file) = crate::panels::identify_common::picked_file(&ev) {
                             let name = file.name();
                             leptos::task::spawn_local(async move {
-                                match crate::panels::identify::read_file(file).await.and_then(|t| Profile::parse_csv(&t).map_err(|e| e.to_string())) {
+                                match crate::panels::identify_common::read_file(file).await.and_then(|t| Profile::parse_csv(&t).map_err(|e| e.to_string())) {
                                     Ok(p) => {
                                         set_input_error.set(None);
                                         set_profile_note.set(format!("{name}: {} samples over {} s", p.t_s().len(), sig(p.end_s(), 4)));

@@ -4,7 +4,7 @@
 //! and "Use as the plant" for all four.
 
 use super::decouple::{analyse as decouple_view, DecoupleForm};
-use super::identify::{fetch_text, picked_file, read_file, UseRecord};
+use super::identify_common::{fetch_text, picked_file, read_file, UseRecord};
 use crate::format::sig;
 use crate::html::{esc, matrix, num_cell};
 use crate::lab::{CompareProgress, FitMethod, LoadedFile, MODELS};

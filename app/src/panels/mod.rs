@@ -7,6 +7,7 @@ pub mod bench;
 pub mod control;
 pub mod decouple;
 pub mod identify;
+pub mod identify_common;
 pub mod identify_cross;
 pub mod jig;
 pub mod model;

@@ -113,12 +113,12 @@ pub fn ModelPanel() -> impl IntoView {
         });
     };
     let import = move |ev: leptos::ev::Event| {
-        let Some(file) = crate::panels::identify::picked_file(&ev) else {
+        let Some(file) = crate::panels::identify_common::picked_file(&ev) else {
             return;
         };
         let name = file.name();
         leptos::task::spawn_local(async move {
-            let parsed = crate::panels::identify::read_file(file)
+            let parsed = crate::panels::identify_common::read_file(file)
                 .await
                 .and_then(|text| parse_model_json(&text));
             match parsed.and_then(|f| shared.apply(Edit::ModelFile(Box::new(f)))) {
