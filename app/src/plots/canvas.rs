@@ -41,7 +41,8 @@ impl std::error::Error for CanvasError {}
 
 fn js_err(e: wasm_bindgen::JsValue) -> DrawingErrorKind<CanvasError> {
     DrawingErrorKind::DrawingError(CanvasError(
-        e.as_string().unwrap_or_else(|| format!("{e:?}")),
+        e.as_string()
+            .unwrap_or_else(|| "the 2D context refused a call".into()),
     ))
 }
 
@@ -169,7 +170,8 @@ impl Canvas {
     }
 
     /// Adds a polyline to the open path of its stroke style (opaque), or strokes it alone
-    /// (translucent).
+    /// (translucent), through its [`corners`] only: a settled response's flat tail or a pixel
+    /// column's vertical span is one segment.
     fn polyline(&self, c: BackendColor, width: u32, mut points: impl Iterator<Item = (f64, f64)>) {
         let Some(first) = points.next() else { return };
         let k = (key(c), width);
@@ -180,14 +182,42 @@ impl Canvas {
             self.ctx.begin_path();
         }
         self.ctx.move_to(first.0, first.1);
-        for p in points {
-            self.ctx.line_to(p.0, p.1);
-        }
+        corners(first, points, |q| self.ctx.line_to(q.0, q.1));
         if translucent {
             self.ctx.stroke();
         } else {
             self.state.borrow_mut().open_path = Some(k);
         }
+    }
+}
+
+/// The corners of the polyline from `first` through `points`, each passed to `line_to`: the
+/// points where it turns and its last point, without repeated points and the inner points of
+/// straight runs (exactly collinear, one direction), so the line drawn is the same.
+fn corners(
+    first: (f64, f64),
+    points: impl Iterator<Item = (f64, f64)>,
+    mut line_to: impl FnMut((f64, f64)),
+) {
+    // `a` is the last corner, `b` the end of the straight run from it so far.
+    let (mut a, mut b) = (first, None::<(f64, f64)>);
+    for p in points {
+        match b {
+            None if p != a => b = Some(p),
+            Some(q) if p != q => {
+                let (u, v) = ((q.0 - a.0, q.1 - a.1), (p.0 - q.0, p.1 - q.1));
+                let straight = u.0 * v.1 == u.1 * v.0 && u.0 * v.0 + u.1 * v.1 > 0.0;
+                if !straight {
+                    line_to(q);
+                    a = q;
+                }
+                b = Some(p);
+            }
+            _ => {}
+        }
+    }
+    if let Some(q) = b {
+        line_to(q);
     }
 }
 
@@ -420,5 +450,42 @@ impl DrawingBackend for Canvas {
             m.push((font, text.to_string(), size));
         });
         Ok(size)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::corners;
+
+    fn of(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+        let mut out = vec![points[0]];
+        corners(points[0], points[1..].iter().copied(), |q| out.push(q));
+        out
+    }
+
+    #[test]
+    fn straight_runs_and_repeats_become_one_segment() {
+        // A flat tail at two points per pixel column, a vertical span, a turn back.
+        let pts = [
+            (0.0, 5.0),
+            (1.0, 5.0),
+            (1.0, 5.0),
+            (2.0, 5.0),
+            (3.0, 5.0),
+            (3.0, 1.0),
+            (3.0, 0.0),
+            (3.0, 4.0),
+            (5.0, 2.0),
+            (7.0, 0.0),
+        ];
+        assert_eq!(
+            of(&pts),
+            [(0.0, 5.0), (3.0, 5.0), (3.0, 0.0), (3.0, 4.0), (7.0, 0.0)]
+        );
+        // Nothing to drop: every point a corner; one point or one repeated point stays put.
+        let zigzag = [(0.0, 0.0), (1.0, 3.0), (2.0, 0.0), (3.0, 3.0)];
+        assert_eq!(of(&zigzag), zigzag);
+        assert_eq!(of(&[(1.0, 1.0)]), [(1.0, 1.0)]);
+        assert_eq!(of(&[(1.0, 1.0), (1.0, 1.0)]), [(1.0, 1.0)]);
     }
 }

@@ -153,6 +153,9 @@ impl ResponseSpectra {
     /// The plan of the spectra of `samples`-long responses (window weights and transform),
     /// to keep for [`ResponseSpectra::with_plan`] while the length stays.
     pub fn plan(samples: usize) -> Result<SpectrumPlan> {
+        if samples <= 8 {
+            return Err(too_short(samples, samples));
+        }
         SpectrumPlan::new(samples, Window::Hann, 1)
     }
 
@@ -171,11 +174,7 @@ impl ResponseSpectra {
         max_hz: f64,
     ) -> Result<Self> {
         if x.len() <= 8 || x.len() != y.len() || !Self::plan_fits(plan, x.len()) {
-            return Err(SimError::InvalidArgument(format!(
-                "spectra need two signals of the same length, more than 8 samples, and their plan (got {} and {})",
-                x.len(),
-                y.len()
-            )));
+            return Err(too_short(x.len(), y.len()));
         }
         let sx = plan.spectrum(x, dt_s)?;
         let sy = plan.spectrum(y, dt_s)?;
@@ -189,6 +188,12 @@ impl ResponseSpectra {
             x_peak_hz: sx.peak_hz(first),
         })
     }
+}
+
+fn too_short(x: usize, y: usize) -> SimError {
+    SimError::InvalidArgument(format!(
+        "spectra need two signals of one length (their plan's), more than 8 samples (got {x} and {y})"
+    ))
 }
 
 #[cfg(test)]
