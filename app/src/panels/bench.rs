@@ -33,6 +33,9 @@ fn exact(v: f64) -> String {
     v.to_string()
 }
 
+/// How long the bench's inputs rest before the worker is asked, ms.
+pub const BENCH_REST_MS: u32 = 150;
+
 /// Sample rate, method and the files for the bench.
 #[component]
 pub fn BenchPanel() -> impl IntoView {
@@ -58,6 +61,10 @@ pub fn BenchPanel() -> impl IntoView {
     // wins, a stale answer is dropped by its job number.
     let result = RwSignal::new(Err::<BenchView, String>(crate::PENDING.into()));
     let worker = StoredValue::new_local(None::<WorkerClient>);
+    // A slider drag changes the coefficients every frame, and a bench step costs the worker
+    // tens of milliseconds, which on a machine of few cores it takes from the page's own
+    // redraw: the request waits until the inputs have rested (a drag asks once, at its end).
+    let pending = StoredValue::new_local(None::<gloo::timers::callback::Timeout>);
     Effect::new(move |_| {
         let Some((model, decoupler, coeffs, rate_hz, method, word)) = key.get() else {
             return;
@@ -80,18 +87,25 @@ pub fn BenchPanel() -> impl IntoView {
             ));
             return;
         }
-        worker.with_value(|w| {
-            if let Some(w) = w {
-                w.send(ToWorker::Bench {
-                    model: Box::new(model),
-                    decoupler,
-                    coeffs,
-                    rate_hz,
-                    method,
-                    word,
-                });
-            }
-        });
+        let ask = move || {
+            worker.with_value(|w| {
+                if let Some(w) = w {
+                    w.send(ToWorker::Bench {
+                        model: Box::new(model),
+                        decoupler,
+                        coeffs,
+                        rate_hz,
+                        method,
+                        word,
+                    });
+                }
+            })
+        };
+        // Replacing the pending request cancels it.
+        pending.set_value(Some(gloo::timers::callback::Timeout::new(
+            BENCH_REST_MS,
+            ask,
+        )));
     });
     let b = move || result.get().ok();
     let positive = |text: &str, what: &str, lo: f64, hi: f64| -> Result<f64, String> {
