@@ -172,7 +172,7 @@ impl Canvas {
     /// Adds a polyline to the open path of its stroke style (opaque), or strokes it alone
     /// (translucent), through its [`corners`] only: a settled response's flat tail or a pixel
     /// column's vertical span is one segment.
-    fn polyline(&self, c: BackendColor, width: u32, mut points: impl Iterator<Item = (f64, f64)>) {
+    fn polyline(&self, c: BackendColor, width: u32, points: &mut dyn Iterator<Item = (f64, f64)>) {
         let Some(first) = points.next() else { return };
         let k = (key(c), width);
         let translucent = c.alpha < 1.0;
@@ -182,7 +182,7 @@ impl Canvas {
             self.ctx.begin_path();
         }
         self.ctx.move_to(first.0, first.1);
-        corners(first, points, |q| self.ctx.line_to(q.0, q.1));
+        corners(first, points, &mut |q| self.ctx.line_to(q.0, q.1));
         if translucent {
             self.ctx.stroke();
         } else {
@@ -196,8 +196,8 @@ impl Canvas {
 /// straight runs (exactly collinear, one direction), so the line drawn is the same.
 fn corners(
     first: (f64, f64),
-    points: impl Iterator<Item = (f64, f64)>,
-    mut line_to: impl FnMut((f64, f64)),
+    points: &mut dyn Iterator<Item = (f64, f64)>,
+    line_to: &mut dyn FnMut((f64, f64)),
 ) {
     // `a` is the last corner, `b` the end of the straight run from it so far.
     let (mut a, mut b) = (first, None::<(f64, f64)>);
@@ -286,7 +286,7 @@ impl DrawingBackend for Canvas {
             return Ok(());
         }
         let line = on_pixel_grid(from, to);
-        self.polyline(style.color(), style.stroke_width(), line.into_iter());
+        self.polyline(style.color(), style.stroke_width(), &mut line.into_iter());
         Ok(())
     }
 
@@ -324,8 +324,8 @@ impl DrawingBackend for Canvas {
         if style.color().alpha == 0.0 {
             return Ok(());
         }
-        let points = path.into_iter().map(|p| (f64::from(p.0), f64::from(p.1)));
-        self.polyline(style.color(), style.stroke_width(), points);
+        let mut points = path.into_iter().map(|p| (f64::from(p.0), f64::from(p.1)));
+        self.polyline(style.color(), style.stroke_width(), &mut points);
         Ok(())
     }
 
@@ -459,7 +459,9 @@ mod tests {
 
     fn of(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
         let mut out = vec![points[0]];
-        corners(points[0], points[1..].iter().copied(), |q| out.push(q));
+        corners(points[0], &mut points[1..].iter().copied(), &mut |q| {
+            out.push(q)
+        });
         out
     }
 

@@ -165,10 +165,17 @@ fn draw_legend<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
     chart: &ChartContext<'_, DB, CT>,
     entries: &[LegendEntry<'_>],
 ) -> Result<(), PlotError> {
+    legend_on(&chart.plotting_area().strip_coord_spec(), entries)
+}
+
+/// [`draw_legend`] on the plotting area in pixels (one copy per backend, whatever the axes).
+fn legend_on<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry<'_>],
+) -> Result<(), PlotError> {
     const MARGIN: i32 = 10;
     const SAMPLE_AREA: i32 = 30;
     const LINE_HEIGHT: f64 = 1.25;
-    let area = chart.plotting_area().strip_coord_spec();
     let style: TextStyle = ("sans-serif", 12).into_font().into();
     let mut lines = Vec::with_capacity(entries.len());
     let (mut w, mut h) = (0, 0);

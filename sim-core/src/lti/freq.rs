@@ -66,6 +66,21 @@ impl FreqResponse {
         })
     }
 
+    /// A response from its row-major p×m blocks, one per frequency, as the fields hold them.
+    pub(crate) fn from_blocks(
+        omega_rad_s: Vec<f64>,
+        (outputs, inputs): (usize, usize),
+        data: Vec<Complex64>,
+    ) -> Self {
+        debug_assert_eq!(data.len(), outputs * inputs * omega_rad_s.len());
+        Self {
+            omega_rad_s,
+            outputs,
+            inputs,
+            data,
+        }
+    }
+
     /// Builds a SISO response from values on the grid.
     pub fn siso(omega_rad_s: Vec<f64>, values: Vec<Complex64>) -> Result<Self> {
         if omega_rad_s.len() != values.len() {

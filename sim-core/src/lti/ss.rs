@@ -655,9 +655,10 @@ impl<T: TimeDomain> Lti for StateSpace<T> {
     fn freq_response(&self, omega_rad_s: &[f64]) -> Result<crate::lti::freq::FreqResponse> {
         ensure_finite("frequency grid", omega_rad_s.iter())?;
         let mut form = crate::numerics::hess::HessForm::new(&self.a, &self.b, &self.c);
-        let d = self.d.map(|v| Complex64::new(v, 0.0));
-        let mut g = DMatrix::zeros(self.outputs(), self.inputs());
-        let mut mats = Vec::with_capacity(omega_rad_s.len());
+        let (p, m) = (self.outputs(), self.inputs());
+        let mut g = DMatrix::zeros(p, m);
+        // Row-major G(jω) + D blocks, written in place (no matrix per frequency).
+        let mut data = Vec::with_capacity(p * m * omega_rad_s.len());
         for &w in omega_rad_s {
             let point = match self.domain.sample_time_s() {
                 None => Complex64::new(0.0, w),
@@ -668,9 +669,17 @@ impl<T: TimeDomain> Lti for StateSpace<T> {
                     "the frequency response is infinite at ω = {w} rad/s (a pole)"
                 )));
             }
-            mats.push(&g + &d);
+            for i in 0..p {
+                for j in 0..m {
+                    data.push(g[(i, j)] + Complex64::new(self.d[(i, j)], 0.0));
+                }
+            }
         }
-        crate::lti::freq::FreqResponse::from_matrices(omega_rad_s.to_vec(), &mats)
+        Ok(crate::lti::freq::FreqResponse::from_blocks(
+            omega_rad_s.to_vec(),
+            (p, m),
+            data,
+        ))
     }
     fn dc_gain(&self) -> Result<DMatrix<f64>> {
         let point = match self.domain.sample_time_s() {
