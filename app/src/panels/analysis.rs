@@ -179,10 +179,13 @@ pub fn AnalysisPanel() -> impl IntoView {
         };
         // The control panel's evaluation of the same setup when it has it (it always has,
         // but a mismatch is computed afresh rather than trusted).
-        let l = shared_loop.get_untracked();
-        crate::timing::timed("analysis", || match l {
-            Ok(l) if l.key == key => analyse_loop(&l),
-            _ => analyse(&key),
+        crate::timing::timed("analysis", || {
+            shared_loop
+                .with_untracked(|l| match l {
+                    Ok(l) if l.key == key => Some(analyse_loop(l)),
+                    _ => None,
+                })
+                .unwrap_or_else(|| analyse(&key))
         })
     });
     let bode_canvas = NodeRef::<html::Canvas>::new();
