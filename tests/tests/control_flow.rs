@@ -242,9 +242,11 @@ async fn coefficient_slider_re_evaluates_live() {
         p95_moves <= 16.0,
         "slider update p95 {p95_moves:.1} ms (≤ 16 ms: one frame)"
     );
-    // A tall screen with the analysis and accelerometer panels on screen as well: they
-    // re-simulate and redraw on every move too. More work than one frame holds on this
-    // machine; the page still never blocks for long.
+    // A tall screen with the analysis panel (eight plots) and the top of the bench panel on
+    // screen as well: the analysis re-simulates and redraws on every move too. The read-out
+    // times the whole update, from the input to the last on-screen plot redrawn: it runs as one
+    // task (the effects are microtasks of the input's task), so it is also the longest task the
+    // move blocks the page for. The bench panel's step runs in its worker once the inputs rest.
     c.set_window_size(1280, 3200).await.expect("resize");
     look_at(&c, "ctl-title").await;
     tokio::time::sleep(Duration::from_millis(500)).await;
@@ -263,11 +265,14 @@ async fn coefficient_slider_re_evaluates_live() {
     let mut tall = each[1..].to_vec();
     tall.sort_by(f64::total_cmp);
     let median_tall = tall[tall.len() / 2];
-    println!("control slider, tall screen: median {median_tall:.1} ms, p95 {p95_tall:.1} ms");
-    // Reported, not held to one frame; a typical move must still leave the page responsive.
+    println!(
+        "control slider, tall screen: median {median_tall:.1} ms, p95 {p95_tall:.1} ms \
+         (input to the last plot redrawn, one task; the bench panel's worker step waits for the \
+         inputs to rest and is not in these figures)"
+    );
     assert!(
-        median_tall <= 50.0,
-        "slider update median {median_tall:.1} ms with every panel on screen (the page must not block 50 ms)"
+        p95_tall <= 16.0,
+        "slider update p95 {p95_tall:.1} ms with every panel on screen (≤ 16 ms: one frame)"
     );
     let count = wait_for("all timed moves", T, || async {
         let n: u32 = testid_attr(&c, "ctl-redraw-timing", "data-count")
