@@ -41,7 +41,8 @@ impl std::error::Error for CanvasError {}
 
 fn js_err(e: wasm_bindgen::JsValue) -> DrawingErrorKind<CanvasError> {
     DrawingErrorKind::DrawingError(CanvasError(
-        e.as_string().unwrap_or_else(|| format!("{e:?}")),
+        e.as_string()
+            .unwrap_or_else(|| "the 2D context refused a call".into()),
     ))
 }
 
@@ -169,8 +170,9 @@ impl Canvas {
     }
 
     /// Adds a polyline to the open path of its stroke style (opaque), or strokes it alone
-    /// (translucent).
-    fn polyline(&self, c: BackendColor, width: u32, mut points: impl Iterator<Item = (f64, f64)>) {
+    /// (translucent), through its [`corners`] only: a settled response's flat tail or a pixel
+    /// column's vertical span is one segment.
+    fn polyline(&self, c: BackendColor, width: u32, points: &mut dyn Iterator<Item = (f64, f64)>) {
         let Some(first) = points.next() else { return };
         let k = (key(c), width);
         let translucent = c.alpha < 1.0;
@@ -180,14 +182,42 @@ impl Canvas {
             self.ctx.begin_path();
         }
         self.ctx.move_to(first.0, first.1);
-        for p in points {
-            self.ctx.line_to(p.0, p.1);
-        }
+        corners(first, points, &mut |q| self.ctx.line_to(q.0, q.1));
         if translucent {
             self.ctx.stroke();
         } else {
             self.state.borrow_mut().open_path = Some(k);
         }
+    }
+}
+
+/// The corners of the polyline from `first` through `points`, each passed to `line_to`: the
+/// points where it turns and its last point, without repeated points and the inner points of
+/// straight runs (exactly collinear, one direction), so the line drawn is the same.
+fn corners(
+    first: (f64, f64),
+    points: &mut dyn Iterator<Item = (f64, f64)>,
+    line_to: &mut dyn FnMut((f64, f64)),
+) {
+    // `a` is the last corner, `b` the end of the straight run from it so far.
+    let (mut a, mut b) = (first, None::<(f64, f64)>);
+    for p in points {
+        match b {
+            None if p != a => b = Some(p),
+            Some(q) if p != q => {
+                let (u, v) = ((q.0 - a.0, q.1 - a.1), (p.0 - q.0, p.1 - q.1));
+                let straight = u.0 * v.1 == u.1 * v.0 && u.0 * v.0 + u.1 * v.1 > 0.0;
+                if !straight {
+                    line_to(q);
+                    a = q;
+                }
+                b = Some(p);
+            }
+            _ => {}
+        }
+    }
+    if let Some(q) = b {
+        line_to(q);
     }
 }
 
@@ -256,7 +286,7 @@ impl DrawingBackend for Canvas {
             return Ok(());
         }
         let line = on_pixel_grid(from, to);
-        self.polyline(style.color(), style.stroke_width(), line.into_iter());
+        self.polyline(style.color(), style.stroke_width(), &mut line.into_iter());
         Ok(())
     }
 
@@ -294,8 +324,8 @@ impl DrawingBackend for Canvas {
         if style.color().alpha == 0.0 {
             return Ok(());
         }
-        let points = path.into_iter().map(|p| (f64::from(p.0), f64::from(p.1)));
-        self.polyline(style.color(), style.stroke_width(), points);
+        let mut points = path.into_iter().map(|p| (f64::from(p.0), f64::from(p.1)));
+        self.polyline(style.color(), style.stroke_width(), &mut points);
         Ok(())
     }
 
@@ -420,5 +450,44 @@ impl DrawingBackend for Canvas {
             m.push((font, text.to_string(), size));
         });
         Ok(size)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::corners;
+
+    fn of(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+        let mut out = vec![points[0]];
+        corners(points[0], &mut points[1..].iter().copied(), &mut |q| {
+            out.push(q)
+        });
+        out
+    }
+
+    #[test]
+    fn straight_runs_and_repeats_become_one_segment() {
+        // A flat tail at two points per pixel column, a vertical span, a turn back.
+        let pts = [
+            (0.0, 5.0),
+            (1.0, 5.0),
+            (1.0, 5.0),
+            (2.0, 5.0),
+            (3.0, 5.0),
+            (3.0, 1.0),
+            (3.0, 0.0),
+            (3.0, 4.0),
+            (5.0, 2.0),
+            (7.0, 0.0),
+        ];
+        assert_eq!(
+            of(&pts),
+            [(0.0, 5.0), (3.0, 5.0), (3.0, 0.0), (3.0, 4.0), (7.0, 0.0)]
+        );
+        // Nothing to drop: every point a corner; one point or one repeated point stays put.
+        let zigzag = [(0.0, 0.0), (1.0, 3.0), (2.0, 0.0), (3.0, 3.0)];
+        assert_eq!(of(&zigzag), zigzag);
+        assert_eq!(of(&[(1.0, 1.0)]), [(1.0, 1.0)]);
+        assert_eq!(of(&[(1.0, 1.0), (1.0, 1.0)]), [(1.0, 1.0)]);
     }
 }
