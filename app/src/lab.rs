@@ -10,8 +10,10 @@ use sim_core::identify::fit::{
     fit_models_reporting, fit_observed, Comparison, FitOptions, FitReport, Method,
 };
 use sim_core::identify::models::ModelKind;
+use sim_core::identify::sweep::EtfePoint;
 use sim_core::jig::{DecouplerChoice, JigModel};
 use sim_core::numerics::optimise::{Observer, Silent};
+use std::f64::consts::TAU;
 
 /// The benign, stabilising lead-lag the panel starts from.
 pub const START: [f64; 4] = [20.0, 100.0, 40.0, 400.0];
@@ -166,6 +168,13 @@ pub struct SweepSummary {
     pub bin_hz: f64,
     /// Frequency-domain fit, %: 100·(1 − ‖Ĝ − Ĝ_model‖_w / ‖Ĝ‖_w).
     pub freq_fit_percent: f64,
+    /// Bins of the whole record's DFT the second stage fitted (the parameters are its).
+    pub record_bins_used: usize,
+    /// The estimate at the bins used: (ω rad/s, |Ĝ| dB re 1 m per input unit, arg Ĝ deg),
+    /// the phase unwrapped to start on the fitted model's branch.
+    pub etfe: Vec<(f64, f64, f64)>,
+    /// The fitted model (its sampled-data response G_d) at every bin of the estimate.
+    pub fitted: sim_core::Bode,
 }
 
 /// The frequency-domain fit of the channel a sweep experiment drives (its axes as
@@ -199,6 +208,39 @@ pub fn fit_sweep_watched(
         segments: f.etfe.segments,
         bin_hz: f.etfe.bin_hz,
         freq_fit_percent: f.freq_fit_percent,
+        record_bins_used: f.record_bins_used,
+        etfe: {
+            // The estimate's phase on the model's branch at the first bin used.
+            let used: Vec<(&EtfePoint, f64)> = f
+                .etfe
+                .points
+                .iter()
+                .zip(f.fitted_phase_deg.iter().copied())
+                .filter(|(p, _)| p.used)
+                .collect();
+            let shift = used
+                .first()
+                .map_or(0.0, |(p, m)| 360.0 * ((p.phase_deg - m) / 360.0).round());
+            used.iter()
+                .map(|(p, _)| {
+                    (
+                        TAU * p.freq_hz,
+                        20.0 * p.magnitude.log10(),
+                        p.phase_deg - shift,
+                    )
+                })
+                .collect()
+        },
+        fitted: sim_core::Bode {
+            omega_rad_s: f.etfe.points.iter().map(|p| TAU * p.freq_hz).collect(),
+            mag: f.fitted_magnitude.clone(),
+            mag_db: f
+                .fitted_magnitude
+                .iter()
+                .map(|m| 20.0 * m.log10())
+                .collect(),
+            phase_deg: f.fitted_phase_deg.clone(),
+        },
     };
     Ok((f.report, summary))
 }

@@ -177,7 +177,8 @@ pub(crate) enum Command {
         #[arg(long, value_enum, default_value = "x")]
         axis: Axis,
         /// Current, A (for levels: the largest of the nine; a sweep's amplitude). Default 0.2 A,
-        /// 0.05 A for a sweep (the printed plant's resonance amplifies 27×).
+        /// 0.05 A for a sweep (the printed plant's resonance amplifies 27×), 0.01 A at the
+        /// resonance for a shaped sweep.
         #[arg(long)]
         level_a: Option<f64>,
         /// Hold time of a step, s (pulse width for a pulse: 0.1 s by default; a sweep's length:
@@ -397,6 +398,17 @@ pub(crate) struct SweepArgs {
     /// A sweep's end frequency, Hz (below the sensor's 50 Hz Nyquist frequency).
     #[arg(long, default_value_t = 10.0)]
     pub(crate) f1_hz: f64,
+    /// Shape the sweep's current for an even output: the expected resonance, Hz (with
+    /// --damping-ratio; from a step fit, say). --level-a is then the current at the
+    /// resonance (default 0.01 A), growing away from it as the channel's gain falls.
+    #[arg(long, requires = "damping_ratio")]
+    pub(crate) resonance_hz: Option<f64>,
+    /// The expected damping ratio ζ of a shaped sweep.
+    #[arg(long, requires = "resonance_hz")]
+    pub(crate) damping_ratio: Option<f64>,
+    /// A shaped sweep's largest current, A (at most the driver's 1 A).
+    #[arg(long, default_value_t = 1.0, requires = "resonance_hz")]
+    pub(crate) max_a: f64,
 }
 
 /// Identification in the frequency domain (`identify --frequency-domain`).

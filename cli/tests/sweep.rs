@@ -110,6 +110,90 @@ fn a_generated_sweep_is_identified_in_the_frequency_domain() {
 }
 
 #[test]
+fn a_shaped_sweep_is_generated_and_identified() {
+    // The printed channel without its cross channels (a sweep shaped from G_XX alone would
+    // drive the printed G_YX hard at its own 3.1 Hz resonance): 0.01 A at the resonance,
+    // up to 1 A away from it.
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "generate",
+        "--preset",
+        "uncoupled",
+        "--kind",
+        "sweep",
+        "--resonance-hz",
+        "2.08",
+        "--damping-ratio",
+        "0.0187",
+        "--seed",
+        "3",
+        "--out",
+        "s.csv",
+    ];
+    let (code, _, err) = foa(&args, dir.path());
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(dir.path().join("s.csv")).unwrap();
+    assert!(
+        csv.contains("# name: X shaped sweep 0.01 A 0.2 to 10 Hz (synthetic)"),
+        "{csv:.200}"
+    );
+    // The current is turned down at the resonance and up to 1 A away from it.
+    let currents: Vec<(f64, f64)> = csv
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[3])
+        })
+        .collect();
+    let peak = |from: f64, to: f64| {
+        currents
+            .iter()
+            .filter(|(t, _)| (from..to).contains(t))
+            .map(|(_, i)| i.abs())
+            .fold(0.0, f64::max)
+    };
+    // f(t) = 0.2·50^(t/50): 2.08 Hz at 29.9 s.
+    assert!(peak(29.8, 30.0) < 0.0115, "{}", peak(29.8, 30.0));
+    // At the start r = 0.1: 0.01·|D|/(2ζ) = 0.26 A.
+    assert!((0.25..0.27).contains(&peak(0.0, 5.0)), "{}", peak(0.0, 5.0));
+    assert!(peak(45.0, 50.0) > 0.9 && peak(0.0, 60.0) <= 1.0);
+    let (code, out, err) = foa(
+        &["identify", "s.csv", "--frequency-domain", "--json"],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    for (p, truth) in v["fits"][0]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip([3.197, 0.4902, 171.2])
+    {
+        let val = p["value"].as_f64().unwrap();
+        assert!((val - truth).abs() < 0.01 * truth, "{p}");
+    }
+    assert!(
+        v["fits"][0]["record_bins_used"].as_u64().unwrap() > 400,
+        "{out:.400}"
+    );
+    // On the printed plant the same sweep takes the tip out of the aperture: a message.
+    let printed: Vec<&str> = std::iter::once("generate")
+        .chain(args[3..].iter().copied())
+        .collect();
+    let (code, _, err) = foa(&printed, dir.path());
+    assert_eq!(code, 2);
+    assert!(err.contains("aperture"), "{err}");
+    // A damping ratio without a resonance is refused by the argument parser.
+    let (code, _, err) = foa(
+        &["generate", "--kind", "sweep", "--damping-ratio", "0.02"],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
 fn bad_sweep_requests_are_messages() {
     let dir = tempfile::tempdir().unwrap();
     // Too much current at the resonance; a band above the Nyquist frequency: usage (2).

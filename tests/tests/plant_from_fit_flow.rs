@@ -5,8 +5,8 @@
 
 use fantoccini::Locator;
 use foa_tests::{
-    artifacts_dir, click, control_idle, dist_dir, look_at, set_value, testid_attr, testid_text,
-    testid_value, wait_for, workspace_root, Driver, StaticServer,
+    artifacts_dir, chart_maps, click, control_idle, dist_dir, look_at, point_at, set_value,
+    testid_attr, testid_text, testid_value, wait_for, workspace_root, Driver, StaticServer,
 };
 use std::time::Duration;
 
@@ -198,10 +198,40 @@ async fn a_sine_sweep_is_identified_in_the_frequency_domain_and_used_as_the_plan
     assert!((f - 2.08).abs() < 0.01, "{f}");
     let bins = testid_attr(&c, "ident-etfe", "data-bins-used").await;
     assert_eq!(bins, Some(seen.bins_used.to_string()));
+    let record_bins = testid_attr(&c, "ident-etfe", "data-record-bins").await;
+    assert_eq!(record_bins, Some(seen.record_bins_used.to_string()));
+    assert!(seen.record_bins_used > 400, "{}", seen.record_bins_used);
     println!(
         "ETFE: {}",
         testid_text(&c, "ident-etfe").await.unwrap_or_default()
     );
+    // The frequency response is drawn: magnitude and phase on a log axis, the axes covering
+    // the estimate's bins and the fitted model, and the pointer reads the resonance's
+    // frequency back off it.
+    let maps = wait_for("the ETFE plot's charts", T, || {
+        chart_maps(&c, "ident-etfe-plot")
+    })
+    .await;
+    assert_eq!(maps.len(), 2);
+    assert!(maps[0].x_log && maps[1].x_log);
+    // The page's default unit is Hz.
+    let tau = std::f64::consts::TAU;
+    let lo_hz = seen.etfe.first().map(|e| e.0 / tau).expect("bins");
+    let hi_hz = seen.etfe.last().map(|e| e.0 / tau).expect("bins");
+    assert!(maps[0].x.0 <= lo_hz && maps[0].x.1 >= hi_hz, "{maps:?}");
+    let peak_db = seen
+        .etfe
+        .iter()
+        .map(|e| e.1)
+        .chain(seen.fitted.mag_db.iter().copied().filter(|v| v.is_finite()))
+        .fold(f64::MIN, f64::max);
+    assert!(maps[0].y.1 >= peak_db, "{} < {peak_db}", maps[0].y.1);
+    let (fx, _) = point_at(&c, "ident-etfe-plot", 0, 0.5, 0.5).await;
+    let shown = testid_attr(&c, "ident-pointer", "data-x")
+        .await
+        .and_then(|v| v.parse::<f64>().ok())
+        .expect("the read-out");
+    assert!((shown - fx).abs() <= 1e-9 * fx, "{shown} vs {fx}");
     click(&c, "ident-use-channel").await;
     let status = wait_for("the use status", T, || testid_text(&c, "ident-use-status")).await;
     assert!(status.contains("G_XX"), "{status}");

@@ -250,6 +250,33 @@ pub fn IdentifyPanel() -> impl IntoView {
         }
         set_draws.update(|n| *n += 1);
     });
+    // A sweep fit's frequency response: the estimate's bins used and the fitted model.
+    let etfe_canvas = NodeRef::<html::Canvas>::new();
+    let (etfe_draws, set_etfe_draws) = signal(0u32);
+    let etfe_pointer = readout.pointer();
+    Effect::new(move |_| {
+        let unit = shared.freq_unit.get();
+        let Some(c) = etfe_canvas.get() else { return };
+        sweep.with(|s| {
+            let Some(s) = s else { return };
+            let result = Canvas::new(c.clone())
+                .ok_or_else(|| "the browser gave no 2D context for the Bode canvas".to_string())
+                .and_then(|b| {
+                    etfe_pointer.keep(crate::plots::draw_bode(
+                        &b.into_drawing_area(),
+                        "Frequency response per input unit: estimate (dots), fitted model (line)",
+                        &s.fitted,
+                        unit,
+                        None,
+                        &s.etfe,
+                    ))
+                });
+            if let Err(e) = result {
+                set_error.set(Some(e));
+            }
+            set_etfe_draws.update(|n| *n += 1);
+        });
+    });
 
     // "Use as the plant": the fit becomes the channel it identified (or both direct
     // channels); the model before is kept for Undo.
@@ -374,14 +401,15 @@ pub fn IdentifyPanel() -> impl IntoView {
         );
         if let Some(s) = sweep.get() {
             h += &format!(
-                "<dt>Frequency response (ETFE)</dt><dd data-testid=\"ident-etfe\" data-bins-used=\"{}\" data-coherence=\"{}\" data-freq-fit=\"{}\">{}</dd>",
+                "<dt>Frequency response (ETFE)</dt><dd data-testid=\"ident-etfe\" data-bins-used=\"{}\" data-record-bins=\"{}\" data-coherence=\"{}\" data-freq-fit=\"{}\">{}</dd>",
                 s.bins_used,
+                s.record_bins_used,
                 s.mean_coherence,
                 s.freq_fit_percent,
                 esc(&format!(
-                    "{} of {} bins used, {}–{} Hz (every {} Hz), mean coherence γ² = {}; {} segments, Hann window; frequency-domain fit {} %",
+                    "{} of {} bins used, {}–{} Hz (every {} Hz), mean coherence γ² = {}; {} segments, Hann window; frequency-domain fit {} %; refined on {} bins of the whole record's DFT",
                     s.bins_used, s.bins, sig(s.band_hz.0, 3), sig(s.band_hz.1, 3), sig(s.bin_hz, 3),
-                    sig(s.mean_coherence, 3), s.segments, sig(s.freq_fit_percent, 4)
+                    sig(s.mean_coherence, 3), s.segments, sig(s.freq_fit_percent, 4), s.record_bins_used
                 ))
             );
         }
@@ -632,6 +660,9 @@ pub fn IdentifyPanel() -> impl IntoView {
             </div>
             <div class="plots">
                 {pointer.canvas(canvas, "ident-plot", (760, 420), "Measured and fitted response with residuals", draws)}
+                <div style:display=move || if sweep.with(Option::is_some) { "" } else { "none" }>
+                    {etfe_pointer.canvas(etfe_canvas, "ident-etfe-plot", (760, 420), "Frequency response of a sweep fit: the estimate's bins and the fitted model", etfe_draws)}
+                </div>
             </div>
             {readout.view("ident-pointer")}
         </section>

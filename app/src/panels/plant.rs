@@ -42,9 +42,11 @@ fn draw_all(
         .into_drawing_area();
     bode_pointer.keep(draw_bode(
         &bode_root,
+        "Bode diagram",
         &o.bode,
         unit,
         Some(o.peak.omega_rad_s),
+        &[],
     ))
 }
 

@@ -10,12 +10,16 @@ use plotters::prelude::*;
 use sim_core::Bode;
 
 /// Draws a Bode plot: magnitude (dB) in the upper half, unwrapped phase (deg) in the lower,
-/// on a logarithmic frequency axis, with an optional marker at `peak_omega_rad_s`.
+/// on a logarithmic frequency axis, with an optional marker at `peak_omega_rad_s` and
+/// measured `points` (ω rad/s, dB, deg) as dots over the line (an estimate the line was
+/// fitted to); the axes cover both.
 pub fn draw_bode<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    title: &str,
     bode: &Bode,
     unit: FreqUnit,
     peak_omega_rad_s: Option<f64>,
+    points: &[(f64, f64, f64)],
 ) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let f: Vec<f64> = bode.omega_rad_s.iter().map(|&w| unit.convert(w)).collect();
@@ -23,6 +27,12 @@ pub fn draw_bode<DB: DrawingBackend>(
     let phase = finite_points(&f, &bode.phase_deg);
     let mag: Vec<_> = mag.into_iter().filter(|p| p.0 > 0.0).collect();
     let phase: Vec<_> = phase.into_iter().filter(|p| p.0 > 0.0).collect();
+    let dots: Vec<(f64, f64, f64)> = points
+        .iter()
+        .map(|&(w, db, deg)| (unit.convert(w), db, deg))
+        .filter(|p| p.0 > 0.0 && p.1.is_finite() && p.2.is_finite())
+        .collect();
+    let dot = |x: f64, y: f64| Circle::new((x, y), 2, RGBColor(90, 90, 90).filled());
     let (flo, fhi) = {
         let lo = mag.first().map(|p| p.0).unwrap_or(0.1);
         let hi = mag.last().map(|p| p.0).unwrap_or(10.0);
@@ -33,15 +43,20 @@ pub fn draw_bode<DB: DrawingBackend>(
         }
     };
     let (upper, lower) = root.split_vertically(root.dim_in_pixel().1 / 2);
-    let (m0, m1) = padded_range(mag.iter().map(|p| p.1), 0.05);
+    let (m0, m1) = padded_range(
+        mag.iter().map(|p| p.1).chain(dots.iter().map(|d| d.1)),
+        0.05,
+    );
     let mut top = freq_chart(
         &upper,
-        Some(("Bode diagram", 16)),
+        Some((title, 16)),
         None,
         "magnitude (dB)",
         (flo, fhi),
         (m0, m1),
     )?;
+    top.draw_series(dots.iter().map(|d| dot(d.0, d.1)))
+        .map_err(err)?;
     top.draw_series(LineSeries::new(mag.clone(), BLUE.stroke_width(2)))
         .map_err(err)?;
     if let Some(w) = peak_omega_rad_s.filter(|w| w.is_finite() && *w > 0.0) {
@@ -54,7 +69,10 @@ pub fn draw_bode<DB: DrawingBackend>(
                 .map_err(err)?;
         }
     }
-    let (p0, p1) = padded_range(phase.iter().map(|p| p.1), 0.05);
+    let (p0, p1) = padded_range(
+        phase.iter().map(|p| p.1).chain(dots.iter().map(|d| d.2)),
+        0.05,
+    );
     let mut bottom = freq_chart(
         &lower,
         None,
@@ -63,6 +81,9 @@ pub fn draw_bode<DB: DrawingBackend>(
         (flo, fhi),
         (p0, p1),
     )?;
+    bottom
+        .draw_series(dots.iter().map(|d| dot(d.0, d.2)))
+        .map_err(err)?;
     bottom
         .draw_series(LineSeries::new(phase, RGBColor(0, 128, 0).stroke_width(2)))
         .map_err(err)?;
@@ -305,13 +326,36 @@ mod tests {
         o.bode.mag_db[3] = f64::NAN;
         o.bode.phase_deg[5] = f64::INFINITY;
         let (root, stats) = recorder();
-        draw_bode(&root, &o.bode, FreqUnit::Hz, Some(o.peak.omega_rad_s)).unwrap();
+        draw_bode(
+            &root,
+            "Bode diagram",
+            &o.bode,
+            FreqUnit::Hz,
+            Some(o.peak.omega_rad_s),
+            &[],
+        )
+        .unwrap();
         let s = stats.borrow();
         assert!(s.texts.iter().any(|t| t == "magnitude (dB)"));
         assert!(s.texts.iter().any(|t| t == "phase (deg)"));
         assert!(s.texts.iter().any(|t| t == "frequency (Hz)"));
         assert!(s.lines > 500, "{}", s.lines);
         assert_eq!(s.out_of_bounds, 0);
+    }
+
+    #[test]
+    fn bode_dots_are_drawn_in_both_halves_and_the_axes_cover_them() {
+        let o = overview();
+        let w = o.bode.omega_rad_s[10];
+        let top = o.bode.mag_db.iter().copied().fold(f64::MIN, f64::max) + 30.0;
+        let low = o.bode.phase_deg.iter().copied().fold(f64::MAX, f64::min) - 200.0;
+        let points = [(w, top, low), (w, f64::NAN, 0.0), (-1.0, 0.0, 0.0)];
+        let (root, stats) = recorder();
+        let charts = draw_bode(&root, "estimate", &o.bode, FreqUnit::Hz, None, &points).unwrap();
+        // One dot a half for the finite point, none for the others.
+        assert_eq!(stats.borrow().circles, 2);
+        assert!(stats.borrow().texts.iter().any(|t| t == "estimate"));
+        assert!(charts[0].y.1 >= top && charts[1].y.0 <= low, "{charts:?}");
     }
 
     #[test]

@@ -27,7 +27,11 @@ pub(crate) fn run(
     let jig = Jig::from_model(&model, noise_mm * 1e-3, seed).map_err(|e| e.to_string())?;
     let x = matches!(axis, Axis::X);
     let tag = if x { "X" } else { "Y" };
-    let level_a = level_a.unwrap_or(if let Kind::Sweep = kind { 0.05 } else { 0.2 });
+    let level_a = level_a.unwrap_or(match kind {
+        Kind::Sweep if sweep.resonance_hz.is_some() => 0.01,
+        Kind::Sweep => 0.05,
+        _ => 0.2,
+    });
     let exps = match kind {
         Kind::Sweep => vec![sweep_experiment(
             &jig, x, level_a, hold_s, sweep, duration_s,
@@ -93,15 +97,32 @@ fn sweep_experiment(
     let tag = if axis_x { "X" } else { "Y" };
     jig.run(
         &format!(
-            "{tag} sweep {level_a} A {} to {} Hz",
-            band.f0_hz, band.f1_hz
+            "{tag} {}sweep {level_a} A {} to {} Hz",
+            if band.resonance_hz.is_some() {
+                "shaped "
+            } else {
+                ""
+            },
+            band.f0_hz,
+            band.f1_hz
         ),
         axis_x,
-        Excitation::Chirp {
-            level_a,
-            f0_hz: band.f0_hz,
-            f1_hz: band.f1_hz,
-            duration_s: length_s,
+        match (band.resonance_hz, band.damping_ratio) {
+            (Some(resonance_hz), Some(damping_ratio)) => Excitation::ShapedChirp {
+                level_a,
+                max_a: band.max_a,
+                f0_hz: band.f0_hz,
+                f1_hz: band.f1_hz,
+                duration_s: length_s,
+                resonance_hz,
+                damping_ratio,
+            },
+            _ => Excitation::Chirp {
+                level_a,
+                f0_hz: band.f0_hz,
+                f1_hz: band.f1_hz,
+                duration_s: length_s,
+            },
         },
         duration_s,
     )

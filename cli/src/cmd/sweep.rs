@@ -34,6 +34,7 @@ struct SweepJson<'a> {
     parameters: Vec<ParamJson<'a>>,
     freq_fit_percent: f64,
     bins_used: usize,
+    record_bins_used: usize,
     segments: usize,
     segment_samples: usize,
     bin_hz: f64,
@@ -59,6 +60,7 @@ fn to_json<'a>(f: &'a SweepFit, notes: Vec<String>, points: bool) -> SweepJson<'
         parameters: r.params.iter().map(ParamJson::from).collect(),
         freq_fit_percent: f.freq_fit_percent,
         bins_used: f.bins_used,
+        record_bins_used: f.record_bins_used,
         segments: f.etfe.segments,
         segment_samples: f.etfe.segment_samples,
         bin_hz: f.etfe.bin_hz,
@@ -217,7 +219,8 @@ pub(crate) fn run(
         let r = &f.report;
         outln!(
             "  {}: fₙ = {} Hz, ζ = {}, frequency-domain fit {:.2}% over {} bins \
-             ({} pieces of {} samples, {:.4} Hz bins), time-domain fit {:.2}%{}",
+             ({} pieces of {} samples, {:.4} Hz bins), refined on {} bins of the record's \
+             DFT, time-domain fit {:.2}%{}",
             r.experiment,
             r.natural_freq_hz
                 .map(|v| format!("{v:.5}"))
@@ -230,6 +233,7 @@ pub(crate) fn run(
             f.etfe.segments,
             f.etfe.segment_samples,
             f.etfe.bin_hz,
+            f.record_bins_used,
             r.fit_percent,
             if r.converged { "" } else { " (not converged)" }
         );

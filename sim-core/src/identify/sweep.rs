@@ -32,11 +32,26 @@
 //!
 //! over the used bins: the inverse of the H₁ estimate's variance, Var Ĝ ≈
 //! |G|²(1 − γ²)/(2 n_d γ²) for n_d averages (Bendat & Piersol); γ² is capped at 1 − 10⁻⁶ so a
-//! noise-free record keeps finite weights. The fit starts from the peak of |Ĝ|
-//! ([`initial_from_etfe`]). The 95 % intervals are the Jacobian ones of the step fits
-//! (`solve::confidence`, s²(JᵀJ)⁻¹ with s² = SSR/(N − p)), so only the relative weights
-//! matter. The pieces' length is a power of two, so no zero padding correlates neighbouring
-//! bins (which would make the intervals too narrow).
+//! noise-free record keeps finite weights. This first stage starts from the peak of |Ĝ|
+//! ([`initial_from_etfe`]). The pieces' length is a power of two, so no zero padding
+//! correlates neighbouring bins.
+//!
+//! **The second stage** refines it on the whole record's DFT, Y(f_k) against the DFT of the
+//! model's output simulated over the record from rest, at every bin of the band the input
+//! excites (`RecordFit`): no window, no averaging, so no information is spent on the pieces'
+//! edges, and by Parseval it is the time-domain output error with the noise outside the
+//! sweep's band left out. On a 60 s record the Welch stage alone gave c and ωₙ² intervals
+//! 30–70× a step fit's (and estimates off by up to 20 %); the second stage gives intervals
+//! 0.2–0.5× a step fit's for c and ωₙ² (measured in the tests). The parameters and their 95 %
+//! intervals are the second stage's: the Jacobian ones of the step fits (`solve::confidence`,
+//! s²(JᵀJ)⁻¹ with s² = SSR/(N − p)).
+//!
+//! **Which sweep.** A plain sweep's current is limited by the resonance's amplification
+//! (27× for eq 5.5), so the low frequencies that fix the static gain k/ωₙ² get little
+//! signal and k comes out less certain than from a step. A sweep shaped from a first
+//! estimate of fₙ and ζ (`Excitation::ShapedChirp`) moves the tip about as far at every
+//! frequency; its k, c and ωₙ² land inside a step fit's 95 % intervals with narrower
+//! intervals of their own (tested over 20 noise seeds).
 //!
 //! The result is a [`FitReport`] of the `second-order` model, usable as a plant like any
 //! step fit (`fit::second_order_tf`); its time-domain fields (Ŵ, residuals, error, fit %,
@@ -73,8 +88,8 @@ pub struct SweepOptions {
     pub segments: usize,
     /// Bins with a lower coherence γ² are not fitted.
     pub min_coherence: f64,
-    /// Bins where the input's power S_uu is below this fraction of its largest are not
-    /// fitted.
+    /// The fitted band runs from the first to the last bin where the input's power S_uu is at
+    /// least this fraction of its largest; bins outside it are not fitted.
     pub min_input_power_ratio: f64,
 }
 
@@ -161,6 +176,18 @@ pub fn etfe(exp: &Experiment, opts: &SweepOptions) -> Result<Etfe> {
         SimError::InvalidArgument(format!("'{}' is not uniformly sampled", exp.name))
     })?;
     etfe_of(u, y, dt, opts)
+}
+
+/// The band the input excites among bins `first..top`: from the first to the last bin whose
+/// power is at least `ratio` of the largest (all the bins between, so a sweep whose current
+/// is turned down at the resonance keeps the resonance). Empty when none is.
+fn excited_band(power: &[f64], first: usize, top: usize, ratio: f64) -> std::ops::Range<usize> {
+    let peak = power[1..].iter().copied().fold(0.0, f64::max);
+    let on = |k: &usize| peak > 0.0 && power[*k] >= ratio * peak;
+    match ((first..top).find(on), (first..top).rev().find(on)) {
+        (Some(lo), Some(hi)) => lo..hi + 1,
+        _ => 0..0,
+    }
 }
 
 /// Welch's pieces of a record: L samples overlapping by at least half, mean removed,
@@ -273,6 +300,7 @@ pub fn etfe_of(u: &[f64], y_m: &[f64], dt_s: f64, opts: &SweepOptions) -> Result
         ));
     }
     let bin_hz = 1.0 / (welch.len as f64 * dt_s);
+    let band = excited_band(&suu, 2, half, opts.min_input_power_ratio);
     let mut points: Vec<EtfePoint> = (1..=half)
         .map(|k| {
             let g = if suu[k] > 0.0 {
@@ -295,11 +323,7 @@ pub fn etfe_of(u: &[f64], y_m: &[f64], dt_s: f64, opts: &SweepOptions) -> Result
                 phase_deg: g.arg().to_degrees(),
                 coherence,
                 input_power_ratio: ratio,
-                used: k >= 2
-                    && k < half
-                    && g.norm() > 0.0
-                    && ratio >= opts.min_input_power_ratio
-                    && coherence >= opts.min_coherence,
+                used: band.contains(&k) && g.norm() > 0.0 && coherence >= opts.min_coherence,
             }
         })
         .collect();
@@ -463,6 +487,105 @@ impl Residuals for FreqFit<'_> {
     }
 }
 
+/// The second stage: the complex error Y − Ŷ of the whole record's DFT at the bins where the
+/// input has power, Ŷ being the DFT of the model's output simulated over the record from
+/// rest. No window and no averaging: the record and the simulation are transformed alike, so
+/// nothing leaks that is not in both, and by Parseval the sum of squares over all bins would
+/// be the time-domain output error; over the excited band alone it leaves out the sensor
+/// noise above and below the sweep (white noise spreads evenly over 0 … 50 Hz, a 0.2–10 Hz
+/// sweep's band holds a fifth of it). The bins of an N-point DFT of white noise are
+/// uncorrelated with equal variance, so equal weights are the maximum-likelihood ones and
+/// the Jacobian intervals hold.
+struct RecordFit<'a> {
+    /// The used bins' indices in the N-point DFT.
+    bins: Vec<usize>,
+    /// Y at the used bins, over √N.
+    y: Vec<Complex64>,
+    fft: std::sync::Arc<dyn rustfft::Fft<f64>>,
+    buf: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+    sim: ExperimentFit<'a>,
+    y_hat: Vec<f64>,
+}
+
+impl<'a> RecordFit<'a> {
+    fn new(exp: &'a Experiment, opts: &SweepOptions) -> Result<Self> {
+        let (u, y) = channel(exp, opts.output_x, opts.input_x)?;
+        let n = u.len();
+        // The record's own length, so no padding correlates the bins: Bluestein's algorithm
+        // over a power-of-two Radix-4 transform of at least 2N − 1 points (any N; the
+        // planner's other algorithms would add 70 KB gzipped to the worker's wasm).
+        let inner = (2 * n - 1).next_power_of_two();
+        let fft: std::sync::Arc<dyn rustfft::Fft<f64>> =
+            std::sync::Arc::new(rustfft::algorithm::BluesteinsAlgorithm::new(
+                n,
+                std::sync::Arc::new(rustfft::algorithm::Radix4::new(
+                    inner,
+                    rustfft::FftDirection::Forward,
+                )),
+            ));
+        let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let scale = 1.0 / (n as f64).sqrt();
+        let transform = |x: &[f64], scratch: &mut [Complex64]| {
+            let mut b: Vec<Complex64> = x.iter().map(|v| Complex64::new(*v * scale, 0.0)).collect();
+            fft.process_with_scratch(&mut b, scratch);
+            b
+        };
+        let uk = transform(u, &mut scratch);
+        let yk = transform(y, &mut scratch);
+        // Among bins 1 … ⌈N/2⌉ − 1: neither DC (an offset of the record lands there alone)
+        // nor Nyquist.
+        let top = n.div_ceil(2);
+        let power: Vec<f64> = uk[..top].iter().map(|v| v.norm_sqr()).collect();
+        let bins: Vec<usize> = excited_band(&power, 1, top, opts.min_input_power_ratio).collect();
+        if bins.len() < 4 {
+            return Err(SimError::InvalidArgument(format!(
+                "'{}' excites {} frequencies of the record: too few to fit three parameters",
+                exp.name,
+                bins.len()
+            )));
+        }
+        let sim = ExperimentFit::new(
+            ModelKind::SecondOrder,
+            BeamProperties::thesis_table_5_1(),
+            exp,
+            opts.output_x,
+            opts.input_x,
+        )?;
+        Ok(Self {
+            y: bins.iter().map(|&k| yk[k]).collect(),
+            bins,
+            buf: vec![Complex64::new(0.0, 0.0); n],
+            scratch,
+            fft,
+            sim,
+            y_hat: vec![0.0; n],
+        })
+    }
+}
+
+impl Residuals for RecordFit<'_> {
+    fn len(&self) -> usize {
+        2 * self.bins.len()
+    }
+
+    fn residuals(&mut self, theta: &[f64], out: &mut [f64]) -> Result<()> {
+        self.sim.simulate(theta, &mut self.y_hat)?;
+        let scale = 1.0 / (self.y_hat.len() as f64).sqrt();
+        for (b, v) in self.buf.iter_mut().zip(&self.y_hat) {
+            *b = Complex64::new(v * scale, 0.0);
+        }
+        self.fft
+            .process_with_scratch(&mut self.buf, &mut self.scratch);
+        for (i, (&k, y)) in self.bins.iter().zip(&self.y).enumerate() {
+            let e = y - self.buf[k];
+            out[2 * i] = e.re;
+            out[2 * i + 1] = e.im;
+        }
+        Ok(())
+    }
+}
+
 /// What the estimate says before the fit: fₙ at the peak of |Ĝ| over the used bins (refined
 /// by a parabola through the peak and its neighbours), ζ from the half-power bandwidth
 /// ζ ≈ (f₊ − f₋)/(2fₙ) (or from the peak over the low-frequency level, |G(jωₙ)|/|G(0)| =
@@ -544,8 +667,12 @@ pub struct SweepFit {
     pub report: FitReport,
     /// The estimate it was fitted to.
     pub etfe: Etfe,
-    /// Bins fitted.
+    /// Bins of the estimate fitted in the first stage.
     pub bins_used: usize,
+    /// Bins of the whole record's DFT fitted in the second stage (the parameters and their
+    /// intervals come from it).
+    #[serde(default)]
+    pub record_bins_used: usize,
     /// Fit in the frequency domain, 100·(1 − ‖Ĝ − G_d‖_w/‖Ĝ‖_w) over the used bins with the
     /// fit's weights: 100 when the model passes through every used point.
     pub freq_fit_percent: f64,
@@ -593,14 +720,23 @@ pub fn fit_sweep_observed(
     let model = ModelKind::SecondOrder;
     let props = BeamProperties::thesis_table_5_1();
     let theta0 = model.start(&initial, &props)?;
+    // Stage 1: the model through the Welch estimator, from the estimate's peak.
     let mut problem = FreqFit::new(exp, &est, opts)?;
-    let lm = LevenbergMarquardt::default().fit(&mut problem, &theta0, observer)?;
-    let (theta, ssr) = (lm.minimum.theta.clone(), lm.minimum.ssr);
-    let mut r = vec![0.0; problem.len()];
-    problem.residuals(&theta, &mut r)?;
-    let mut evaluations = lm.minimum.evaluations + 1;
-    let jac = jacobian(&mut problem, &theta, &r, &mut evaluations)?;
-    let params = confidence(&model.param_names(), &theta, &jac, ssr);
+    let lm1 = LevenbergMarquardt::default().fit(&mut problem, &theta0, observer)?;
+    // Stage 2: the whole record's DFT, from stage 1 (see `RecordFit`).
+    let mut record = RecordFit::new(exp, opts)?;
+    let lm = LevenbergMarquardt::default().fit(&mut record, &lm1.minimum.theta, observer)?;
+    let theta = lm.minimum.theta.clone();
+    let mut r = vec![0.0; record.len()];
+    record.residuals(&theta, &mut r)?;
+    let mut evaluations = lm1.minimum.evaluations + lm.minimum.evaluations + 1;
+    let jac = jacobian(&mut record, &theta, &r, &mut evaluations)?;
+    let params = confidence(&model.param_names(), &theta, &jac, lm.minimum.ssr);
+    // How well the final model passes through the estimate, with stage 1's weights.
+    let mut r1 = vec![0.0; problem.len()];
+    problem.residuals(&theta, &mut r1)?;
+    evaluations += 1;
+    let ssr: f64 = r1.iter().map(|v| v * v).sum();
     let norm_w: f64 = problem
         .g
         .iter()
@@ -664,7 +800,7 @@ pub fn fit_sweep_observed(
         residuals,
         fitted,
         initial,
-        iterations: lm.minimum.iterations,
+        iterations: lm1.minimum.iterations + lm.minimum.iterations,
         evaluations,
         converged: lm.minimum.converged,
         grid,
@@ -672,6 +808,7 @@ pub fn fit_sweep_observed(
     Ok(SweepFit {
         report,
         bins_used: problem.g.len(),
+        record_bins_used: record.bins.len(),
         etfe: est,
         freq_fit_percent,
         fitted_magnitude,
@@ -813,12 +950,84 @@ mod tests {
         assert!(on_points < 1e-3, "{on_points}");
     }
 
+    /// A step fit, then a sweep shaped from its fₙ and ζ (0.01 A at the resonance, up to
+    /// `max_a` away from it, 0.2–10 Hz over 50 s of a 60 s record), on `jig`.
+    fn step_then_shaped_sweep(jig: &Jig, max_a: f64) -> (FitReport, SweepFit) {
+        let step = jig
+            .run(
+                "X step",
+                true,
+                Excitation::Step {
+                    level_a: 0.2,
+                    hold_s: 30.0,
+                },
+                60.0,
+            )
+            .unwrap();
+        let s = fit_experiment(&step, ModelKind::SecondOrder, &FitOptions::default()).unwrap();
+        let shaped = Excitation::ShapedChirp {
+            level_a: 0.01,
+            max_a,
+            f0_hz: 0.2,
+            f1_hz: 10.0,
+            duration_s: 50.0,
+            resonance_hz: s.natural_freq_hz.unwrap(),
+            damping_ratio: s.damping_ratio.unwrap(),
+        };
+        let sweep = jig.run("X shaped sweep", true, shaped, 60.0).unwrap();
+        let w = fit_sweep(&sweep, &SweepOptions::default()).unwrap();
+        (s, w)
+    }
+
     #[test]
-    fn the_sweep_fit_agrees_with_the_step_fit_on_the_same_jig() {
-        // The printed jig (coil lag, 10-bit sensor, 50 µm noise): a 0.2 A step held 30 s and
-        // a 0.05 A sweep, each 60 s. The step fit's intervals are the tighter (about 10×
-        // for k and 30× for c and ωₙ²: the step puts more signal energy above the noise), so
-        // the assertion is that the step's estimates lie inside the sweep's 95 % intervals.
+    fn a_shaped_sweep_lands_within_the_step_fits_intervals() {
+        // Eq 5.5's channel exactly (so neither fit's model is wrong) through the thesis
+        // sensor (10 bits over 40 mm, 50 µm noise), over 20 noise seeds: the shaped sweep's
+        // k, c and ωₙ² lie inside the step fit's 95 % intervals about as often as 95 %
+        // intervals should (19 of 20 each measured; 18 asserted), and its own intervals are
+        // the narrower (the sweep dwells at the resonance that fixes c and ωₙ² with the tip
+        // moving as far as at the static level that fixes k).
+        let g = TransferFunction::second_order(TRUTH[0], TRUTH[1], TRUTH[2]).unwrap();
+        let sensor = PositionSensor {
+            noise_std_m: 5e-5,
+            ..PositionSensor::default()
+        };
+        let (mut inside, mut narrower, mut truth_inside) = ([0; 3], [0; 3], [0; 3]);
+        for seed in 1..=20 {
+            let jig = Jig::siso(&g, sensor, seed).unwrap();
+            let (s, w) = step_then_shaped_sweep(&jig, 1.0);
+            assert!(
+                w.report.converged && w.record_bins_used > 400,
+                "{}",
+                w.record_bins_used
+            );
+            for (i, (ps, pw)) in s.params.iter().zip(&w.report.params).enumerate() {
+                let (slo, shi) = ps.ci95.unwrap();
+                let (wlo, whi) = pw.ci95.unwrap();
+                inside[i] += usize::from(slo <= pw.value && pw.value <= shi);
+                narrower[i] += usize::from(whi - wlo < shi - slo);
+                truth_inside[i] += usize::from(wlo <= TRUTH[i] && TRUTH[i] <= whi);
+            }
+        }
+        println!("inside the step's intervals {inside:?}, narrower {narrower:?}, truth inside the sweep's {truth_inside:?} (of 20)");
+        for i in 0..3 {
+            assert!(inside[i] >= 18, "{inside:?}");
+            assert!(truth_inside[i] >= 17, "{truth_inside:?}");
+        }
+        assert!(narrower[1] == 20 && narrower[2] == 20, "{narrower:?}");
+        assert!(narrower[0] >= 14, "{narrower:?}");
+    }
+
+    #[test]
+    fn on_the_printed_jig_a_plain_sweep_agrees_with_the_step_fit() {
+        // The printed jig with its coils' RL lag (τ = L/R = 3.1 ms, Table 3.1), which the
+        // second-order model lacks, and a plain 0.05 A sweep (a sweep shaped from G_XX alone
+        // would drive the printed G_YX, as large as G_XX, hard at its 3.1 Hz resonance and
+        // take the tip out of the aperture). The sweep's c and ωₙ² lie inside the step fit's
+        // intervals; its k lies 0.15 % below the step's (measured), outside them: the plain
+        // sweep gives the low frequencies that fix k a quarter of the step's current, and a
+        // record that dwells at the resonance weighs the lag there more than one that rests
+        // at its static level (with the lag switched off the gap is 0.07 %).
         let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 5e-5, 11).unwrap();
         let step = jig
             .run(
@@ -831,26 +1040,35 @@ mod tests {
                 60.0,
             )
             .unwrap();
-        let sweep = jig.run("X sweep", true, chirp(0.05, 60.0), 60.0).unwrap();
         let s = fit_experiment(&step, ModelKind::SecondOrder, &FitOptions::default()).unwrap();
+        let sweep = jig.run("X sweep", true, chirp(0.05, 60.0), 60.0).unwrap();
         let w = fit_sweep(&sweep, &SweepOptions::default()).unwrap();
-        for (ps, pw) in s.params.iter().zip(&w.report.params) {
-            let (slo, shi) = ps.ci95.unwrap();
-            let (wlo, whi) = pw.ci95.unwrap();
+        for (ps, pw) in s.params.iter().zip(&w.report.params).skip(1) {
+            let (lo, hi) = ps.ci95.unwrap();
             assert!(
-                wlo <= ps.value && ps.value <= whi,
-                "{}: step {} outside the sweep's [{wlo}, {whi}] (sweep {})",
-                ps.name,
-                ps.value,
+                lo <= pw.value && pw.value <= hi,
+                "{}: sweep {} outside the step's [{lo}, {hi}]",
+                pw.name,
                 pw.value
             );
-            assert!(
-                whi - wlo > shi - slo,
-                "{}: the sweep's interval is the tighter",
-                ps.name
-            );
-            // And both near the printed channel (the coil lag moves ωₙ² by about 0.15 %).
         }
+        let dk = w.report.params[0].value / s.params[0].value - 1.0;
+        assert!(dk.abs() < 3e-3, "k differs by {dk}");
+        let (fs, fw) = (
+            s.natural_freq_hz.unwrap(),
+            w.report.natural_freq_hz.unwrap(),
+        );
+        assert!((fs - fw).abs() < 2e-4 * fs, "fₙ {fs} vs {fw}");
+    }
+
+    #[test]
+    fn a_plain_sweep_fits_the_printed_jig_and_reads_back_from_its_csv() {
+        // A 0.05 A sweep of constant amplitude (the resonance amplifies 27×, so no more):
+        // the resonance's c and ωₙ² are as tight as a step's, k is not (the low frequencies
+        // get a quarter of the step's current).
+        let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 5e-5, 11).unwrap();
+        let sweep = jig.run("X sweep", true, chirp(0.05, 60.0), 60.0).unwrap();
+        let w = fit_sweep(&sweep, &SweepOptions::default()).unwrap();
         for (p, want) in w.report.params.iter().zip(TRUTH) {
             assert!(
                 (p.value - want).abs() < 0.05 * want,
@@ -859,11 +1077,6 @@ mod tests {
                 p.value
             );
         }
-        let (fs, fw) = (
-            s.natural_freq_hz.unwrap(),
-            w.report.natural_freq_hz.unwrap(),
-        );
-        assert!((fs - fw).abs() < 2e-3 * fs, "fₙ {fs} vs {fw}");
         assert!(w.report.fit_percent > 90.0, "{}", w.report.fit_percent);
         assert!(w.freq_fit_percent > 90.0, "{}", w.freq_fit_percent);
         // The CSV written for it reads back to the same fit.
@@ -874,6 +1087,59 @@ mod tests {
                 (p.value - q.value).abs() < 1e-6 * q.value.abs(),
                 "{p:?} vs {q:?}"
             );
+        }
+    }
+
+    #[test]
+    fn the_shaped_chirp_turns_its_current_down_at_the_resonance() {
+        let (f0, f1, t, fr, zeta) = (0.2, 10.0, 50.0, 2.0, 0.02);
+        let shaped = |max_a: f64| Excitation::ShapedChirp {
+            level_a: 0.01,
+            max_a,
+            f0_hz: f0,
+            f1_hz: f1,
+            duration_s: t,
+            resonance_hz: fr,
+            damping_ratio: zeta,
+        };
+        let plain = |ts: f64| {
+            Excitation::Chirp {
+                level_a: 1.0,
+                f0_hz: f0,
+                f1_hz: f1,
+                duration_s: t,
+            }
+            .current_a(ts)
+        };
+        // The envelope: i(t)/sin φ(t), at the resonance's time, at the start and at the end.
+        let envelope = |x: &Excitation, ts: f64| x.current_a(ts) / plain(ts);
+        let t_r = t * (fr / f0).ln() / (f1 / f0).ln();
+        let at_resonance = envelope(&shaped(1.0), t_r + 1e-7);
+        assert!((at_resonance - 0.01).abs() < 1e-6, "{at_resonance}");
+        let r: f64 = f0 * (1e-3 * (f1 / f0).ln() / t).exp() / fr;
+        let d = ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2)).sqrt();
+        let start = envelope(&shaped(1.0), 1e-3);
+        assert!((start - 0.01 * d / (2.0 * zeta)).abs() < 1e-9, "{start}");
+        assert!((envelope(&shaped(0.1), 1e-3) - 0.1).abs() < 1e-12);
+        assert!((envelope(&shaped(1.0), t - 0.3) - 1.0).abs() < 1e-12);
+        assert_eq!(shaped(1.0).current_a(t + 1.0), 0.0);
+        // Bad shapes are errors, before anything runs.
+        let g = TransferFunction::second_order(TRUTH[0], TRUTH[1], TRUTH[2]).unwrap();
+        let jig = Jig::siso(&g, ideal_sensor(), 1).unwrap();
+        for bad in [
+            shaped(0.005),
+            shaped(1.5),
+            Excitation::ShapedChirp {
+                level_a: 0.01,
+                max_a: 1.0,
+                f0_hz: f0,
+                f1_hz: f1,
+                duration_s: t,
+                resonance_hz: fr,
+                damping_ratio: 0.0,
+            },
+        ] {
+            assert!(jig.run("bad", true, bad, 60.0).is_err(), "{bad:?}");
         }
     }
 

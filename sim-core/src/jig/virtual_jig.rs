@@ -49,6 +49,30 @@ pub enum Excitation {
         /// Length of the sweep, s (the record may go on: the tip then rings down).
         duration_s: f64,
     },
+    /// The log sweep of [`Excitation::Chirp`] with its amplitude shaped for an even output:
+    /// A(f) = min(max_a, level_a·|D(f)|/(2ζ)), where D(f) = 1 − r² + j2ζr, r = f/fᵣ, is
+    /// the denominator of a second-order channel (eqs 5.5–5.8) with the expected resonance
+    /// fᵣ and damping ratio ζ (from a step fit, say). At the resonance the current is
+    /// `level_a`; away from it the current grows as the channel's gain falls, up to `max_a`,
+    /// so the tip moves about as far at every frequency. A plain sweep's current is limited
+    /// everywhere by the resonance's amplification (27× for eq 5.5), which leaves the low
+    /// frequencies, where the static gain k/ωₙ² is fixed, with a small signal.
+    ShapedChirp {
+        /// Current at the resonance, A.
+        level_a: f64,
+        /// Largest current, A (at most the driver's 1 A).
+        max_a: f64,
+        /// Start frequency, Hz.
+        f0_hz: f64,
+        /// End frequency, Hz.
+        f1_hz: f64,
+        /// Length of the sweep, s.
+        duration_s: f64,
+        /// Expected resonance fᵣ, Hz.
+        resonance_hz: f64,
+        /// Expected damping ratio ζ.
+        damping_ratio: f64,
+    },
 }
 
 impl Excitation {
@@ -88,6 +112,30 @@ impl Excitation {
                 };
                 level_a * phase.sin()
             }
+            Excitation::ShapedChirp {
+                level_a,
+                max_a,
+                f0_hz,
+                f1_hz,
+                duration_s,
+                resonance_hz,
+                damping_ratio,
+            } => {
+                let plain = Excitation::Chirp {
+                    level_a: 1.0,
+                    f0_hz,
+                    f1_hz,
+                    duration_s,
+                }
+                .current_a(t_s);
+                if plain == 0.0 {
+                    return 0.0;
+                }
+                let rate = (f1_hz / f0_hz).ln() / duration_s;
+                let r = f0_hz * (rate * t_s).exp() / resonance_hz;
+                let d = ((1.0 - r * r).powi(2) + (2.0 * damping_ratio * r).powi(2)).sqrt();
+                (level_a * d / (2.0 * damping_ratio)).min(max_a) * plain
+            }
         }
     }
 
@@ -111,6 +159,36 @@ impl Excitation {
                     )));
                 }
                 (level_a, duration_s)
+            }
+            Excitation::ShapedChirp {
+                level_a,
+                max_a,
+                f0_hz,
+                f1_hz,
+                duration_s,
+                resonance_hz,
+                damping_ratio,
+            } => {
+                Excitation::Chirp {
+                    level_a,
+                    f0_hz,
+                    f1_hz,
+                    duration_s,
+                }
+                .validate(dt_s)?;
+                crate::error::ensure_finite(
+                    "shaped sweep",
+                    [max_a, resonance_hz, damping_ratio].iter(),
+                )?;
+                if !(resonance_hz > 0.0 && damping_ratio > 0.0 && level_a > 0.0 && max_a >= level_a)
+                {
+                    return Err(SimError::InvalidArgument(format!(
+                        "a shaped sweep needs a positive resonance ({resonance_hz} Hz), damping \
+                         ratio ({damping_ratio}) and current at the resonance ({level_a} A), \
+                         and a largest current ({max_a} A) no smaller"
+                    )));
+                }
+                (max_a, duration_s)
             }
         };
         crate::error::ensure_finite("excitation", [level, until].iter())?;
