@@ -317,6 +317,24 @@ pub(crate) enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The loop's margins for one controller, each axis broken at its controller with the
+    /// other axis closed: classic gain, phase and delay margins, disk margins (skew −1, 0,
+    /// 1: python-control's `disk_margins` conventions), and the peaks Ms = ‖S‖∞ and
+    /// Mt = ‖T‖∞ of its Gang of Four.
+    Margins {
+        /// Four comma-separated numbers (negative ones allowed: --controller -534,952,16,5).
+        #[arg(long, allow_hyphen_values = true)]
+        controller: String,
+        #[arg(long, value_enum, default_value = "lead-lag")]
+        structure: StructureArg,
+        /// The decoupler (default: the model file's, else eq 5.13 as printed).
+        #[arg(long, value_enum)]
+        decoupler: Option<DecouplerArg>,
+        #[command(flatten)]
+        plant: PlantArgs,
+        #[arg(long)]
+        json: bool,
+    },
     /// Discretise the loop's controller at a sample rate, re-evaluate the loop in
     /// sampled-data form beside the continuous one (margins, settling time, warnings when the
     /// rate is too slow), and export it as C, Rust or a python-control script.

@@ -188,6 +188,13 @@ fn main() -> ExitCode {
             &plant,
             json,
         ),
+        Command::Margins {
+            controller,
+            structure,
+            decoupler,
+            plant,
+            json,
+        } => cmd::margins::run(&controller, structure, decoupler, &plant, json),
         Command::Model { preset, out } => cmd::model::run(preset, out),
     };
     let result = result.and_then(|()| std::io::stdout().flush().map_err(stdout_failure));

@@ -16,6 +16,31 @@ fn same(a: f64, b: f64) -> bool {
     a == b || (a - b).abs() <= 1e-9 * b.abs()
 }
 
+/// The exact values (`data-value`, "inf" for ∞) of the number cells of the table row `id`.
+async fn row_values(c: &fantoccini::Client, id: &str) -> Vec<f64> {
+    let v = c
+        .execute(
+            "return [...document.querySelectorAll(`[data-testid='${arguments[0]}'] td.num`)].map(td => td.dataset.value);",
+            vec![id.into()],
+        )
+        .await
+        .expect("read the row");
+    v.as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|x| x.as_str())
+                .map(|x| {
+                    if x == "inf" {
+                        f64::INFINITY
+                    } else {
+                        x.parse().unwrap_or(f64::NAN)
+                    }
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn margins_follow_the_controller() {
     let server = StaticServer::start(dist_dir());
@@ -24,12 +49,12 @@ async fn margins_follow_the_controller() {
     c.goto(&server.url()).await.expect("open the app");
     let mut theta = START;
     for step in 0..2 {
-        let want = analyse(&app::LoopKey::thesis(
+        let key = app::LoopKey::thesis(
             sim_core::control::CostKind::Iae,
             sim_core::jig::DecouplerChoice::Printed,
             &theta,
-        ))
-        .expect("native analysis");
+        );
+        let want = analyse(&key).expect("native analysis");
         look_at(&c, "ana-title").await;
         wait_for(&format!("the margins of {theta:?}"), T, || async {
             let pm = testid_value(&c, "ana-pm").await?;
@@ -38,6 +63,71 @@ async fn margins_follow_the_controller() {
                 .then_some(())
         })
         .await;
+        // The loop-shaping section, opened as a person would (it computes only while open):
+        // Ms, Mt and the three disk margins, sim-core's numbers.
+        if step == 0 {
+            assert!(
+                row_values(&c, "ana-ms").await.is_empty(),
+                "computed while closed"
+            );
+            c.find(Locator::Css("[data-testid='ana-shaping'] summary"))
+                .await
+                .expect("the section")
+                .click()
+                .await
+                .expect("open it");
+        }
+        let want_shape = app::panels::analysis::loop_shaping(
+            &app::LoopEval::compute(&key).expect("native loop"),
+            &want,
+        )
+        .expect("native shaping")
+        .shape;
+        wait_for("the loop-shaping table", T, || async {
+            let ms = row_values(&c, "ana-ms").await;
+            ms.first()
+                .filter(|m| same(**m, want_shape.ms.norm))
+                .map(|_| ())
+        })
+        .await;
+        let ms = row_values(&c, "ana-ms").await;
+        let mt = row_values(&c, "ana-mt").await;
+        assert!(
+            same(ms[0], want_shape.ms.norm),
+            "Ms {ms:?} vs {:?}",
+            want_shape.ms
+        );
+        assert!(
+            same(mt[0], want_shape.mt.norm),
+            "Mt {mt:?} vs {:?}",
+            want_shape.mt
+        );
+        for (id, d) in ["ana-disk-t", "ana-disk-balanced", "ana-disk-s"]
+            .iter()
+            .zip(&want_shape.disk)
+        {
+            let got = row_values(&c, id).await;
+            assert_eq!(got.len(), 3, "{id}: {got:?}");
+            for (g, w) in got
+                .iter()
+                .zip([d.alpha, d.gain_margin_db, d.phase_margin_deg])
+            {
+                assert!(same(*g, w), "{id}: {got:?} vs {d:?}");
+            }
+        }
+        println!(
+            "loop shaping in the page for {theta:?}: Ms {:.4}, Mt {:.4}, balanced disk α {:.4} ({:.2} dB, {:.2}°)",
+            ms[0], mt[0], want_shape.disk[1].alpha, want_shape.disk[1].gain_margin_db, want_shape.disk[1].phase_margin_deg
+        );
+        // The Gang of Four is drawn: four curves on a log axis over the Bode grid.
+        let maps = wait_for("the Gang of Four's charts", T, || {
+            chart_maps(&c, "ana-gang")
+        })
+        .await;
+        assert!(
+            maps[0].x_log && maps[0].desc.1 == "magnitude (dB)",
+            "{maps:?}"
+        );
         let rhp = testid_value(&c, "ana-rhp").await.expect("verdict");
         assert_eq!(rhp as usize, want.margins.closed_loop_rhp_poles);
         let peak = testid_value(&c, "ana-spectrum-peak-hz")

@@ -6,14 +6,19 @@
 use crate::format::sig;
 use crate::plots::Canvas;
 use crate::plots::{
-    draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero, draw_two_series, LoopMarks,
+    draw_db_curves, draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero,
+    draw_two_series, LoopMarks,
 };
 use crate::pointer::Readout;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
+use plotters::style::RGBColor;
+use sim_core::analysis::loop_shape::{gang_from_loop, LoopShape};
 use sim_core::analysis::margins::Margins;
-use sim_core::control::loop_analysis::{LoopAnalysis, ResponseAnalysis, ResponseSpectra};
+use sim_core::control::loop_analysis::{
+    axis_loop_shape, LoopAnalysis, ResponseAnalysis, ResponseSpectra,
+};
 use sim_core::lti::freq::logspace;
 use sim_core::numerics::spectrum::SpectrumPlan;
 use sim_core::{Bode, Complex64};
@@ -52,6 +57,46 @@ pub struct AnalysisView {
     pub spectrum: [Vec<f64>; 3],
     /// Frequency of the X response's strongest spectral peak, Hz.
     pub spectrum_peak_hz: Option<f64>,
+}
+
+/// The loop-shaping section's numbers (computed only while it is open).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapingView {
+    /// Ms, Mt and the disk margins of L.
+    pub shape: LoopShape,
+    /// The Gang of Four S, T, PS, CS on the Bode grid.
+    pub gang: [Bode; 4],
+}
+
+/// The loop-shaping view of the loop `le` evaluates, from its analysis `v` (L on the Bode
+/// grid): sim-core's [`axis_loop_shape`] and the Gang of Four from L and C there.
+pub fn loop_shaping(le: &crate::LoopEval, v: &AnalysisView) -> Result<ShapingView, String> {
+    let e = |e: sim_core::SimError| e.to_string();
+    let mut lp = le.tuner.template.clone();
+    let c = le
+        .tuner
+        .spec
+        .structure
+        .controller(&le.key.coeffs)
+        .map_err(e)?;
+    lp.controllers = [c, c];
+    let shape = axis_loop_shape(&lp, 0).map_err(e)?;
+    let l: Vec<Complex64> = v
+        .nyquist
+        .0
+        .iter()
+        .zip(&v.nyquist.1)
+        .map(|(re, im)| Complex64::new(*re, *im))
+        .collect();
+    let ct = c.transfer_function().map_err(e)?;
+    let cv: Vec<Complex64> = v
+        .open
+        .omega_rad_s
+        .iter()
+        .map(|&w| ct.eval_at(Complex64::new(0.0, w)))
+        .collect();
+    let gang = gang_from_loop(&v.open.omega_rad_s, &l, &cv).map_err(e)?;
+    Ok(ShapingView { shape, gang })
 }
 
 /// Highest frequency of the spectrum plot, Hz (the 100 Hz sensor's Nyquist frequency).
@@ -151,6 +196,85 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     })
 }
 
+/// The shaping view of `key`'s loop, from the control panel's evaluation when it matches
+/// (else evaluated afresh) and the analysis memo's view.
+fn timed_shaping(
+    key: &crate::LoopKey,
+    shared_loop: &Memo<Result<crate::LoopEval, String>>,
+    analysis: Memo<Result<AnalysisView, String>>,
+) -> Result<ShapingView, String> {
+    crate::timing::timed("loop shaping", || {
+        analysis.with_untracked(|a| {
+            let v = a.as_ref().map_err(|e| e.clone())?;
+            shared_loop.with_untracked(|l| match l {
+                Ok(l) if l.key == *key => loop_shaping(l, v),
+                _ => loop_shaping(&crate::LoopEval::compute(key)?, v),
+            })
+        })
+    })
+}
+
+/// A number with its exact value in `data-value` ("inf" for ∞), `unit` after it.
+fn shape_cell(v: f64, unit: &str) -> String {
+    if v.is_finite() {
+        format!(
+            "<td class=\"num\" data-value=\"{v}\">{}{unit}</td>",
+            sig(v, 4)
+        )
+    } else {
+        "<td class=\"num\" data-value=\"inf\">∞</td>".into()
+    }
+}
+
+/// The loop-shaping table: Ms, Mt and the three disk margins, each row with a test id.
+fn shape_html(shape: Option<&LoopShape>) -> String {
+    let Some(sh) = shape else {
+        return String::new();
+    };
+    let at = |w: Option<f64>| match w {
+        Some(w) if w.is_finite() => format!(" at {} rad/s", sig(w, 4)),
+        Some(_) => " as ω → ∞".into(),
+        None => " (the closed loop is unstable)".into(),
+    };
+    let mut h = String::from(
+        "<table data-testid=\"ana-shape\"><caption>Sensitivity peaks and disk margins of the X \
+         loop (python-control's <code>disk_margins</code> conventions; a disk margin α \
+         tolerates any simultaneous gain and phase change in its disk)</caption>\
+         <tr><th>peak</th><th>value</th><th>where</th></tr>",
+    );
+    for (id, name, p) in [
+        ("ana-ms", "Ms = ‖S‖∞", &sh.ms),
+        ("ana-mt", "Mt = ‖T‖∞", &sh.mt),
+    ] {
+        h += &format!(
+            "<tr data-testid=\"{id}\"><td>{name}</td>{}<td>{}</td></tr>",
+            shape_cell(p.norm, ""),
+            at(p.peak_omega_rad_s)
+        );
+    }
+    h += "<tr><th>disk (skew σ)</th><th>α</th><th>gain range</th><th>gain margin</th><th>phase margin</th></tr>";
+    for (id, name, d) in [
+        ("ana-disk-t", "T-based (σ = −1)", &sh.disk[0]),
+        ("ana-disk-balanced", "balanced (σ = 0)", &sh.disk[1]),
+        ("ana-disk-s", "S-based (σ = 1)", &sh.disk[2]),
+    ] {
+        let (lo, hi) = d.gain_range;
+        let hi = if hi.is_finite() {
+            sig(hi, 4)
+        } else {
+            "∞".into()
+        };
+        h += &format!(
+            "<tr data-testid=\"{id}\"><td>{name}</td>{}<td>{} … {hi}</td>{}{}</tr>",
+            shape_cell(d.alpha, ""),
+            sig(lo, 4),
+            shape_cell(d.gain_margin_db, " dB"),
+            shape_cell(d.phase_margin_deg, "°")
+        );
+    }
+    h + "</table>"
+}
+
 /// The numbers the panel's read-outs show.
 struct Readouts {
     margins: Margins,
@@ -199,7 +323,50 @@ pub fn AnalysisPanel() -> impl IntoView {
     let (plot_error, set_plot_error) = signal(None::<String>);
     let readout = Readout::new();
     let fc_canvas = NodeRef::<html::Canvas>::new();
-    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp] = [(); 8].map(|_| readout.pointer());
+    let gang_canvas = NodeRef::<html::Canvas>::new();
+    let (gang_draws, set_gang_draws) = signal(0u32);
+    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp, p_gang] =
+        [(); 9].map(|_| readout.pointer());
+    // The loop-shaping section: computed and drawn only while it is open (three H∞ norms and
+    // a plot a move are more than the slider's frame can spare with every panel on screen).
+    let shaping_open = RwSignal::new(false);
+    let shaping = Memo::new(move |_| {
+        if !shaping_open.get() {
+            return None;
+        }
+        analysis.track();
+        let key = key.get()?;
+        Some(timed_shaping(&key, &shared_loop, analysis))
+    });
+    Effect::new(move |_| {
+        let unit = shared.freq_unit.get();
+        let Some(gc) = gang_canvas.get() else { return };
+        shaping.with(|s| {
+            let Some(Ok(v)) = s else { return };
+            let [gs, gt, gps, gcs] = &v.gang;
+            let r = p_gang.keep(
+                Canvas::new(gc)
+                    .map(|b| b.into_drawing_area())
+                    .ok_or_else(|| "the browser gave no 2D context".to_string())
+                    .and_then(|a| {
+                        draw_db_curves(
+                            &a,
+                            ("Gang of Four (PS in m/A, CS in A/m)", "magnitude (dB)"),
+                            &gs.omega_rad_s,
+                            &[
+                                (&gs.mag, RGBColor(0, 90, 200), "S: disturbance → output"),
+                                (&gt.mag, RGBColor(200, 80, 0), "T: noise → output"),
+                                (&gps.mag, RGBColor(0, 140, 70), "PS: load → output"),
+                                (&gcs.mag, RGBColor(120, 120, 120), "CS: noise → control"),
+                            ],
+                            unit,
+                        )
+                    }),
+            );
+            set_plot_error.set(r.err());
+            set_gang_draws.update(|n| *n += 1);
+        });
+    });
     // The view is read in place (a clone of it per reader would copy every curve).
     Effect::new(move |_| {
         analysis.track();
@@ -372,6 +539,15 @@ pub fn AnalysisPanel() -> impl IntoView {
                     }).unwrap_or_else(|| "—".into())}
                 </dd>
             </dl>
+            <details data-testid="ana-shaping" on:toggle=move |ev| {
+                let open = event_target::<web_sys::HtmlDetailsElement>(&ev).open();
+                shaping_open.set(open);
+            }>
+                <summary>"Loop shaping: the Gang of Four, sensitivity peaks and disk margins"</summary>
+                <p class="error" role="alert">{move || shaping.with(|s| s.as_ref().and_then(|r| r.as_ref().err().cloned())).unwrap_or_default()}</p>
+                <div inner_html=move || shaping.with(|s| shape_html(s.as_ref().and_then(|r| r.as_ref().ok()).map(|v| &v.shape)))></div>
+                {p_gang.canvas(gang_canvas, "ana-gang", (640, 380), "Gang of Four: S, T, PS and CS of the X loop", gang_draws)}
+            </details>
             <div class="plots">
                 {p_bode.canvas(bode_canvas, "ana-bode", (640, 420), "Bode plot of the loop gain and the closed loop, with margins", draws)}
                 {p_pz.canvas(pz_canvas, "ana-pz", (420, 420), "Pole-zero map", draws)}
@@ -453,6 +629,11 @@ mod tests {
             (&la.open, &la.closed, &la.nyquist)
         );
         assert_eq!((&v.margins, &v.zeros), (&la.margins, &la.zeros));
+        // The loop-shaping view: sim-core's shape of the same loop, and its Gang of Four.
+        let sv = loop_shaping(&le, &v).unwrap();
+        assert_eq!(sv.shape, axis_loop_shape(&lp, 0).unwrap());
+        let c = lp.controllers[0].transfer_function().unwrap();
+        assert_eq!(sv.gang, la.gang_of_four(&c).unwrap());
         let r = ResponseAnalysis::of(tr, kf);
         assert_eq!(v.portrait.1[500], r.portrait.1[500] * 1e3);
     }

@@ -117,42 +117,63 @@ pub fn draw_coupling<DB: DrawingBackend>(
     c: &CouplingCurves,
     unit: FreqUnit,
 ) -> Result<Charts, PlotError> {
+    draw_db_curves(
+        root,
+        ("Coupling left", "coupling ratio (dB)"),
+        &c.omega_rad_s,
+        &[
+            (&c.before_x, RGBColor(170, 170, 170), "into X, no decoupler"),
+            (&c.before_y, RGBColor(210, 210, 210), "into Y, no decoupler"),
+            (&c.after_x, RGBColor(0, 90, 200), "into X, decoupled"),
+            (&c.after_y, RGBColor(200, 80, 0), "into Y, decoupled"),
+        ],
+        unit,
+    )
+}
+
+/// Draws magnitudes (absolute ratios) in dB on a logarithmic frequency axis, one line and
+/// legend entry each; the axis runs over the first series' frequencies and zeros are clipped
+/// to −200 dB rather than dropped.
+pub fn draw_db_curves<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    (title, y_desc): (&str, &str),
+    omega_rad_s: &[f64],
+    series: &[(&[f64], RGBColor, &str)],
+    unit: FreqUnit,
+) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
-    let f: Vec<f64> = c.omega_rad_s.iter().map(|&w| unit.convert(w)).collect();
-    let db = |v: &[f64]| -> Vec<f64> { v.iter().map(|r| 20.0 * r.max(1e-12).log10()).collect() };
-    let series = [
-        (
-            db(&c.before_x),
-            RGBColor(170, 170, 170),
-            "into X, no decoupler",
-        ),
-        (
-            db(&c.before_y),
-            RGBColor(210, 210, 210),
-            "into Y, no decoupler",
-        ),
-        (db(&c.after_x), RGBColor(0, 90, 200), "into X, decoupled"),
-        (db(&c.after_y), RGBColor(200, 80, 0), "into Y, decoupled"),
-    ];
+    let f: Vec<f64> = omega_rad_s.iter().map(|&w| unit.convert(w)).collect();
+    // NaN stays NaN (skipped): f64::max would turn it into the floor.
+    let db = |v: &[f64]| -> Vec<f64> {
+        v.iter()
+            .map(|r| {
+                if r.is_nan() {
+                    *r
+                } else {
+                    20.0 * r.max(1e-12).log10()
+                }
+            })
+            .collect()
+    };
     let pts: Vec<Vec<(f64, f64)>> = series
         .iter()
         .map(|(y, _, _)| {
-            finite_points(&f, y)
+            finite_points(&f, &db(y))
                 .into_iter()
                 .filter(|p| p.0 > 0.0)
                 .collect()
         })
         .collect();
-    let (flo, fhi) = match (pts[0].first(), pts[0].last()) {
-        (Some(a), Some(b)) if b.0 > a.0 => (a.0, b.0),
+    let (flo, fhi) = match pts.first().and_then(|p| Some((p.first()?, p.last()?))) {
+        Some((a, b)) if b.0 > a.0 => (a.0, b.0),
         _ => (0.01, 100.0),
     };
     let (y0, y1) = padded_range(pts.iter().flatten().map(|p| p.1.max(-200.0)), 0.05);
     let mut chart = freq_chart(
         root,
-        Some(("Coupling left", 16)),
+        Some((title, 16)),
         Some(unit.label()),
-        "coupling ratio (dB)",
+        y_desc,
         (flo, fhi),
         (y0.max(-200.0), y1),
     )?;
@@ -166,7 +187,7 @@ pub fn draw_coupling<DB: DrawingBackend>(
     }
     let legend: Vec<_> = series.iter().map(|(_, c, name)| (*name, *c, 2)).collect();
     draw_legend(&chart, &legend)?;
-    let map = chart_map(&chart, true, (unit.label(), "coupling ratio (dB)"));
+    let map = chart_map(&chart, true, (unit.label(), y_desc));
     root.present().map_err(err)?;
     Ok(vec![map])
 }

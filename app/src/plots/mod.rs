@@ -23,7 +23,10 @@ mod time;
 
 pub use canvas::Canvas;
 pub use fit::draw_fit;
-pub use freq::{draw_bode, draw_coupling, draw_loop_bode, draw_nyquist, CouplingCurves, LoopMarks};
+pub use freq::{
+    draw_bode, draw_coupling, draw_db_curves, draw_loop_bode, draw_nyquist, CouplingCurves,
+    LoopMarks,
+};
 pub use jig::{draw_jig_top, draw_mode_shape, JigFrame};
 pub use plane::draw_pole_zero;
 pub use time::{draw_phase_portrait, draw_time_response, draw_two_series, StepMarks};

@@ -6,6 +6,7 @@ pub(crate) mod export;
 pub(crate) mod force_law;
 pub(crate) mod generate;
 pub(crate) mod identify;
+pub(crate) mod margins;
 pub(crate) mod model;
 pub(crate) mod simulate;
 pub(crate) mod sweep;

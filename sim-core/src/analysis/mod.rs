@@ -3,6 +3,7 @@
 
 pub mod discrete;
 pub mod hinf;
+pub mod loop_shape;
 pub mod margins;
 
 use crate::error::{ensure_finite, Result, SimError};

@@ -317,6 +317,17 @@ impl ThesisLoop {
         axis_loop_gain_of(Continuous, self.open_loop()?, ctrls, axis)
     }
 
+    /// The plant one axis's controller sees (0: X, 1: Y), from its output to the axis's
+    /// deflection with the other axis's loop closed: P_eff = P_ii − P_ij C_j P_ji/(1 + C_j P_jj)
+    /// ([`ThesisLoop::axis_loop_gain`] is C_i·P_eff). The Gang of Four of the axis is that of
+    /// P_eff and C_i (`analysis::loop_shape`).
+    pub fn axis_plant(&self, axis: usize) -> Result<StateSpace<Continuous>> {
+        let other = self.controllers[(1 + axis) % 2]
+            .transfer_function()?
+            .to_ss()?;
+        axis_plant_of(Continuous, self.open_loop()?, other, axis)
+    }
+
     /// The discrete controllers of both axes at sample time `dt_s`.
     pub fn discrete_controllers(
         &self,
@@ -655,6 +666,37 @@ fn axis_loop_gain_of<T: TimeDomain>(
     ic.block("C_o", c_other, &["e_o"], &[v[other]])?;
     ic.block("C", c_axis, &[y[axis]], &["l"])?;
     ic.build(&["l"])
+}
+
+/// P_eff of [`ThesisLoop::axis_plant`]: the open loop's axis `axis` with the other axis
+/// closed through `c_other`.
+fn axis_plant_of<T: TimeDomain>(
+    domain: T,
+    open: StateSpace<T>,
+    c_other: StateSpace<T>,
+    axis: usize,
+) -> Result<StateSpace<T>> {
+    if axis > 1 {
+        return Err(SimError::InvalidArgument(format!(
+            "axis {axis}: 0 (X) or 1 (Y)"
+        )));
+    }
+    let p = StateSpace::with_domain(
+        open.a().clone(),
+        open.b().columns(0, 2).into_owned(),
+        open.c().rows(0, 2).into_owned(),
+        open.d().view((0, 0), (2, 2)).into_owned(),
+        domain,
+    )?;
+    let other = 1 - axis;
+    let v = ["v_0", "v_1"];
+    let y = ["y_0", "y_1"];
+    let mut ic = Interconnect::new(domain);
+    ic.input(v[axis])?;
+    ic.block("P", p, &[v[0], v[1]], &[y[0], y[1]])?;
+    ic.sum("e_o", &[(y[other], -1.0)])?;
+    ic.block("C_o", c_other, &["e_o"], &[v[other]])?;
+    ic.build(&[y[axis]])
 }
 
 /// What [`ThesisLoop::sampled_data`] evaluates.

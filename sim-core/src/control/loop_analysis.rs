@@ -11,6 +11,7 @@
 //! Units are the loop's (SI) except where a signal is passed in: the spectra are in the unit of
 //! the samples given. The caller chooses the display units (mm, dB) and draws.
 
+use crate::analysis::loop_shape::{gang_from_loop, GangOfFour, LoopShape};
 use crate::analysis::margins::{margins, Margins};
 use crate::control::closed_loop::ThesisLoop;
 use crate::control::tune::Trajectory;
@@ -74,6 +75,54 @@ impl LoopAnalysis {
             margins,
             nyquist,
             zeros,
+        })
+    }
+
+    /// The Gang of Four S, T, PS, CS on the analysis's grid, from L there and the axis's
+    /// controller `c` (`analysis::loop_shape::gang_from_loop`).
+    pub fn gang_of_four(&self, c: &crate::lti::tf::TransferFunction) -> Result<[Bode; 4]> {
+        let w = &self.open.omega_rad_s;
+        let l: Vec<Complex64> = self
+            .nyquist
+            .0
+            .iter()
+            .zip(&self.nyquist.1)
+            .map(|(re, im)| Complex64::new(*re, *im))
+            .collect();
+        let cv: Vec<Complex64> = w
+            .iter()
+            .map(|&wk| c.eval_at(Complex64::new(0.0, wk)))
+            .collect();
+        gang_from_loop(w, &l, &cv)
+    }
+}
+
+/// Ms, Mt and the disk margins of axis `axis` (0: X, 1: Y) of `lp` (its loop gain
+/// [`ThesisLoop::axis_loop_gain`] alone: three H∞ norms, `analysis::loop_shape`).
+pub fn axis_loop_shape(lp: &ThesisLoop, axis: usize) -> Result<LoopShape> {
+    LoopShape::of_loop_gain(&lp.axis_loop_gain(axis)?)
+}
+
+/// One axis's loop-shaping view: the Gang of Four of its effective plant and controller on a
+/// grid, and its peaks and disk margins (`analysis::loop_shape`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisLoopShape {
+    /// S, T, PS and CS on the grid, in that order. S and T are ratios; PS is in the plant's
+    /// units (deflection per unit of controller output, m/A) and CS in its inverse (A/m).
+    pub gang: [Bode; 4],
+    /// Ms, Mt and the disk margins.
+    pub shape: LoopShape,
+}
+
+impl AxisLoopShape {
+    /// The loop-shaping view of axis `axis` (0: X, 1: Y) of `lp` on `omega_rad_s`.
+    pub fn of_axis(lp: &ThesisLoop, axis: usize, omega_rad_s: &[f64]) -> Result<Self> {
+        let p = lp.axis_plant(axis)?;
+        let c = lp.controllers[axis].transfer_function()?.to_ss()?;
+        let g = GangOfFour::new(&p, &c)?;
+        Ok(Self {
+            gang: g.bode(omega_rad_s)?,
+            shape: LoopShape::of(&g)?,
         })
     }
 }
@@ -220,6 +269,69 @@ mod tests {
             .unwrap()
             .eval(Complex64::new(0.0, w))
             .unwrap()[(0, 0)]
+    }
+
+    #[test]
+    fn an_axis_gang_of_four_is_that_of_its_loop_gain() {
+        // P_eff·C is the loop gain the analysis uses: S = 1/(1 + L) and T = L/(1 + L) on
+        // the grid, and the exact peaks are at least the grid's.
+        for decoupler in DecouplerChoice::ALL {
+            let lp = thesis_loop(decoupler);
+            let omega = logspace(-1.0, 3.0, 300);
+            let shape = AxisLoopShape::of_axis(&lp, 0, &omega).unwrap();
+            let (mut s_peak, mut t_peak) = (0.0f64, 0.0f64);
+            for (k, &w) in omega.iter().enumerate() {
+                let l = l_at(&lp, w);
+                let (s, t) = ((1.0 + l).inv(), l / (1.0 + l));
+                assert!((shape.gang[0].mag[k] - s.norm()).abs() < 1e-9 * s.norm().max(1.0));
+                assert!((shape.gang[1].mag[k] - t.norm()).abs() < 1e-9 * t.norm().max(1.0));
+                s_peak = s_peak.max(s.norm());
+                t_peak = t_peak.max(t.norm());
+            }
+            let stable = lp.linear().unwrap().is_stable().unwrap();
+            if stable {
+                assert!(
+                    shape.shape.ms.norm >= s_peak * (1.0 - 1e-9),
+                    "{decoupler:?}"
+                );
+                assert!(
+                    shape.shape.mt.norm >= t_peak * (1.0 - 1e-9),
+                    "{decoupler:?}"
+                );
+                assert!(
+                    shape.shape.ms.norm < 1.5 * s_peak,
+                    "{decoupler:?}: a finer grid"
+                );
+                // The S-based disk is 1/Ms.
+                assert!((shape.shape.disk[2].alpha - 1.0 / shape.shape.ms.norm).abs() < 1e-12);
+            } else {
+                assert!(shape.shape.ms.norm.is_infinite());
+                assert_eq!(shape.shape.balanced().alpha, 0.0);
+            }
+        }
+        assert!(AxisLoopShape::of_axis(&thesis_loop(DecouplerChoice::None), 2, &[1.0]).is_err());
+        // The analysis's own Gang of Four (from L on its grid and C) and shape agree with the
+        // systems built from P_eff and C.
+        let lp = thesis_loop(DecouplerChoice::Printed);
+        let omega = logspace(-1.0, 3.0, 200);
+        let a = LoopAnalysis::of_axis(&lp, 0, &omega).unwrap();
+        let shape = AxisLoopShape::of_axis(&lp, 0, &omega).unwrap();
+        let c = lp.controllers[0].transfer_function().unwrap();
+        let gang = a.gang_of_four(&c).unwrap();
+        for (g, h) in gang.iter().zip(&shape.gang) {
+            for (x, y) in g.mag.iter().zip(&h.mag) {
+                assert!((x - y).abs() <= 1e-7 * y.abs().max(1e-9), "{x} vs {y}");
+            }
+        }
+        let from_l = axis_loop_shape(&lp, 0).unwrap();
+        assert!((from_l.ms.norm - shape.shape.ms.norm).abs() < 1e-8 * shape.shape.ms.norm);
+        assert!((from_l.mt.norm - shape.shape.mt.norm).abs() < 1e-8 * shape.shape.mt.norm);
+        for (x, y) in from_l.disk.iter().zip(&shape.shape.disk) {
+            assert!(
+                (x.alpha - y.alpha).abs() < 1e-8 * y.alpha.max(1.0),
+                "{x:?} {y:?}"
+            );
+        }
     }
 
     #[test]
