@@ -77,12 +77,12 @@ async fn margins_follow_the_controller() {
                 .await
                 .expect("open it");
         }
-        let want_shape = app::panels::analysis::loop_shaping(
+        let want_view = app::panels::analysis::loop_shaping(
             &app::LoopEval::compute(&key).expect("native loop"),
             &want,
         )
-        .expect("native shaping")
-        .shape;
+        .expect("native shaping");
+        let want_shape = want_view.shape;
         wait_for("the loop-shaping table", T, || async {
             let ms = row_values(&c, "ana-ms").await;
             ms.first()
@@ -119,6 +119,17 @@ async fn margins_follow_the_controller() {
             "loop shaping in the page for {theta:?}: Ms {:.4}, Mt {:.4}, balanced disk α {:.4} ({:.2} dB, {:.2}°)",
             ms[0], mt[0], want_shape.disk[1].alpha, want_shape.disk[1].gain_margin_db, want_shape.disk[1].phase_margin_deg
         );
+        // The root locus's stable gains, and the locus and Nichols chart drawn.
+        let (lo, hi) = want_view.stable_gains.expect("stable at k = 1");
+        let got = (
+            testid_attr(&c, "ana-locus-stable", "data-low").await,
+            testid_attr(&c, "ana-locus-stable", "data-high").await,
+        );
+        assert_eq!(got, (Some(lo.to_string()), Some(hi.to_string())));
+        for id in ["ana-locus", "ana-nichols"] {
+            wait_for(&format!("the charts of {id}"), T, || chart_maps(&c, id)).await;
+        }
+        println!("root locus: stable for k from {lo} to {hi} of the grid");
         // The Gang of Four is drawn: four curves on a log axis over the Bode grid.
         let maps = wait_for("the Gang of Four's charts", T, || {
             chart_maps(&c, "ana-gang")

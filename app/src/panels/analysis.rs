@@ -6,19 +6,19 @@
 use crate::format::sig;
 use crate::plots::Canvas;
 use crate::plots::{
-    draw_db_curves, draw_loop_bode, draw_nyquist, draw_phase_portrait, draw_pole_zero,
-    draw_two_series, LoopMarks,
+    draw_db_curves, draw_loop_bode, draw_nichols, draw_nyquist, draw_phase_portrait,
+    draw_pole_zero, draw_root_locus, draw_two_series, LoopMarks,
 };
 use crate::pointer::Readout;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters::style::RGBColor;
-use sim_core::analysis::loop_shape::{gang_from_loop, LoopShape};
-use sim_core::analysis::margins::Margins;
-use sim_core::control::loop_analysis::{
-    axis_loop_shape, LoopAnalysis, ResponseAnalysis, ResponseSpectra,
+use sim_core::analysis::loop_shape::{
+    gang_from_loop, locus_gains, nichols_m_contour, root_locus, LoopShape, MContour,
 };
+use sim_core::analysis::margins::Margins;
+use sim_core::control::loop_analysis::{LoopAnalysis, ResponseAnalysis, ResponseSpectra};
 use sim_core::lti::freq::logspace;
 use sim_core::numerics::spectrum::SpectrumPlan;
 use sim_core::{Bode, Complex64};
@@ -66,7 +66,22 @@ pub struct ShapingView {
     pub shape: LoopShape,
     /// The Gang of Four S, T, PS, CS on the Bode grid.
     pub gang: [Bode; 4],
+    /// The gains of the root locus (k multiplies L).
+    pub gains: Vec<f64>,
+    /// The closed-loop poles of 1 + k·L = 0 at each gain.
+    pub locus: Vec<Vec<Complex64>>,
+    /// The range of the grid's gains over which every closed-loop pole is in the left
+    /// half-plane, when k = 1 is among them (the run of stable gains around 1).
+    pub stable_gains: Option<(f64, f64)>,
+    /// Constant-|T| contours of the Nichols chart: (M in dB, polylines of (deg, dB)).
+    pub contours: Vec<MContour>,
 }
+
+/// The |T| contours drawn on the Nichols chart, dB.
+pub const M_CONTOURS_DB: [f64; 8] = [-12.0, -6.0, -3.0, -1.0, 0.0, 1.0, 3.0, 6.0];
+
+/// Gains of the root locus.
+pub const LOCUS_GAINS: usize = 41;
 
 /// The loop-shaping view of the loop `le` evaluates, from its analysis `v` (L on the Bode
 /// grid): sim-core's [`axis_loop_shape`] and the Gang of Four from L and C there.
@@ -80,7 +95,40 @@ pub fn loop_shaping(le: &crate::LoopEval, v: &AnalysisView) -> Result<ShapingVie
         .controller(&le.key.coeffs)
         .map_err(e)?;
     lp.controllers = [c, c];
-    let shape = axis_loop_shape(&lp, 0).map_err(e)?;
+    let l = lp.axis_loop_gain(0).map_err(e)?;
+    let shape = LoopShape::of_loop_gain(&l).map_err(e)?;
+    let gains = locus_gains(LOCUS_GAINS);
+    let locus = root_locus(&l, &gains).map_err(e)?;
+    let stable: Vec<bool> = locus.iter().map(|p| p.iter().all(|z| z.re < 0.0)).collect();
+    let stable_gains = gains
+        .iter()
+        .position(|k| *k == 1.0)
+        .filter(|i| stable[*i])
+        .map(|i| {
+            let lo = (0..=i).rev().take_while(|j| stable[*j]).last().unwrap_or(i);
+            let hi = (i..gains.len())
+                .take_while(|j| stable[*j])
+                .last()
+                .unwrap_or(i);
+            (gains[lo], gains[hi])
+        });
+    let (p0, p1) = v
+        .open
+        .phase_deg
+        .iter()
+        .filter(|p| p.is_finite())
+        .fold((-180.0f64, -180.0f64), |(a, b), p| (a.min(*p), b.max(*p)));
+    let phases = sim_core::lti::freq::linspace(p0 - 10.0, p1 + 10.0, 721);
+    let contours = M_CONTOURS_DB
+        .iter()
+        .map(|m| {
+            Ok(MContour {
+                m_db: *m,
+                lines: nichols_m_contour(10f64.powf(m / 20.0), &phases)?,
+            })
+        })
+        .collect::<sim_core::Result<Vec<_>>>()
+        .map_err(e)?;
     let l: Vec<Complex64> = v
         .nyquist
         .0
@@ -96,7 +144,14 @@ pub fn loop_shaping(le: &crate::LoopEval, v: &AnalysisView) -> Result<ShapingVie
         .map(|&w| ct.eval_at(Complex64::new(0.0, w)))
         .collect();
     let gang = gang_from_loop(&v.open.omega_rad_s, &l, &cv).map_err(e)?;
-    Ok(ShapingView { shape, gang })
+    Ok(ShapingView {
+        shape,
+        gang,
+        gains,
+        locus,
+        stable_gains,
+        contours,
+    })
 }
 
 /// Highest frequency of the spectrum plot, Hz (the 100 Hz sensor's Nyquist frequency).
@@ -226,11 +281,13 @@ fn shape_cell(v: f64, unit: &str) -> String {
     }
 }
 
-/// The loop-shaping table: Ms, Mt and the three disk margins, each row with a test id.
-fn shape_html(shape: Option<&LoopShape>) -> String {
-    let Some(sh) = shape else {
+/// The loop-shaping table: Ms, Mt, the three disk margins and the root locus's stable
+/// gains, each row with a test id.
+fn shape_html(view: Option<&ShapingView>) -> String {
+    let Some(v) = view else {
         return String::new();
     };
+    let sh = &v.shape;
     let at = |w: Option<f64>| match w {
         Some(w) if w.is_finite() => format!(" at {} rad/s", sig(w, 4)),
         Some(_) => " as ω → ∞".into(),
@@ -272,6 +329,14 @@ fn shape_html(shape: Option<&LoopShape>) -> String {
             shape_cell(d.phase_margin_deg, "°")
         );
     }
+    h += &match v.stable_gains {
+        Some((lo, hi)) => format!(
+            "<tr data-testid=\"ana-locus-stable\" data-low=\"{lo}\" data-high=\"{hi}\"><td>root locus</td><td colspan=\"4\">stable for gain multipliers k from {} to {} of the grid 0.01…100</td></tr>",
+            sig(lo, 3),
+            sig(hi, 3)
+        ),
+        None => "<tr data-testid=\"ana-locus-stable\"><td>root locus</td><td colspan=\"4\">unstable at k = 1</td></tr>".into(),
+    };
     h + "</table>"
 }
 
@@ -324,9 +389,11 @@ pub fn AnalysisPanel() -> impl IntoView {
     let readout = Readout::new();
     let fc_canvas = NodeRef::<html::Canvas>::new();
     let gang_canvas = NodeRef::<html::Canvas>::new();
+    let locus_canvas = NodeRef::<html::Canvas>::new();
+    let nichols_canvas = NodeRef::<html::Canvas>::new();
     let (gang_draws, set_gang_draws) = signal(0u32);
-    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp, p_gang] =
-        [(); 9].map(|_| readout.pointer());
+    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp, p_gang, p_locus, p_nichols] =
+        [(); 11].map(|_| readout.pointer());
     // The loop-shaping section: computed and drawn only while it is open (three H∞ norms and
     // a plot a move are more than the slider's frame can spare with every panel on screen).
     let shaping_open = RwSignal::new(false);
@@ -341,6 +408,7 @@ pub fn AnalysisPanel() -> impl IntoView {
     Effect::new(move |_| {
         let unit = shared.freq_unit.get();
         let Some(gc) = gang_canvas.get() else { return };
+        let (lc, nc) = (locus_canvas.get(), nichols_canvas.get());
         shaping.with(|s| {
             let Some(Ok(v)) = s else { return };
             let [gs, gt, gps, gcs] = &v.gang;
@@ -363,6 +431,31 @@ pub fn AnalysisPanel() -> impl IntoView {
                         )
                     }),
             );
+            let r = r
+                .and_then(|_| {
+                    let c = lc.ok_or("no canvas for the root locus")?;
+                    let area = Canvas::new(c)
+                        .map(|b| b.into_drawing_area())
+                        .ok_or("the browser gave no 2D context")?;
+                    let one = v.gains.iter().position(|k| *k == 1.0).unwrap_or(0);
+                    let now = v.locus.get(one).map(Vec::as_slice).unwrap_or(&[]);
+                    p_locus.keep(draw_root_locus(&area, &v.locus, now))
+                })
+                .and_then(|_| {
+                    let c = nc.ok_or("no canvas for the Nichols chart")?;
+                    let area = Canvas::new(c)
+                        .map(|b| b.into_drawing_area())
+                        .ok_or("the browser gave no 2D context")?;
+                    analysis.with_untracked(|a| match a {
+                        Ok(a) => p_nichols.keep(draw_nichols(
+                            &area,
+                            &a.open.phase_deg,
+                            &a.open.mag_db,
+                            &v.contours,
+                        )),
+                        Err(e) => Err(e.clone()),
+                    })
+                });
             set_plot_error.set(r.err());
             set_gang_draws.update(|n| *n += 1);
         });
@@ -545,8 +638,12 @@ pub fn AnalysisPanel() -> impl IntoView {
             }>
                 <summary>"Loop shaping: the Gang of Four, sensitivity peaks and disk margins"</summary>
                 <p class="error" role="alert">{move || shaping.with(|s| s.as_ref().and_then(|r| r.as_ref().err().cloned())).unwrap_or_default()}</p>
-                <div inner_html=move || shaping.with(|s| shape_html(s.as_ref().and_then(|r| r.as_ref().ok()).map(|v| &v.shape)))></div>
-                {p_gang.canvas(gang_canvas, "ana-gang", (640, 380), "Gang of Four: S, T, PS and CS of the X loop", gang_draws)}
+                <div inner_html=move || shaping.with(|s| shape_html(s.as_ref().and_then(|r| r.as_ref().ok())))></div>
+                <div class="plots">
+                    {p_gang.canvas(gang_canvas, "ana-gang", (640, 380), "Gang of Four: S, T, PS and CS of the X loop", gang_draws)}
+                    {p_locus.canvas(locus_canvas, "ana-locus", (420, 420), "Root locus of the X loop against a gain multiplier", gang_draws)}
+                    {p_nichols.canvas(nichols_canvas, "ana-nichols", (520, 420), "Nichols chart of the X loop with constant closed-loop gain contours", gang_draws)}
+                </div>
             </details>
             <div class="plots">
                 {p_bode.canvas(bode_canvas, "ana-bode", (640, 420), "Bode plot of the loop gain and the closed loop, with margins", draws)}
@@ -631,7 +728,17 @@ mod tests {
         assert_eq!((&v.margins, &v.zeros), (&la.margins, &la.zeros));
         // The loop-shaping view: sim-core's shape of the same loop, and its Gang of Four.
         let sv = loop_shaping(&le, &v).unwrap();
-        assert_eq!(sv.shape, axis_loop_shape(&lp, 0).unwrap());
+        assert_eq!(
+            sv.shape,
+            sim_core::control::loop_analysis::axis_loop_shape(&lp, 0).unwrap()
+        );
+        let one = sv.gains.iter().position(|k| *k == 1.0).unwrap();
+        assert_eq!(sv.locus[one].len(), lp.axis_loop_gain(0).unwrap().nstates());
+        let (lo, hi) = sv
+            .stable_gains
+            .expect("the start controller holds the loop");
+        assert!(lo <= 1.0 && hi >= 1.0);
+        assert_eq!(sv.contours.len(), M_CONTOURS_DB.len());
         let c = lp.controllers[0].transfer_function().unwrap();
         assert_eq!(sv.gang, la.gang_of_four(&c).unwrap());
         let r = ResponseAnalysis::of(tr, kf);

@@ -17,6 +17,9 @@
 //!   arccos((1 + γ_min γ_max)/(γ_min + γ_max)) (its limit arccos γ_min when γ_max is
 //!   unbounded, where python-control writes 90°).
 //!
+//! - the root locus of 1 + k·L against a gain multiplier ([`root_locus`]) and the
+//!   constant-|T| contours of a Nichols chart ([`nichols_m_contour`]).
+//!
 //! python-control evaluates the disk margin on a frequency grid the caller gives; here the
 //! supremum is exact (the Hamiltonian has imaginary eigenvalues iff the norm exceeds γ), so
 //! the margins are never optimistic between grid points. Written here because no Rust crate
@@ -268,6 +271,100 @@ impl LoopShape {
     }
 }
 
+/// The root locus of the loop gain `l` (SISO, negative feedback) against a gain multiplier:
+/// for each k of `gains` the closed-loop poles of 1 + k·L = 0, the eigenvalues of
+/// A − B·k(1 + kD)⁻¹·C (the loop u = −k·L·u closed around L's realisation). A gain where
+/// 1 + kD = 0 (an algebraic loop with no solution) is an error.
+pub fn root_locus(l: &StateSpace<Continuous>, gains: &[f64]) -> Result<Vec<Vec<Complex64>>> {
+    check_siso("the loop gain", l)?;
+    crate::error::ensure_finite("gains", gains.iter())?;
+    let (a, b, c, d) = (l.a(), l.b(), l.c(), l.d()[(0, 0)]);
+    let bc = b * c;
+    gains
+        .iter()
+        .map(|&k| {
+            let den = 1.0 + k * d;
+            if den.abs() < 1e-12 {
+                return Err(SimError::InvalidArgument(format!(
+                    "at gain {k} the loop 1 + kD is singular"
+                )));
+            }
+            crate::numerics::linalg::eigenvalues(&(a - &bc * (k / den)))
+        })
+        .collect()
+}
+
+/// Gains for a root locus: `n` logarithmically spaced from 10⁻² to 10² with 1 (the loop as it
+/// is) among them.
+pub fn locus_gains(n: usize) -> Vec<f64> {
+    let mut g = crate::lti::freq::logspace(-2.0, 2.0, n.max(2));
+    if !g.iter().any(|k| (k - 1.0).abs() < 1e-12) {
+        g.push(1.0);
+        g.sort_by(f64::total_cmp);
+    }
+    g
+}
+
+/// Points (x, y) joined in order.
+pub type Polyline = Vec<(f64, f64)>;
+
+/// A constant-|T| contour of a Nichols chart: its M and its lines of (deg, dB).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MContour {
+    /// |T| on the contour, dB.
+    pub m_db: f64,
+    /// Its polylines ([`nichols_m_contour`]).
+    pub lines: Vec<Polyline>,
+}
+
+/// A constant-|T| contour of the Nichols chart (an "M-circle"): the points (∠L in degrees,
+/// |L| in dB) where |L/(1 + L)| = M, for each phase of `phases_deg` (in order). From
+/// L = r e^{jφ}, r² = M²|1 + L|² gives r²(1 − M²) − 2M² r cos φ − M² = 0; each positive root r
+/// is a point: one for M < 1, two near φ = −180° (mod 360°) for M > 1, where the contour is a
+/// closed curve, and none elsewhere. Returned as polylines: each run of phases with the same
+/// number of roots gives one line per root, so no line jumps a gap.
+pub fn nichols_m_contour(m: f64, phases_deg: &[f64]) -> Result<Vec<Polyline>> {
+    if !(m.is_finite() && m > 0.0) {
+        return Err(SimError::InvalidArgument(format!(
+            "an M contour needs M > 0, got {m}"
+        )));
+    }
+    crate::error::ensure_finite("phases", phases_deg.iter())?;
+    let m2 = m * m;
+    let mut out: Vec<Polyline> = Vec::new();
+    let mut run: Vec<Polyline> = Vec::new();
+    for &p in phases_deg {
+        let cos = p.to_radians().cos();
+        let roots: Vec<f64> = if (1.0 - m2).abs() < 1e-12 {
+            // M = 1: linear, −2r cos φ − 1 = 0.
+            vec![-1.0 / (2.0 * cos)]
+        } else {
+            let (qa, qb, qc) = (1.0 - m2, -2.0 * m2 * cos, -m2);
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc < 0.0 {
+                Vec::new()
+            } else {
+                let sq = disc.sqrt();
+                vec![(-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa)]
+            }
+        };
+        let mut pos: Vec<f64> = roots
+            .into_iter()
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .collect();
+        pos.sort_by(f64::total_cmp);
+        if pos.len() != run.len() {
+            out.append(&mut run);
+            run = vec![Vec::new(); pos.len()];
+        }
+        for (line, r) in run.iter_mut().zip(&pos) {
+            line.push((p, 20.0 * r.log10()));
+        }
+    }
+    out.append(&mut run);
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -330,5 +427,56 @@ mod tests {
         let b = DiskMargin::from_alpha(2.0 / 3.0, 0.0, None);
         assert!((b.gain_range.0 - 0.5).abs() < 1e-12 && (b.gain_range.1 - 2.0).abs() < 1e-12);
         assert!((b.phase_margin_deg - (0.8f64).acos().to_degrees()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_root_locus_starts_at_the_open_loop_poles_and_is_the_closed_loop_at_one() {
+        // L = 25/(s³ + 10s² + 10s + 10): at k = 1 the closed loop s³ + 10s² + 10s + 35.
+        let l = ss(&[25.0], &[1.0, 10.0, 10.0, 10.0]);
+        let gains = locus_gains(41);
+        assert!(gains.contains(&1.0) && gains[0] == 0.01 && *gains.last().unwrap() == 100.0);
+        let loci = root_locus(&l, &gains).unwrap();
+        let one = gains.iter().position(|k| *k == 1.0).unwrap();
+        let closed = TransferFunction::from_coeffs(&[1.0], &[1.0, 10.0, 10.0, 35.0])
+            .unwrap()
+            .poles()
+            .unwrap();
+        for p in &loci[one] {
+            assert!(closed.iter().any(|q| (p - q).norm() < 1e-9), "{p}");
+        }
+        // k → 0: the open-loop poles.
+        let open = l.poles().unwrap();
+        for p in &loci[0] {
+            assert!(open.iter().any(|q| (p - q).norm() < 0.05), "{p}");
+        }
+        assert!(root_locus(&l, &[f64::NAN]).is_err());
+        // A biproper loop with D = −1 at k = 1: 1 + kD = 0.
+        assert!(root_locus(&ss(&[-1.0, 0.0], &[1.0, 1.0]), &[1.0]).is_err());
+    }
+
+    #[test]
+    fn m_contours_are_where_the_closed_loop_has_that_gain() {
+        let phases: Vec<f64> = (0..=360).map(|k| -360.0 + k as f64).collect();
+        for m in [0.5, 1.0, 1.4125, 2.0] {
+            let branches = nichols_m_contour(m, &phases).unwrap();
+            assert!(!branches.is_empty(), "{m}");
+            for (p, db) in branches.iter().flatten() {
+                let l = Complex64::from_polar(10f64.powf(db / 20.0), p.to_radians());
+                let t = (l / (1.0 + l)).norm();
+                assert!((t - m).abs() < 1e-9 * m, "M {m}: |T| {t} at {p}°, {db} dB");
+            }
+        }
+        // M > 1 closes around −180° with two branches and around +0°… only there: over
+        // −360…0° one window, so two lines; M < 1 is one line over every phase.
+        assert_eq!(nichols_m_contour(2.0, &phases).unwrap().len(), 2);
+        assert_eq!(nichols_m_contour(0.5, &phases).unwrap().len(), 1);
+        // Two windows (−540° and −180°) give four lines, none across the gap.
+        let wide: Vec<f64> = (0..=720).map(|k| -720.0 + k as f64).collect();
+        let lines = nichols_m_contour(2.0, &wide).unwrap();
+        assert_eq!(lines.len(), 4);
+        for l in &lines {
+            assert!(l.windows(2).all(|w| (w[1].0 - w[0].0 - 1.0).abs() < 1e-9));
+        }
+        assert!(nichols_m_contour(0.0, &phases).is_err());
     }
 }

@@ -16,9 +16,8 @@ use crate::analysis::margins::{margins, Margins};
 use crate::control::closed_loop::ThesisLoop;
 use crate::control::tune::Trajectory;
 use crate::error::{Result, SimError};
-use crate::lti::freq::Bode;
-use crate::lti::ss::StateSpace;
-use crate::lti::{Continuous, Lti};
+use crate::lti::freq::{Bode, FreqResponse};
+use crate::lti::Lti;
 use crate::numerics::spectrum::{SpectrumPlan, Window};
 use num_complex::Complex64;
 
@@ -44,18 +43,23 @@ impl LoopAnalysis {
     /// The analysis of axis `axis` (0: X, 1: Y) of `lp` (its controllers set) on the
     /// frequencies `omega_rad_s`.
     ///
-    /// L is the state-space loop gain of [`ThesisLoop::axis_loop_gain`]; T = L/(1 + L) is its
-    /// negative-feedback closure through a unit gain. Both are evaluated as C(jωI − A)⁻¹B + D
-    /// on one Hessenberg reduction each (O(n²) a point, any loop). The margins are found
+    /// L is the state-space loop gain of [`ThesisLoop::axis_loop_gain`], evaluated as
+    /// C(jωI − A)⁻¹B + D on one Hessenberg reduction (O(n²) a point, any loop); T = L/(1 + L),
+    /// its negative-feedback closure through a unit gain, from those values. The margins are found
     /// exactly at the crossings of L's transfer function: the gain crossover ω_gc where
     /// |L(jω_gc)| = 1 gives the phase margin 180° + ∠L(jω_gc), the phase crossover ω_pc where
     /// ∠L(jω_pc) = −180° gives the gain margin 1/|L(jω_pc)|.
     pub fn of_axis(lp: &ThesisLoop, axis: usize, omega_rad_s: &[f64]) -> Result<Self> {
         let l = lp.axis_loop_gain(axis)?;
-        let one = StateSpace::gain(nalgebra::DMatrix::identity(1, 1), Continuous)?;
-        let t = l.feedback(&one, -1.0)?;
-        let open = l.freq_response(omega_rad_s)?.bode(0, 0)?;
-        let closed = t.freq_response(omega_rad_s)?.bode(0, 0)?;
+        let fr = l.freq_response(omega_rad_s)?;
+        let open = fr.bode(0, 0)?;
+        // T = L/(1 + L) from L's values (one evaluation of the loop, not two).
+        let t: Vec<Complex64> = fr
+            .channel(0, 0)?
+            .into_iter()
+            .map(|v| v / (1.0 + v))
+            .collect();
+        let closed = FreqResponse::siso(omega_rad_s.to_vec(), t)?.bode(0, 0)?;
         // One transfer function for the margins and the zeros.
         let tf = l.to_tf(0, 0)?;
         let margins = margins(&tf)?;
