@@ -692,6 +692,7 @@ mod tests {
                         std_err: None,
                         ci95: Some((3.1, 3.3)),
                     }],
+                    covariance: None,
                 }],
             }),
             ..JigModel::thesis()

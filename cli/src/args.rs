@@ -317,6 +317,30 @@ pub(crate) enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Uncertainty from the model's own fit: Monte Carlo over the identified channels'
+    /// parameter covariance with the controller and the nominal model's decoupler held fixed:
+    /// P(stable), the X loop's margins (worst, 5th percentile, median) and the band of the X
+    /// deflection after a step disturbance. Needs an identified model (--model).
+    Robust {
+        /// Four comma-separated numbers (negative ones allowed: --controller -534,952,16,5).
+        #[arg(long, allow_hyphen_values = true)]
+        controller: String,
+        #[arg(long, value_enum, default_value = "lead-lag")]
+        structure: StructureArg,
+        /// The decoupler (default: the model file's, else eq 5.13 as printed).
+        #[arg(long, value_enum)]
+        decoupler: Option<DecouplerArg>,
+        #[command(flatten)]
+        plant: PlantArgs,
+        /// Number of draws.
+        #[arg(long, default_value_t = 200)]
+        draws: usize,
+        /// Seed of the draws.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
     /// The loop's margins for one controller, each axis broken at its controller with the
     /// other axis closed: classic gain, phase and delay margins, disk margins (skew −1, 0,
     /// 1: python-control's `disk_margins` conventions), and the peaks Ms = ‖S‖∞ and

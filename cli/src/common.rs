@@ -235,13 +235,12 @@ pub(crate) fn template(
 
 /// [`template`] with the jig's model it came from (its bias current, driver limit and
 /// sensor set the operating point of a search or a run, as in the page).
-pub(crate) fn loop_setup(
+/// The jig model of `plant` and the decoupler a command uses on it: none for a physical
+/// plant, else the flag's, else the model file's, else eq 5.13 as printed.
+pub(crate) fn model_and_decoupler(
     plant: &PlantArgs,
     decoupler: Option<DecouplerArg>,
-) -> CliResult<(
-    sim_core::control::closed_loop::ThesisLoop,
-    sim_core::jig::JigModel,
-)> {
+) -> CliResult<(sim_core::jig::JigModel, sim_core::jig::DecouplerChoice)> {
     use sim_core::jig::{DecouplerChoice, PlantKind};
     let (jig, from_file) = jig_model(plant)?;
     let choice = match (jig.plant, decoupler) {
@@ -251,6 +250,17 @@ pub(crate) fn loop_setup(
         (_, Some(DecouplerArg::None)) => DecouplerChoice::None,
         (_, None) => from_file.unwrap_or(DecouplerChoice::Printed),
     };
+    Ok((jig, choice))
+}
+
+pub(crate) fn loop_setup(
+    plant: &PlantArgs,
+    decoupler: Option<DecouplerArg>,
+) -> CliResult<(
+    sim_core::control::closed_loop::ThesisLoop,
+    sim_core::jig::JigModel,
+)> {
+    let (jig, choice) = model_and_decoupler(plant, decoupler)?;
     let c = sim_core::control::thesis_table_5_6()[0].controller;
     let lp = jig.thesis_loop(choice, c).map_err(|e| match &plant.model {
         Some(path) => Failure::Data(format!("{}: {e}", path.display())),

@@ -195,6 +195,22 @@ fn main() -> ExitCode {
             plant,
             json,
         } => cmd::margins::run(&controller, structure, decoupler, &plant, json),
+        Command::Robust {
+            controller,
+            structure,
+            decoupler,
+            plant,
+            draws,
+            seed,
+            json,
+        } => cmd::robust::run(
+            &controller,
+            structure,
+            decoupler,
+            &plant,
+            (draws, seed),
+            json,
+        ),
         Command::Model { preset, out } => cmd::model::run(preset, out),
     };
     let result = result.and_then(|()| std::io::stdout().flush().map_err(stdout_failure));

@@ -41,6 +41,62 @@ fn benches(c: &mut Criterion) {
         });
     }
     group.finish();
+    // The uncertainty fan: 200 draws of G_XX from a step fit's covariance, each closed,
+    // checked, its margins, disk margin and Ms found and its disturbance response simulated.
+    let model = {
+        use sim_core::identify::fit::{fit_experiment, FitOptions};
+        use sim_core::jig::virtual_jig::{Excitation, Jig};
+        let m = sim_core::jig::JigModel::thesis();
+        let e = Jig::from_model(&m, 5e-5, 5)
+            .and_then(|j| {
+                j.run(
+                    "X step",
+                    true,
+                    Excitation::Step {
+                        level_a: 0.2,
+                        hold_s: 30.0,
+                    },
+                    60.0,
+                )
+            })
+            .expect("experiment");
+        let f = fit_experiment(
+            &e,
+            sim_core::identify::models::ModelKind::SecondOrder,
+            &FitOptions::default(),
+        )
+        .expect("fit");
+        m.with_fitted_channels(
+            &f,
+            sim_core::identify::data::InputKind::CurrentA,
+            sim_core::jig::model::Estimator::StepLeastSquares,
+            &[sim_core::jig::model::ChannelId::Gxx],
+        )
+        .expect("model")
+    };
+    let mut group = c.benchmark_group("robust");
+    group.sample_size(10);
+    group.bench_function("uncertainty fan, 200 draws (16-state loop)", |b| {
+        b.iter(|| {
+            black_box(
+                sim_core::control::robust::robust(
+                    &model,
+                    sim_core::jig::DecouplerChoice::Printed,
+                    // The standard start holds the printed plant (the printed controllers do
+                    // not under eq 5.13's decoupler: every draw would stop at its poles).
+                    sim_core::control::LeadLag {
+                        a1: START[0],
+                        a2: START[1],
+                        a3: START[2],
+                        a4: START[3],
+                    },
+                    &sim_core::control::robust::RobustOptions::default(),
+                )
+                .expect("robust"),
+            )
+        })
+    });
+    group.finish();
 }
 
 criterion_group!(tune, benches);

@@ -8,6 +8,7 @@ pub(crate) mod generate;
 pub(crate) mod identify;
 pub(crate) mod margins;
 pub(crate) mod model;
+pub(crate) mod robust;
 pub(crate) mod simulate;
 pub(crate) mod sweep;
 pub(crate) mod tune;

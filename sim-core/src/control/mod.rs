@@ -9,6 +9,7 @@ pub mod decouple;
 pub mod digital;
 pub mod export;
 pub mod loop_analysis;
+pub mod robust;
 pub mod tune;
 
 use crate::error::{ensure_finite, Result, SimError};

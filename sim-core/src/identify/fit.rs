@@ -8,8 +8,8 @@ use super::models::{ExperimentFit, ModelKind};
 use crate::error::{Result, SimError};
 use crate::lti::tf::TransferFunction;
 use crate::numerics::optimise::{
-    confidence, jacobian, LevenbergMarquardt, NelderMead, Observer, ParamEstimate, Residuals,
-    Silent,
+    confidence, covariance, jacobian, LevenbergMarquardt, NelderMead, Observer, ParamEstimate,
+    Residuals, Silent,
 };
 use crate::physics::beam::BeamProperties;
 use serde::{Deserialize, Serialize};
@@ -97,6 +97,10 @@ pub struct FitReport {
     pub converged: bool,
     /// The sample grid the fit used (the experiment's).
     pub grid: SampleGrid,
+    /// The parameters' covariance s²(JᵀJ)⁻¹, row-major in the order and units of `params`
+    /// (`None` where the Jacobian is singular; absent in reports written before it).
+    #[serde(default)]
+    pub covariance: Option<Vec<f64>>,
 }
 
 impl FitReport {
@@ -142,6 +146,7 @@ pub fn fit_observed(
     let jac = jacobian(&mut problem, &theta, &residuals, &mut evaluations)?;
     let names = model.param_names();
     let params = confidence(&names, &theta, &jac, ssr);
+    let covariance = covariance(&jac, ssr);
     let fitted: Vec<f64> = problem
         .w_m
         .iter()
@@ -182,6 +187,7 @@ pub fn fit_observed(
         evaluations,
         converged,
         grid,
+        covariance,
     })
 }
 

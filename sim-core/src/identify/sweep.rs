@@ -64,7 +64,7 @@ use super::initial::InitialEstimate;
 use super::models::{ExperimentFit, ModelKind};
 use crate::error::{ensure_finite, Result, SimError};
 use crate::numerics::optimise::{
-    confidence, jacobian, LevenbergMarquardt, Observer, Residuals, Silent,
+    confidence, covariance, jacobian, LevenbergMarquardt, Observer, Residuals, Silent,
 };
 use crate::physics::beam::BeamProperties;
 use num_complex::Complex64;
@@ -804,6 +804,7 @@ pub fn fit_sweep_observed(
         evaluations,
         converged: lm.minimum.converged,
         grid,
+        covariance: covariance(&jac, lm.minimum.ssr),
     };
     Ok(SweepFit {
         report,

@@ -468,6 +468,7 @@ impl JigModel {
                     experiment: name.clone(),
                     fit_percent: fit.fit_percent,
                     params: fit.params.clone(),
+                    covariance: fit.covariance.clone(),
                 },
             );
         }
@@ -1209,6 +1210,11 @@ pub struct ChannelFit {
     pub fit_percent: f64,
     /// Each parameter with its standard error and 95% interval.
     pub params: Vec<ParamEstimate>,
+    /// The parameters' covariance, row-major in the order and units of `params` (the fit's
+    /// `FitReport::covariance`; absent in files written before it, and then the standard
+    /// errors alone describe the uncertainty).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub covariance: Option<Vec<f64>>,
 }
 
 /// Longest text a provenance may carry in one name (a hostile link cannot bloat the page).
@@ -1289,6 +1295,15 @@ impl Provenance {
                         "the fit record of {} has a number that is not finite",
                         c.channel.name()
                     )));
+                }
+                if let Some(cov) = &c.covariance {
+                    let n = c.params.len();
+                    if cov.len() != n * n || cov.iter().any(|v| !v.is_finite()) {
+                        return Err(SimError::InvalidArgument(format!(
+                            "the covariance of {}'s fit is not {n}×{n} finite numbers",
+                            c.channel.name()
+                        )));
+                    }
                 }
             }
         }
@@ -1486,12 +1501,14 @@ mod provenance_tests {
                         std_err: Some(0.01),
                         ci95: Some((3.18, 3.22)),
                     }],
+                    covariance: None,
                 },
                 ChannelFit {
                     channel: ChannelId::Gyy,
                     experiment: "y-step.csv".into(),
                     fit_percent: 96.91,
                     params: vec![],
+                    covariance: None,
                 },
             ],
         });

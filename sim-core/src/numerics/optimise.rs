@@ -544,6 +544,20 @@ pub struct ParamEstimate {
     pub ci95: Option<(f64, f64)>,
 }
 
+/// The parameters' covariance s²(JᵀJ)⁻¹ (s² = SSR/(N − p)), row-major p×p; `None` when
+/// JᵀJ is singular, there are no degrees of freedom left or a value is not finite.
+pub fn covariance(jac: &DMatrix<f64>, ssr: f64) -> Option<Vec<f64>> {
+    let (m, n) = jac.shape();
+    let dof = m.checked_sub(n).filter(|d| *d > 0)?;
+    let inv = (jac.transpose() * jac).try_inverse()?;
+    let s2 = ssr / dof as f64;
+    let out: Vec<f64> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| s2 * inv[(i, j)])
+        .collect();
+    out.iter().all(|v| v.is_finite()).then_some(out)
+}
+
 /// Standard errors and 95% intervals from the Jacobian at the minimum:
 /// cov = s²(JᵀJ)⁻¹ with s² = SSR/(N − p).
 pub fn confidence(

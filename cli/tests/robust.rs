@@ -1,0 +1,97 @@
+//! `foa robust`: Monte Carlo over an identified model file's fit uncertainty, against
+//! sim-core natively on the same file.
+
+use sim_core::control::robust::{robust, RobustOptions};
+use sim_core::control::LeadLag;
+use sim_core::jig::file::ModelFile;
+use sim_core::jig::DecouplerChoice;
+use std::path::Path;
+use std::process::Command;
+
+fn foa(args: &[&str], dir: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_foa"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run foa");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn robust_reads_the_fit_uncertainty_of_a_model_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert_eq!(foa(&["generate", "--seed", "3", "--out", "x.csv"], d).0, 0);
+    let (code, _, err) = foa(&["identify", "x.csv", "--out", "m.json"], d);
+    assert_eq!(code, 0, "{err}");
+    // The model file carries the fit's covariance.
+    let text = std::fs::read_to_string(d.join("m.json")).unwrap();
+    let file = ModelFile::from_json(&text).expect("model file");
+    assert!(text.contains("\"covariance\""), "{text:.300}");
+    let args = [
+        "robust",
+        "--model",
+        "m.json",
+        "--controller",
+        "20,100,40,400",
+        "--draws",
+        "40",
+        "--json",
+    ];
+    let (code, out, err) = foa(&args, d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let c = LeadLag {
+        a1: 20.0,
+        a2: 100.0,
+        a3: 40.0,
+        a4: 400.0,
+    };
+    let native = robust(
+        &file.model,
+        file.decoupler.unwrap_or(DecouplerChoice::Printed),
+        c,
+        &RobustOptions {
+            draws: 40,
+            ..RobustOptions::default()
+        },
+    )
+    .expect("native");
+    assert_eq!(v["stable_draws"], native.stable_draws);
+    assert_eq!(v["p_stable"], native.p_stable);
+    let alpha = native.disk_alpha.expect("stable draws");
+    assert_eq!(v["disk_alpha"]["median"], alpha.median);
+    assert_eq!(v["disk_alpha"]["worst"], alpha.worst);
+    assert_eq!(v["channels"][0], "gxx");
+    assert_eq!(
+        v["fan"]["p95"].as_array().unwrap().len(),
+        RobustOptions::default().samples
+    );
+    // The text form names the numbers; a preset has no uncertainty: a message, status 3.
+    let (code, out, _) = foa(&args[..args.len() - 1], d);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("P(stable)") && out.contains("balanced disk margin"),
+        "{out}"
+    );
+    let (code, _, err) = foa(&["robust", "--controller", "20,100,40,400"], d);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("identify"), "{err}");
+    let (code, _, err) = foa(
+        &[
+            "robust",
+            "--model",
+            "m.json",
+            "--controller",
+            "20,100,40,400",
+            "--draws",
+            "0",
+        ],
+        d,
+    );
+    assert_eq!(code, 3, "{err}");
+}

@@ -1,0 +1,450 @@
+//! Uncertainty from your own fit: Monte Carlo over an identified model's parameter
+//! covariance, for a fixed controller and decoupler.
+//!
+//! An identified channel carries its fit's covariance Σ = s²(JᵀJ)⁻¹ of (k, c, ωₙ²)
+//! (`jig::model::ChannelFit`; a model written before covariances were kept has the standard
+//! errors alone, and then Σ is their diagonal). Each draw takes every identified channel's
+//! parameters as θ = θ̂ + L z, with LLᵀ = Σ (Cholesky) and z standard normal from a seeded
+//! source, centred on the model's channel as it is now; the other channels, the coils, the
+//! decoupler (the nominal model's matrix, held fixed: a decoupler is computed once, from the
+//! model, and then meets the true plant) and the controllers stay. For each draw:
+//!
+//! - whether the two-axis closed loop is stable (its poles);
+//! - for a stable one, the X loop's classic gain and phase margins (`analysis::margins`),
+//!   its balanced disk margin and Ms (`analysis::loop_shape`);
+//! - the X deflection after a step disturbance force on X, on a fixed time grid.
+//!
+//! The report gives P(stable), the margins' worst case, 5th percentile and median over the
+//! stable draws, and the deflection's fan (5th, 50th and 95th percentiles at each time).
+//! A draw whose channel is not a string (ωₙ² ≤ 0 or c < 0) or leaves the model's limits is
+//! counted apart and not simulated. Percentiles are linear between order statistics (numpy's default).
+
+use crate::analysis::loop_shape::LoopShape;
+use crate::analysis::margins::margins_ss;
+use crate::control::closed_loop::{Controller, ThesisLoop};
+use crate::error::{Result, SimError};
+use crate::jig::model::{Channel, ChannelId, DecouplerChoice, JigModel, Origin};
+use crate::lti::Lti;
+use crate::physics::sensor::NoiseSource;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// What to draw and simulate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RobustOptions {
+    /// Number of draws (1 to 10 000).
+    pub draws: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Length of the disturbance response, s.
+    pub horizon_s: f64,
+    /// Samples of the disturbance response.
+    pub samples: usize,
+    /// Step disturbance force on X, N.
+    pub disturbance_n: f64,
+}
+
+impl Default for RobustOptions {
+    /// 200 draws, seed 1, 10 s of response at 201 samples, 0.03 N (the CLI's `simulate`).
+    fn default() -> Self {
+        Self {
+            draws: 200,
+            seed: 1,
+            horizon_s: 10.0,
+            samples: 201,
+            disturbance_n: 0.03,
+        }
+    }
+}
+
+/// A number's spread over the stable draws.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Spread {
+    /// The worst draw (the smallest margin; the largest Ms).
+    pub worst: f64,
+    /// The 5th percentile on the bad side (the 95th for Ms).
+    pub p05: f64,
+    /// The median.
+    pub median: f64,
+}
+
+/// The X deflection's band over the stable draws, m.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Fan {
+    /// Times, s.
+    pub t_s: Vec<f64>,
+    /// 5th percentile at each time.
+    pub p05: Vec<f64>,
+    /// Median.
+    pub median: Vec<f64>,
+    /// 95th percentile.
+    pub p95: Vec<f64>,
+}
+
+/// What the draws give.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustReport {
+    /// Draws made.
+    pub draws: usize,
+    /// The channels drawn (those with a fit record).
+    pub channels: Vec<ChannelId>,
+    /// Draws whose closed loop is stable.
+    pub stable_draws: usize,
+    /// Draws with a channel that is not a string (ωₙ² ≤ 0 or c < 0).
+    pub non_physical_draws: usize,
+    /// stable_draws / draws.
+    pub p_stable: f64,
+    /// The X loop's classic gain margin, dB (∞ where there is no phase crossover).
+    pub gain_margin_db: Option<Spread>,
+    /// The X loop's classic phase margin, degrees.
+    pub phase_margin_deg: Option<Spread>,
+    /// The X loop's balanced disk margin α.
+    pub disk_alpha: Option<Spread>,
+    /// Ms = ‖S‖∞ of the X loop (worst: the largest).
+    pub ms: Option<Spread>,
+    /// The X deflection after the disturbance.
+    pub fan: Fan,
+}
+
+/// Linear interpolation between order statistics of sorted `v` at fraction `q` (0…1).
+fn percentile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let x = q * (v.len() - 1) as f64;
+    let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+    if v[hi] == v[lo] {
+        // Equal neighbours, ∞ among them (a margin with no crossing), need no weighing.
+        return v[lo];
+    }
+    v[lo] + (x - lo as f64) * (v[hi] - v[lo])
+}
+
+fn spread(mut v: Vec<f64>, larger_is_worse: bool) -> Option<Spread> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(if larger_is_worse {
+        Spread {
+            worst: v[v.len() - 1],
+            p05: percentile(&v, 0.95),
+            median: percentile(&v, 0.5),
+        }
+    } else {
+        Spread {
+            worst: v[0],
+            p05: percentile(&v, 0.05),
+            median: percentile(&v, 0.5),
+        }
+    })
+}
+
+/// The parameter names of a second-order fit, in `Channel` order.
+const NAMES: [&str; 3] = [
+    "gain_m_s2_per_unit",
+    "damping_coeff_per_s",
+    "omega_sq_rad2_s2",
+];
+
+/// One identified channel's draw: its centre (fit units: k in m·s⁻² per A) and Cholesky
+/// factor.
+struct Uncertain {
+    channel: ChannelId,
+    centre: DVector<f64>,
+    factor: DMatrix<f64>,
+}
+
+fn uncertain_channels(model: &JigModel) -> Result<Vec<Uncertain>> {
+    let Origin::Identified(id) = &model.provenance.origin else {
+        return Err(SimError::InvalidArgument(
+            "the model carries no fit uncertainty (it is a preset): identify its channels \
+             from your data first"
+                .into(),
+        ));
+    };
+    let mut out = Vec::new();
+    for fit in &id.channels {
+        let idx: Option<Vec<usize>> = NAMES
+            .iter()
+            .map(|n| fit.params.iter().position(|p| p.name == *n))
+            .collect();
+        let Some(idx) = idx else { continue };
+        let p = fit.params.len();
+        let sigma = match &fit.covariance {
+            Some(cov) if cov.len() == p * p => {
+                DMatrix::from_fn(3, 3, |i, j| cov[idx[i] * p + idx[j]])
+            }
+            _ => {
+                let se: Option<Vec<f64>> = idx.iter().map(|&i| fit.params[i].std_err).collect();
+                let Some(se) = se else { continue };
+                DMatrix::from_fn(3, 3, |i, j| if i == j { se[i] * se[i] } else { 0.0 })
+            }
+        };
+        let ch = model.channels[fit.channel.index()];
+        let centre = DVector::from_vec(vec![ch.gain * 1e-3, ch.damping_per_s, ch.stiffness_per_s2]);
+        // A covariance that is not positive definite (a parameter the data did not fix)
+        // falls back to its diagonal.
+        let factor = nalgebra::Cholesky::new(sigma.clone())
+            .map(|c| c.l())
+            .or_else(|| {
+                nalgebra::Cholesky::new(DMatrix::from_diagonal(&sigma.diagonal())).map(|c| c.l())
+            })
+            .ok_or_else(|| {
+                SimError::InvalidArgument(format!(
+                    "the fit of {} has a negative variance",
+                    fit.channel.name()
+                ))
+            })?;
+        out.push(Uncertain {
+            channel: fit.channel,
+            centre,
+            factor,
+        });
+    }
+    if out.is_empty() {
+        return Err(SimError::InvalidArgument(
+            "no identified channel of the model records its parameters' uncertainty".into(),
+        ));
+    }
+    Ok(out)
+}
+
+/// Monte Carlo over `model`'s fit uncertainty with `controller` on both axes and the
+/// decoupler `decoupler` of the nominal model (see the module's documentation).
+pub fn robust(
+    model: &JigModel,
+    decoupler: DecouplerChoice,
+    controller: impl Into<Controller>,
+    opts: &RobustOptions,
+) -> Result<RobustReport> {
+    if !(1..=10_000).contains(&opts.draws) {
+        return Err(SimError::InvalidArgument(format!(
+            "1 to 10 000 draws, got {}",
+            opts.draws
+        )));
+    }
+    crate::error::ensure_finite(
+        "robust options",
+        [opts.horizon_s, opts.disturbance_n].iter(),
+    )?;
+    if opts.horizon_s <= 0.0 || !(2..=100_000).contains(&opts.samples) {
+        return Err(SimError::InvalidArgument(
+            "the response needs a positive horizon and 2 to 100 000 samples".into(),
+        ));
+    }
+    let uncertain = uncertain_channels(model)?;
+    let nominal: ThesisLoop = model.thesis_loop(decoupler, controller)?;
+    let mut noise = NoiseSource::new(opts.seed);
+    let (mut stable_draws, mut non_physical) = (0usize, 0usize);
+    let (mut gm, mut pm, mut alpha, mut ms) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut responses: Vec<Vec<f64>> = Vec::new();
+    let mut t_s = Vec::new();
+    for _ in 0..opts.draws {
+        let mut drawn = model.clone();
+        let mut physical = true;
+        for u in &uncertain {
+            let z = DVector::from_fn(3, |_, _| noise.normal());
+            let th = &u.centre + &u.factor * z;
+            if !(th[1] >= 0.0 && th[2] > 0.0 && th.iter().all(|v| v.is_finite())) {
+                physical = false;
+            }
+            drawn.channels[u.channel.index()] = Channel {
+                gain: th[0] * 1e3,
+                damping_per_s: th[1],
+                stiffness_per_s2: th[2],
+            };
+        }
+        // Outside what a string can be, or outside the model's limits (a draw far in a wide
+        // interval's tail): not a jig to simulate.
+        if !physical || drawn.validate().is_err() {
+            non_physical += 1;
+            continue;
+        }
+        let mut lp = nominal.clone();
+        lp.plant = drawn.plant_channels()?;
+        let cl = lp.linear()?;
+        if !cl.is_stable()? {
+            continue;
+        }
+        stable_draws += 1;
+        let l = lp.axis_loop_gain(0)?;
+        let m = margins_ss(&l)?;
+        gm.push(20.0 * m.gain_margin.log10());
+        pm.push(m.phase_margin_deg);
+        let shape = LoopShape::of_loop_gain(&l)?;
+        alpha.push(shape.balanced().alpha);
+        ms.push(shape.ms.norm);
+        let r = crate::sim::step_response(&cl, 0, opts.horizon_s, opts.samples)?;
+        if t_s.is_empty() {
+            t_s = r.t_s.clone();
+        }
+        responses.push(
+            r.output(0)?
+                .iter()
+                .map(|x| x * opts.disturbance_n)
+                .collect(),
+        );
+    }
+    let mut fan = Fan {
+        t_s,
+        ..Fan::default()
+    };
+    if !responses.is_empty() {
+        let mut col = vec![0.0; responses.len()];
+        for k in 0..fan.t_s.len() {
+            for (c, r) in col.iter_mut().zip(&responses) {
+                *c = r[k];
+            }
+            col.sort_by(f64::total_cmp);
+            fan.p05.push(percentile(&col, 0.05));
+            fan.median.push(percentile(&col, 0.5));
+            fan.p95.push(percentile(&col, 0.95));
+        }
+    }
+    Ok(RobustReport {
+        draws: opts.draws,
+        channels: uncertain.iter().map(|u| u.channel).collect(),
+        stable_draws,
+        non_physical_draws: non_physical,
+        p_stable: stable_draws as f64 / opts.draws as f64,
+        gain_margin_db: spread(gm, false),
+        phase_margin_deg: spread(pm, false),
+        disk_alpha: spread(alpha, false),
+        ms: spread(ms, true),
+        fan,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::LeadLag;
+    use crate::identify::data::InputKind;
+    use crate::identify::fit::{fit_experiment, FitOptions};
+    use crate::identify::models::ModelKind;
+    use crate::jig::model::Estimator;
+    use crate::jig::virtual_jig::{Excitation, Jig};
+
+    const C: LeadLag = LeadLag {
+        a1: 20.0,
+        a2: 100.0,
+        a3: 40.0,
+        a4: 400.0,
+    };
+
+    /// The thesis model with G_XX identified from a virtual-jig step with `noise_m` of
+    /// sensor noise.
+    fn identified(noise_m: f64) -> JigModel {
+        let m = JigModel::thesis();
+        let jig = Jig::from_model(&m, noise_m, 5).unwrap();
+        let e = jig
+            .run(
+                "X step",
+                true,
+                Excitation::Step {
+                    level_a: 0.2,
+                    hold_s: 30.0,
+                },
+                60.0,
+            )
+            .unwrap();
+        let f = fit_experiment(&e, ModelKind::SecondOrder, &FitOptions::default()).unwrap();
+        assert!(f.covariance.is_some());
+        m.with_fitted_channels(
+            &f,
+            InputKind::CurrentA,
+            Estimator::StepLeastSquares,
+            &[ChannelId::Gxx],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn draws_spread_with_the_fit_and_the_median_is_the_nominal_loop() {
+        let model = identified(5e-5);
+        let opts = RobustOptions {
+            draws: 60,
+            ..RobustOptions::default()
+        };
+        let r = robust(&model, DecouplerChoice::Printed, C, &opts).unwrap();
+        assert_eq!(r.channels, vec![ChannelId::Gxx]);
+        assert_eq!(r.draws, 60);
+        assert_eq!(r.stable_draws + r.non_physical_draws, 60);
+        // The fit pins the channel to a fraction of a per cent: every draw holds, and the
+        // margins barely move about the nominal loop's.
+        let lp = model.thesis_loop(DecouplerChoice::Printed, C).unwrap();
+        let nominal = LoopShape::of_loop_gain(&lp.axis_loop_gain(0).unwrap()).unwrap();
+        let a = r.disk_alpha.unwrap();
+        assert!(a.worst <= a.p05 && a.p05 <= a.median);
+        assert!((a.median - nominal.balanced().alpha).abs() < 0.01 * nominal.balanced().alpha);
+        let ms = r.ms.unwrap();
+        assert!(ms.worst >= ms.p05 && ms.p05 >= ms.median);
+        // The fan: ordered bands about a median that starts at rest.
+        assert_eq!(r.fan.t_s.len(), opts.samples);
+        assert_eq!(r.fan.median[0], 0.0);
+        for k in 0..r.fan.t_s.len() {
+            assert!(r.fan.p05[k] <= r.fan.median[k] && r.fan.median[k] <= r.fan.p95[k]);
+        }
+        // Reproducible from its seed; another seed gives other draws.
+        assert_eq!(
+            robust(&model, DecouplerChoice::Printed, C, &opts).unwrap(),
+            r
+        );
+        let other = robust(
+            &model,
+            DecouplerChoice::Printed,
+            C,
+            &RobustOptions { seed: 2, ..opts },
+        )
+        .unwrap();
+        assert!(other.disk_alpha != r.disk_alpha);
+    }
+
+    #[test]
+    fn a_noisier_fit_spreads_the_margins_wider() {
+        let opts = RobustOptions {
+            draws: 60,
+            samples: 11,
+            ..RobustOptions::default()
+        };
+        let width = |noise: f64| {
+            let r = robust(&identified(noise), DecouplerChoice::Printed, C, &opts).unwrap();
+            let a = r.disk_alpha.unwrap();
+            a.median - a.p05
+        };
+        let (quiet, noisy) = (width(5e-5), width(5e-4));
+        assert!(noisy > 5.0 * quiet, "{quiet} vs {noisy}");
+    }
+
+    #[test]
+    fn a_preset_or_bad_options_are_messages() {
+        let e = robust(
+            &JigModel::thesis(),
+            DecouplerChoice::Printed,
+            C,
+            &RobustOptions::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("identify"), "{e}");
+        let model = identified(5e-5);
+        for bad in [
+            RobustOptions {
+                draws: 0,
+                ..RobustOptions::default()
+            },
+            RobustOptions {
+                horizon_s: f64::NAN,
+                ..RobustOptions::default()
+            },
+            RobustOptions {
+                samples: 1,
+                ..RobustOptions::default()
+            },
+        ] {
+            assert!(robust(&model, DecouplerChoice::Printed, C, &bad).is_err());
+        }
+        assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 0.5), 2.5);
+        assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.05), 1.2);
+    }
+}
