@@ -2,20 +2,10 @@
 //! files too), decouple, and turn bad input into a message and its documented exit status
 //! (2 usage, 3 data, 4 I/O), and a closed pipe into a quiet 0.
 
-use std::process::Command;
+mod common;
+use common::foa;
 
-fn foa(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_foa"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run foa");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use std::process::Command;
 
 #[test]
 fn generate_then_identify_gives_json_with_intervals() {

@@ -3,24 +3,14 @@
 //! whose error against floating point stays within the reported bound); the Rust and Python
 //! exports are written; the sampled-data report and rate warnings reach the JSON.
 
+mod common;
+use common::foa;
+
 use sim_core::control::digital::{
     CoefficientWord, DiscreteController, Discretisation, Q15Controller,
 };
 use std::path::Path;
 use std::process::Command;
-
-fn foa(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_foa"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run foa");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 const IAE: &str = "-534.0980,952.1692,16.1885,5.2866";
 /// A test program: `samples` samples of a step of `step_m` through the X controller,

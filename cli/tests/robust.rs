@@ -1,25 +1,13 @@
 //! `foa robust`: Monte Carlo over an identified model file's fit uncertainty, against
 //! sim-core natively on the same file.
 
+mod common;
+use common::foa;
+
 use sim_core::control::robust::{robust, RobustOptions};
 use sim_core::control::LeadLag;
 use sim_core::jig::file::ModelFile;
 use sim_core::jig::DecouplerChoice;
-use std::path::Path;
-use std::process::Command;
-
-fn foa(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_foa"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run foa");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn robust_reads_the_fit_uncertainty_of_a_model_file() {

@@ -1,19 +1,7 @@
 //! `foa generate --kind sweep` and `foa identify --frequency-domain` end to end.
 
-use std::process::Command;
-
-fn foa(args: &[&str], dir: &std::path::Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_foa"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run foa");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::foa;
 
 #[test]
 fn a_generated_sweep_is_identified_in_the_frequency_domain() {

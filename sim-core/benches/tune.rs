@@ -48,17 +48,7 @@ fn benches(c: &mut Criterion) {
         use sim_core::jig::virtual_jig::{Excitation, Jig};
         let m = sim_core::jig::JigModel::thesis();
         let e = Jig::from_model(&m, 5e-5, 5)
-            .and_then(|j| {
-                j.run(
-                    "X step",
-                    true,
-                    Excitation::Step {
-                        level_a: 0.2,
-                        hold_s: 30.0,
-                    },
-                    60.0,
-                )
-            })
+            .and_then(|j| j.run("X step", true, Excitation::THESIS_STEP, 60.0))
             .expect("experiment");
         let f = fit_experiment(
             &e,

@@ -642,30 +642,9 @@ fn axis_loop_gain_of<T: TimeDomain>(
     ctrls: [StateSpace<T>; 2],
     axis: usize,
 ) -> Result<StateSpace<T>> {
-    if axis > 1 {
-        return Err(SimError::InvalidArgument(format!(
-            "axis {axis}: 0 (X) or 1 (Y)"
-        )));
-    }
-    let p = StateSpace::with_domain(
-        open.a().clone(),
-        open.b().columns(0, 2).into_owned(),
-        open.c().rows(0, 2).into_owned(),
-        open.d().view((0, 0), (2, 2)).into_owned(),
-        domain,
-    )?;
-    let other = 1 - axis;
-    let v = ["v_0", "v_1"];
-    let y = ["y_0", "y_1"];
     let [c0, c1] = ctrls;
     let (c_axis, c_other) = if axis == 0 { (c0, c1) } else { (c1, c0) };
-    let mut ic = Interconnect::new(domain);
-    ic.input(v[axis])?;
-    ic.block("P", p, &[v[0], v[1]], &[y[0], y[1]])?;
-    ic.sum("e_o", &[(y[other], -1.0)])?;
-    ic.block("C_o", c_other, &["e_o"], &[v[other]])?;
-    ic.block("C", c_axis, &[y[axis]], &["l"])?;
-    ic.build(&["l"])
+    axis_interconnect(domain, open, c_other, axis, Some(c_axis))
 }
 
 /// P_eff of [`ThesisLoop::axis_plant`]: the open loop's axis `axis` with the other axis
@@ -675,6 +654,19 @@ fn axis_plant_of<T: TimeDomain>(
     open: StateSpace<T>,
     c_other: StateSpace<T>,
     axis: usize,
+) -> Result<StateSpace<T>> {
+    axis_interconnect(domain, open, c_other, axis, None)
+}
+
+/// The open loop's axis `axis` from its controller's output, the other axis closed through
+/// `c_other`, ending at the axis's deflection, or, with `c_axis`, at that controller's output
+/// (the loop gain).
+fn axis_interconnect<T: TimeDomain>(
+    domain: T,
+    open: StateSpace<T>,
+    c_other: StateSpace<T>,
+    axis: usize,
+    c_axis: Option<StateSpace<T>>,
 ) -> Result<StateSpace<T>> {
     if axis > 1 {
         return Err(SimError::InvalidArgument(format!(
@@ -696,7 +688,13 @@ fn axis_plant_of<T: TimeDomain>(
     ic.block("P", p, &[v[0], v[1]], &[y[0], y[1]])?;
     ic.sum("e_o", &[(y[other], -1.0)])?;
     ic.block("C_o", c_other, &["e_o"], &[v[other]])?;
-    ic.build(&[y[axis]])
+    match c_axis {
+        Some(c) => {
+            ic.block("C", c, &[y[axis]], &["l"])?;
+            ic.build(&["l"])
+        }
+        None => ic.build(&[y[axis]]),
+    }
 }
 
 /// What [`ThesisLoop::sampled_data`] evaluates.

@@ -339,15 +339,7 @@ mod tests {
         let m = JigModel::thesis();
         let jig = Jig::from_model(&m, noise_m, 5).unwrap();
         let e = jig
-            .run(
-                "X step",
-                true,
-                Excitation::Step {
-                    level_a: 0.2,
-                    hold_s: 30.0,
-                },
-                60.0,
-            )
+            .run("X step", true, Excitation::THESIS_STEP, 60.0)
             .unwrap();
         let f = fit_experiment(&e, ModelKind::SecondOrder, &FitOptions::default()).unwrap();
         assert!(f.covariance.is_some());

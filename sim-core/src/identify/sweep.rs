@@ -955,15 +955,7 @@ mod tests {
     /// `max_a` away from it, 0.2–10 Hz over 50 s of a 60 s record), on `jig`.
     fn step_then_shaped_sweep(jig: &Jig, max_a: f64) -> (FitReport, SweepFit) {
         let step = jig
-            .run(
-                "X step",
-                true,
-                Excitation::Step {
-                    level_a: 0.2,
-                    hold_s: 30.0,
-                },
-                60.0,
-            )
+            .run("X step", true, Excitation::THESIS_STEP, 60.0)
             .unwrap();
         let s = fit_experiment(&step, ModelKind::SecondOrder, &FitOptions::default()).unwrap();
         let shaped = Excitation::ShapedChirp {
@@ -1031,15 +1023,7 @@ mod tests {
         // at its static level (with the lag switched off the gap is 0.07 %).
         let jig = Jig::from_model(&crate::jig::JigModel::thesis(), 5e-5, 11).unwrap();
         let step = jig
-            .run(
-                "X step",
-                true,
-                Excitation::Step {
-                    level_a: 0.2,
-                    hold_s: 30.0,
-                },
-                60.0,
-            )
+            .run("X step", true, Excitation::THESIS_STEP, 60.0)
             .unwrap();
         let s = fit_experiment(&step, ModelKind::SecondOrder, &FitOptions::default()).unwrap();
         let sweep = jig.run("X sweep", true, chirp(0.05, 60.0), 60.0).unwrap();

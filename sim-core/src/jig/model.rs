@@ -1212,8 +1212,9 @@ pub struct ChannelFit {
     pub params: Vec<ParamEstimate>,
     /// The parameters' covariance, row-major in the order and units of `params` (the fit's
     /// `FitReport::covariance`; absent in files written before it, and then the standard
-    /// errors alone describe the uncertainty).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// errors alone describe the uncertainty). Always written (null without one): the worker's
+    /// binary messages cannot skip a field.
+    #[serde(default)]
     pub covariance: Option<Vec<f64>>,
 }
 

@@ -76,6 +76,12 @@ pub enum Excitation {
 }
 
 impl Excitation {
+    /// The step of section 5.1.1: 0.2 A held 30 s (records of 60 s then hold as long at rest).
+    pub const THESIS_STEP: Excitation = Excitation::Step {
+        level_a: 0.2,
+        hold_s: 30.0,
+    };
+
     /// The commanded current at `t_s`, A.
     pub fn current_a(&self, t_s: f64) -> f64 {
         match *self {
