@@ -24,13 +24,11 @@ async fn timed_moves(
     slider: &fantoccini::elements::Element,
     done: u32,
     moves: u32,
+    key: fantoccini::key::Key,
 ) -> Vec<f64> {
     let mut each = Vec::new();
     for k in 0..moves {
-        slider
-            .send_keys(&fantoccini::key::Key::Right.to_string())
-            .await
-            .expect("arrow key");
+        slider.send_keys(&key.to_string()).await.expect("arrow key");
         let last = wait_for("the move's timing", T, || async {
             let n: u32 = testid_attr(c, "ctl-redraw-timing", "data-count")
                 .await?
@@ -232,7 +230,7 @@ async fn coefficient_slider_re_evaluates_live() {
         sorted[(0.95 * sorted.len() as f64).ceil() as usize - 1]
     };
     // A window where the control panel's sliders are what is on screen.
-    let each = timed_moves(&c, &slider, 0, 25).await;
+    let each = timed_moves(&c, &slider, 0, 25, fantoccini::key::Key::Right).await;
     let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
         .await
         .unwrap_or_default();
@@ -250,7 +248,10 @@ async fn coefficient_slider_re_evaluates_live() {
     c.set_window_size(1280, 3200).await.expect("resize");
     look_at(&c, "ctl-title").await;
     tokio::time::sleep(Duration::from_millis(500)).await;
-    let each = timed_moves(&c, &slider, 25, 25).await;
+    // 60 moves (30 up, 30 back down) so that the p95 is the 57th of 60, not the 23rd of 24
+    // (one slow move then decides it): the same criterion, measured more steadily.
+    let mut each = timed_moves(&c, &slider, 25, 30, fantoccini::key::Key::Right).await;
+    each.extend(timed_moves(&c, &slider, 55, 30, fantoccini::key::Key::Left).await);
     let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
         .await
         .unwrap_or_default();
@@ -279,7 +280,7 @@ async fn coefficient_slider_re_evaluates_live() {
             .await?
             .parse()
             .ok()?;
-        (n >= 50).then_some(n)
+        (n >= 85).then_some(n)
     })
     .await;
     let p95 = attr_f64(&c, "ctl-redraw-timing", "data-p95-ms")
