@@ -166,6 +166,8 @@ pub(crate) fn read_experiments(
 #[derive(Serialize)]
 pub(crate) struct ParamJson<'a> {
     name: &'a str,
+    /// What a person reads (meaning, symbol, unit).
+    label: &'a str,
     value: f64,
     std_err: Option<f64>,
     ci95_low: Option<f64>,
@@ -176,6 +178,7 @@ impl<'a> From<&'a sim_core::numerics::optimise::ParamEstimate> for ParamJson<'a>
     fn from(p: &'a sim_core::numerics::optimise::ParamEstimate) -> Self {
         ParamJson {
             name: &p.name,
+            label: sim_core::identify::models::ModelKind::param_label(&p.name),
             value: p.value,
             std_err: p.std_err,
             ci95_low: p.ci95.map(|c| c.0),

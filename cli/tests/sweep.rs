@@ -55,6 +55,12 @@ fn a_generated_sweep_is_identified_in_the_frequency_domain() {
         );
         assert!(lo < val && val < hi, "{p}");
         assert!((val - truth).abs() < 0.05 * truth, "{p}");
+        // A label a person reads beside the name a program reads.
+        assert_eq!(
+            p["label"],
+            sim_core::identify::models::ModelKind::param_label(p["name"].as_str().unwrap())
+        );
+        assert!(p["label"].as_str().unwrap().contains('('), "{p}");
     }
     assert!(fit["freq_fit_percent"].as_f64().unwrap() > 90.0, "{fit}");
     assert!(fit["bins_used"].as_u64().unwrap() > 50, "{fit}");

@@ -442,7 +442,7 @@ pub fn IdentifyPanel() -> impl IntoView {
             h += &format!(
                 "<tr data-testid=\"ident-param-{}\"><td>{}</td>",
                 esc(&p.name),
-                esc(&p.name)
+                esc(ModelKind::param_label(&p.name))
             );
             h += &num_cell(Some(p.value), 6, "");
             h += &format!("<td class=\"num\">{ci}</td></tr>");
@@ -461,7 +461,7 @@ pub fn IdentifyPanel() -> impl IntoView {
                     h += &format!(
                         "<tr data-testid=\"ident-shared-{}\"><td>{}</td>",
                         esc(name),
-                        esc(name)
+                        esc(ModelKind::param_label(name))
                     );
                     h += &num_cell(Some(*value), 6, "");
                     h += "</tr>";

@@ -4,7 +4,7 @@
 //! with quantisation and aperture loss, ZOH controllers, drivers clipped at ±1 A) with the
 //! control panel's controller and decoupler, after a step force on the tip.
 
-use crate::format::sig;
+use crate::format::{sig, sig_at};
 use crate::plots::Canvas;
 use crate::plots::{draw_jig_top, draw_mode_shape, JigFrame};
 use leptos::html;
@@ -271,7 +271,7 @@ pub fn JigPanel() -> impl IntoView {
                 </dd>
                 <dt>"Tip (x, y)"</dt>
                 <dd data-testid="jig-tip" data-x-mm=move || frame.get().map(|f| f.x_mm.to_string()).unwrap_or_default()>
-                    {move || frame.get().map(|f| format!("({}, {}) mm", sig(f.x_mm, 3), sig(f.y_mm, 3))).unwrap_or_else(|| "—".into())}
+                    {move || frame.get().map(|f| format!("({}, {}) mm", sig_at(f.x_mm, 3, 1e-4), sig_at(f.y_mm, 3, 1e-4))).unwrap_or_else(|| "—".into())}
                 </dd>
                 <dt>"Sensor"</dt>
                 <dd>{move || lost().map(|(l, s, first)| match first {

@@ -221,7 +221,11 @@ pub(crate) fn run(
                     .ci95
                     .map(|(a, b)| format!("[{a:.6e}, {b:.6e}]"))
                     .unwrap_or("—".into());
-                outln!("    {:<28} {:>14.6e}  95% CI {ci}", p.name, p.value);
+                outln!(
+                    "    {:<34} {:>14.6e}  95% CI {ci}",
+                    sim_core::identify::models::ModelKind::param_label(&p.name),
+                    p.value
+                );
             }
         }
         if row.fits.len() > 1 {

@@ -144,6 +144,29 @@ impl ModelKind {
         }
     }
 
+    /// What a person reads for a parameter of [`ModelKind::param_names`]: its meaning,
+    /// symbol and unit (e.g. "gain k (m·s⁻²·A⁻¹)"); the name itself for one it does not know.
+    /// "per unit" is per ampere for a current input, per step unit otherwise.
+    pub fn param_label(name: &str) -> &str {
+        match name {
+            "w0_m" => "initial deflection w₀ (m)",
+            "v0_m_s" => "initial velocity v₀ (m/s)",
+            "damping_ratio" => "damping ratio ζ",
+            "natural_freq_hz" => "natural frequency fₙ (Hz)",
+            "offset_m" => "offset (m)",
+            "gain_m_s2_per_unit" => "gain k (m·s⁻² per unit)",
+            "damping_coeff_per_s" => "damping c (s⁻¹)",
+            "omega_sq_rad2_s2" => "stiffness ωn² (s⁻²)",
+            "stiffness_scale" => "stiffness scale (× Table 5.1's E)",
+            "joint_damping_n_m_s_rad" => "joint damping (N·m·s/rad)",
+            "gain_n_per_unit" => "force per unit (N)",
+            "rayleigh_mass_per_s" => "Rayleigh mass damping (s⁻¹)",
+            "kelvin_voigt_pa_s" => "Kelvin–Voigt damping (Pa·s)",
+            "gain_n_m_per_unit" => "moment per unit (N·m)",
+            other => other,
+        }
+    }
+
     /// True for models driven by the experiment's input.
     pub fn needs_input(&self) -> bool {
         !matches!(self, ModelKind::FreeDecay)
@@ -505,5 +528,29 @@ impl Residuals for ExperimentFit<'_> {
             *o = w - *o;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod label_tests {
+    use super::ModelKind;
+
+    #[test]
+    fn every_parameter_has_a_label_with_its_unit_or_symbol() {
+        for m in [
+            ModelKind::FreeDecay,
+            ModelKind::SecondOrder,
+            ModelKind::NLink { links: 3 },
+            ModelKind::AsmPolynomial { modes: 2 },
+            ModelKind::AsmEigen { modes: 2 },
+            ModelKind::KelvinVoigt { terms: 2 },
+        ] {
+            for n in m.param_names() {
+                let l = ModelKind::param_label(n);
+                assert_ne!(l, n, "{m:?}: {n} has no label");
+                assert!(l.contains('(') || l.contains('ζ'), "{l}");
+            }
+        }
+        assert_eq!(ModelKind::param_label("unknown_x"), "unknown_x");
     }
 }
