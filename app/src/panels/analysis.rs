@@ -15,10 +15,12 @@ use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters::style::RGBColor;
 use sim_core::analysis::loop_shape::{
-    gang_from_loop, locus_gains, nichols_m_contour, root_locus, LoopShape, MContour,
+    locus_gains, nichols_m_contour, root_locus, LoopShape, MContour,
 };
 use sim_core::analysis::margins::Margins;
-use sim_core::control::loop_analysis::{LoopAnalysis, ResponseAnalysis, ResponseSpectra};
+use sim_core::control::loop_analysis::{
+    gang_of_four_on, LoopAnalysis, ResponseAnalysis, ResponseSpectra,
+};
 use sim_core::lti::freq::logspace;
 use sim_core::numerics::spectrum::SpectrumPlan;
 use sim_core::{Bode, Complex64};
@@ -129,21 +131,8 @@ pub fn loop_shaping(le: &crate::LoopEval, v: &AnalysisView) -> Result<ShapingVie
         })
         .collect::<sim_core::Result<Vec<_>>>()
         .map_err(e)?;
-    let l: Vec<Complex64> = v
-        .nyquist
-        .0
-        .iter()
-        .zip(&v.nyquist.1)
-        .map(|(re, im)| Complex64::new(*re, *im))
-        .collect();
     let ct = c.transfer_function().map_err(e)?;
-    let cv: Vec<Complex64> = v
-        .open
-        .omega_rad_s
-        .iter()
-        .map(|&w| ct.eval_at(Complex64::new(0.0, w)))
-        .collect();
-    let gang = gang_from_loop(&v.open.omega_rad_s, &l, &cv).map_err(e)?;
+    let gang = gang_of_four_on(&v.open.omega_rad_s, &v.nyquist, &ct).map_err(e)?;
     Ok(ShapingView {
         shape,
         gang,

@@ -34,19 +34,7 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
     } else {
         "Poles × and zeros ○".to_string()
     };
-    let (mut chart, map) = plane_chart(
-        root,
-        &caption,
-        ("Re s (1/s)", "Im s (rad/s)"),
-        (x0, x1),
-        (y0, y1),
-    )?;
-    chart
-        .draw_series(LineSeries::new(
-            [(0.0, y0), (0.0, y1)],
-            RGBColor(120, 120, 120).stroke_width(1),
-        ))
-        .map_err(err)?;
+    let (mut chart, map) = s_plane(root, &caption, (x0, x1), (y0, y1))?;
     let p_in: Vec<(f64, f64)> = p.iter().filter(inside).copied().collect();
     let z_in: Vec<(f64, f64)> = z.iter().filter(inside).copied().collect();
     chart
@@ -63,6 +51,29 @@ pub fn draw_pole_zero<DB: DrawingBackend>(
         .map_err(err)?;
     root.present().map_err(err)?;
     Ok(vec![map])
+}
+
+/// An s-plane chart (Re s, Im s) with its imaginary axis drawn.
+fn s_plane<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<(super::PlaneChart<'a, DB>, super::ChartMap), PlotError> {
+    let (mut chart, map) = plane_chart(
+        root,
+        caption,
+        ("Re s (1/s)", "Im s (rad/s)"),
+        (x0, x1),
+        (y0, y1),
+    )?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, y0), (0.0, y1)],
+            RGBColor(120, 120, 120).stroke_width(1),
+        ))
+        .map_err(err)?;
+    Ok((chart, map))
 }
 
 /// Draws a root locus: the closed-loop poles of 1 + k·L = 0 for each gain as small dots,
@@ -82,19 +93,12 @@ pub fn draw_root_locus<DB: DrawingBackend>(
     let all = || loci.iter().flatten().chain(current).filter(inside);
     let (x0, x1) = padded_range(all().map(|z| z.re).chain([0.0]), 0.1);
     let (y0, y1) = padded_range(all().map(|z| z.im).chain([0.0]), 0.1);
-    let (mut chart, map) = plane_chart(
+    let (mut chart, map) = s_plane(
         root,
         "Root locus of 1 + k·L (k from 0.01 to 100; × at k = 1)",
-        ("Re s (1/s)", "Im s (rad/s)"),
         (x0, x1),
         (y0, y1),
     )?;
-    chart
-        .draw_series(LineSeries::new(
-            [(0.0, y0), (0.0, y1)],
-            RGBColor(120, 120, 120).stroke_width(1),
-        ))
-        .map_err(err)?;
     chart
         .draw_series(
             loci.iter()

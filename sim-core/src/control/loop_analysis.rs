@@ -85,20 +85,28 @@ impl LoopAnalysis {
     /// The Gang of Four S, T, PS, CS on the analysis's grid, from L there and the axis's
     /// controller `c` (`analysis::loop_shape::gang_from_loop`).
     pub fn gang_of_four(&self, c: &crate::lti::tf::TransferFunction) -> Result<[Bode; 4]> {
-        let w = &self.open.omega_rad_s;
-        let l: Vec<Complex64> = self
-            .nyquist
-            .0
-            .iter()
-            .zip(&self.nyquist.1)
-            .map(|(re, im)| Complex64::new(*re, *im))
-            .collect();
-        let cv: Vec<Complex64> = w
-            .iter()
-            .map(|&wk| c.eval_at(Complex64::new(0.0, wk)))
-            .collect();
-        gang_from_loop(w, &l, &cv)
+        gang_of_four_on(&self.open.omega_rad_s, &self.nyquist, c)
     }
+}
+
+/// The Gang of Four on the grid `omega_rad_s` from L there as (Re, Im) (a
+/// [`LoopAnalysis::nyquist`]) and the controller `c` (`analysis::loop_shape::gang_from_loop`).
+pub fn gang_of_four_on(
+    omega_rad_s: &[f64],
+    l_re_im: &(Vec<f64>, Vec<f64>),
+    c: &crate::lti::tf::TransferFunction,
+) -> Result<[Bode; 4]> {
+    let l: Vec<Complex64> = l_re_im
+        .0
+        .iter()
+        .zip(&l_re_im.1)
+        .map(|(re, im)| Complex64::new(*re, *im))
+        .collect();
+    let cv: Vec<Complex64> = omega_rad_s
+        .iter()
+        .map(|&wk| c.eval_at(Complex64::new(0.0, wk)))
+        .collect();
+    gang_from_loop(omega_rad_s, &l, &cv)
 }
 
 /// Ms, Mt and the disk margins of axis `axis` (0: X, 1: Y) of `lp` (its loop gain
