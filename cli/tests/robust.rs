@@ -59,6 +59,22 @@ fn robust_reads_the_fit_uncertainty_of_a_model_file() {
         v["fan"]["p95"].as_array().unwrap().len(),
         RobustOptions::default().samples
     );
+    for (band, want) in [
+        ("loop_gain_db", &native.loop_gain_db),
+        ("instrument_db", &native.instrument_db),
+    ] {
+        let got: Vec<f64> = v[band]["median"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(got, want.median, "{band}");
+    }
+    assert_eq!(
+        v["bandwidth_hz"]["median"],
+        native.bandwidth_hz.expect("a bandwidth").median
+    );
     // The text form names the numbers; a preset has no uncertainty: a message, status 3.
     let (code, out, _) = foa(&args[..args.len() - 1], d);
     assert_eq!(code, 0);

@@ -73,14 +73,22 @@ pub(crate) fn run(
             .enumerate()
             .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
             .map(|(k, _)| k),
-        r.fan.t_s.last(),
+        r.fan.x.last(),
     ) {
         outln!(
             "X deflection after the disturbance (0…{t_end} s): largest median {} mm at {} s, 5–95 % band there {}…{} mm",
             fmt(r.fan.median[k] * 1e3),
-            fmt(r.fan.t_s[k]),
+            fmt(r.fan.x[k]),
             fmt(r.fan.p05[k] * 1e3),
             fmt(r.fan.p95[k] * 1e3)
+        );
+    }
+    if let Some(b) = r.bandwidth_hz {
+        outln!(
+            "accelerometer bandwidth: worst {} Hz, 5th percentile {} Hz, median {} Hz",
+            fmt(b.worst),
+            fmt(b.p05),
+            fmt(b.median)
         );
     }
     Ok(())

@@ -12,10 +12,13 @@
 //! - whether the two-axis closed loop is stable (its poles);
 //! - for a stable one, the X loop's classic gain and phase margins (`analysis::margins`),
 //!   its balanced disk margin and Ms (`analysis::loop_shape`);
-//! - the X deflection after a step disturbance force on X, on a fixed time grid.
+//! - the X deflection after a step disturbance force on X, on a fixed time grid;
+//! - |L(jω)| of the X loop and the accelerometer's |â/a|(jω) on a frequency grid, and the
+//!   accelerometer's bandwidth (`instrument::accelerometer`).
 //!
 //! The report gives P(stable), the margins' worst case, 5th percentile and median over the
-//! stable draws, and the deflection's fan (5th, 50th and 95th percentiles at each time).
+//! stable draws, and the bands (5th, 50th and 95th percentiles at each time or frequency)
+//! of the deflection, the loop gain and the instrument's response.
 //! A draw whose channel is not a string (ωₙ² ≤ 0 or c < 0) or leaves the model's limits is
 //! counted apart and not simulated. Percentiles are linear between order statistics (numpy's default).
 
@@ -68,18 +71,45 @@ pub struct Spread {
     pub median: f64,
 }
 
-/// The X deflection's band over the stable draws, m.
+/// A curve's band over the stable draws: its 5th, 50th and 95th percentiles at each x.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-pub struct Fan {
-    /// Times, s.
-    pub t_s: Vec<f64>,
-    /// 5th percentile at each time.
+pub struct Band {
+    /// Where the curve is sampled (times in s, or frequencies in rad/s).
+    pub x: Vec<f64>,
+    /// 5th percentile at each x.
     pub p05: Vec<f64>,
     /// Median.
     pub median: Vec<f64>,
     /// 95th percentile.
     pub p95: Vec<f64>,
 }
+
+impl Band {
+    /// The band of `curves` (one a draw, each sampled at `x`).
+    fn of(x: Vec<f64>, curves: &[Vec<f64>]) -> Self {
+        let mut b = Band {
+            x,
+            ..Band::default()
+        };
+        if curves.is_empty() {
+            return b;
+        }
+        let mut col = vec![0.0; curves.len()];
+        for k in 0..b.x.len() {
+            for (c, r) in col.iter_mut().zip(curves) {
+                *c = r[k];
+            }
+            col.sort_by(f64::total_cmp);
+            b.p05.push(percentile(&col, 0.05));
+            b.median.push(percentile(&col, 0.5));
+            b.p95.push(percentile(&col, 0.95));
+        }
+        b
+    }
+}
+
+/// Frequencies of the frequency-response bands: 100 from 0.1 to 1000 rad/s.
+pub const BAND_POINTS: usize = 100;
 
 /// What the draws give.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -102,8 +132,15 @@ pub struct RobustReport {
     pub disk_alpha: Option<Spread>,
     /// Ms = ‖S‖∞ of the X loop (worst: the largest).
     pub ms: Option<Spread>,
-    /// The X deflection after the disturbance.
-    pub fan: Fan,
+    /// The X deflection after the disturbance, m (x: time, s).
+    pub fan: Band,
+    /// |L(jω)| of the X loop, dB (x: ω, rad/s).
+    pub loop_gain_db: Band,
+    /// The accelerometer's |â/a|(jω), dB (x: ω, rad/s; `instrument::accelerometer`).
+    pub instrument_db: Band,
+    /// The accelerometer's bandwidth, Hz (worst: the narrowest), over the draws whose
+    /// response leaves the band below 1 kHz.
+    pub bandwidth_hz: Option<Spread>,
 }
 
 /// Linear interpolation between order statistics of sorted `v` at fraction `q` (0…1).
@@ -240,6 +277,9 @@ pub fn robust(
     let (mut gm, mut pm, mut alpha, mut ms) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut responses: Vec<Vec<f64>> = Vec::new();
     let mut t_s = Vec::new();
+    let omega = crate::lti::freq::logspace(-1.0, 3.0, BAND_POINTS);
+    let (mut loop_db, mut inst_db, mut bandwidth) = (Vec::new(), Vec::new(), Vec::new());
+    let db = |b: crate::lti::freq::Bode| b.mag_db;
     for _ in 0..opts.draws {
         let mut drawn = model.clone();
         let mut physical = true;
@@ -272,6 +312,12 @@ pub fn robust(
         let m = margins_ss(&l)?;
         gm.push(20.0 * m.gain_margin.log10());
         pm.push(m.phase_margin_deg);
+        loop_db.push(db(l.freq_response(&omega)?.bode(0, 0)?));
+        let h = crate::instrument::accelerometer::instrument_response(&lp)?;
+        inst_db.push(db(h.freq_response(&omega)?.bode(0, 0)?));
+        if let Some(bw) = crate::instrument::accelerometer::instrument(&lp)?.bandwidth_hz {
+            bandwidth.push(bw);
+        }
         let shape = LoopShape::of_loop_gain(&l)?;
         alpha.push(shape.balanced().alpha);
         ms.push(shape.ms.norm);
@@ -286,22 +332,6 @@ pub fn robust(
                 .collect(),
         );
     }
-    let mut fan = Fan {
-        t_s,
-        ..Fan::default()
-    };
-    if !responses.is_empty() {
-        let mut col = vec![0.0; responses.len()];
-        for k in 0..fan.t_s.len() {
-            for (c, r) in col.iter_mut().zip(&responses) {
-                *c = r[k];
-            }
-            col.sort_by(f64::total_cmp);
-            fan.p05.push(percentile(&col, 0.05));
-            fan.median.push(percentile(&col, 0.5));
-            fan.p95.push(percentile(&col, 0.95));
-        }
-    }
     Ok(RobustReport {
         draws: opts.draws,
         channels: uncertain.iter().map(|u| u.channel).collect(),
@@ -312,7 +342,10 @@ pub fn robust(
         phase_margin_deg: spread(pm, false),
         disk_alpha: spread(alpha, false),
         ms: spread(ms, true),
-        fan,
+        fan: Band::of(t_s, &responses),
+        loop_gain_db: Band::of(omega.clone(), &loop_db),
+        instrument_db: Band::of(omega, &inst_db),
+        bandwidth_hz: spread(bandwidth, false),
     })
 }
 
@@ -373,11 +406,37 @@ mod tests {
         let ms = r.ms.unwrap();
         assert!(ms.worst >= ms.p05 && ms.p05 >= ms.median);
         // The fan: ordered bands about a median that starts at rest.
-        assert_eq!(r.fan.t_s.len(), opts.samples);
+        assert_eq!(r.fan.x.len(), opts.samples);
         assert_eq!(r.fan.median[0], 0.0);
-        for k in 0..r.fan.t_s.len() {
-            assert!(r.fan.p05[k] <= r.fan.median[k] && r.fan.median[k] <= r.fan.p95[k]);
+        for b in [&r.fan, &r.loop_gain_db, &r.instrument_db] {
+            assert_eq!(b.p95.len(), b.x.len());
+            for k in 0..b.x.len() {
+                assert!(b.p05[k] <= b.median[k] && b.median[k] <= b.p95[k], "{k}");
+            }
         }
+        // The loop gain's median is the nominal loop's |L| (the draws centre on it).
+        let nominal_l = lp
+            .axis_loop_gain(0)
+            .unwrap()
+            .freq_response(&r.loop_gain_db.x)
+            .unwrap()
+            .bode(0, 0)
+            .unwrap();
+        for (m, n) in r.loop_gain_db.median.iter().zip(&nominal_l.mag_db) {
+            assert!((m - n).abs() < 0.05, "{m} dB vs {n} dB");
+        }
+        // And the instrument's bandwidth spread brackets the nominal one.
+        let bw = crate::instrument::accelerometer::instrument(&lp)
+            .unwrap()
+            .bandwidth_hz;
+        let (s, bw) = (
+            r.bandwidth_hz.expect("a bandwidth"),
+            bw.expect("a bandwidth"),
+        );
+        assert!(
+            s.worst <= bw * 1.01 && (s.median - bw).abs() < 0.01 * bw,
+            "{s:?} vs {bw}"
+        );
         // Reproducible from its seed; another seed gives other draws.
         assert_eq!(
             robust(&model, DecouplerChoice::Printed, C, &opts).unwrap(),
