@@ -1481,6 +1481,54 @@ mod provenance_tests {
     use super::*;
 
     #[test]
+    fn a_fit_record_keeps_its_covariance_and_a_bad_one_is_refused() {
+        let fit = |covariance: Option<Vec<f64>>| {
+            Provenance::identified(Identification {
+                model: ModelKind::SecondOrder,
+                estimator: Estimator::StepLeastSquares,
+                experiments: vec!["x.csv".into()],
+                channels: vec![ChannelFit {
+                    channel: ChannelId::Gxx,
+                    experiment: "x.csv".into(),
+                    fit_percent: 97.0,
+                    params: vec![
+                        ParamEstimate {
+                            name: "k".into(),
+                            value: 3.2,
+                            std_err: Some(0.01),
+                            ci95: Some((3.18, 3.22)),
+                        },
+                        ParamEstimate {
+                            name: "c".into(),
+                            value: 0.49,
+                            std_err: Some(0.001),
+                            ci95: Some((0.488, 0.492)),
+                        },
+                    ],
+                    covariance,
+                }],
+            })
+        };
+        let good = fit(Some(vec![1e-4, 2e-6, 2e-6, 1e-6]));
+        good.validate().unwrap();
+        let back: Provenance =
+            serde_json::from_str(&serde_json::to_string(&good).unwrap()).unwrap();
+        assert_eq!(back, good);
+        // A hostile link: the wrong size, or a number that is not finite.
+        for bad in [vec![1e-4, 2e-6, 2e-6], vec![1e-4, f64::NAN, 2e-6, 1e-6]] {
+            let e = fit(Some(bad)).validate().unwrap_err();
+            assert!(e.to_string().contains("covariance of G_XX"), "{e}");
+        }
+        // A record written before covariances were kept reads, with none.
+        let old = serde_json::to_string(&fit(None))
+            .unwrap()
+            .replace(",\"covariance\":null", "");
+        assert!(!old.contains("covariance"), "{old}");
+        let read: Provenance = serde_json::from_str(&old).unwrap();
+        assert_eq!(read, fit(None));
+    }
+
+    #[test]
     fn provenance_reads_as_one_line_and_survives_json() {
         let (m, _) = JigModel::preset(PresetId::Uncoupled);
         assert_eq!(
