@@ -379,6 +379,21 @@ pub async fn point_at(c: &Client, testid: &str, chart: usize, fx: f64, fy: f64) 
     m.data_at(seen.0, seen.1).expect("inside the chart")
 }
 
+/// The number in the input with `data-testid` (its `value` property; NaN when it holds none).
+pub async fn input_value(c: &Client, testid: &str) -> f64 {
+    c.find(fantoccini::Locator::Css(&format!(
+        "[data-testid='{testid}']"
+    )))
+    .await
+    .unwrap_or_else(|e| panic!("{testid}: {e}"))
+    .prop("value")
+    .await
+    .ok()
+    .flatten()
+    .and_then(|v| v.parse().ok())
+    .unwrap_or(f64::NAN)
+}
+
 /// Clicks the element with `data-testid`, as a person would.
 pub async fn click(c: &Client, testid: &str) {
     c.find(Locator::Css(&format!("[data-testid='{testid}']")))

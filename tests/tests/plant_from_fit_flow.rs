@@ -5,24 +5,13 @@
 
 use fantoccini::Locator;
 use foa_tests::{
-    artifacts_dir, chart_maps, click, control_idle, dist_dir, look_at, point_at, set_value,
-    testid_attr, testid_text, testid_value, wait_for, workspace_root, Driver, StaticServer,
+    artifacts_dir, chart_maps, click, control_idle, dist_dir, input_value, look_at, point_at,
+    set_value, testid_attr, testid_text, testid_value, wait_for, workspace_root, Driver,
+    StaticServer,
 };
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(60);
-
-async fn input_value(c: &fantoccini::Client, testid: &str) -> f64 {
-    c.find(Locator::Css(&format!("[data-testid='{testid}']")))
-        .await
-        .unwrap_or_else(|e| panic!("{testid}: {e}"))
-        .prop("value")
-        .await
-        .ok()
-        .flatten()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(f64::NAN)
-}
 
 /// Picks a sample file, waits until it is read, fits it by `method` and returns fₙ.
 async fn load_and_fit(c: &fantoccini::Client, sample: &str, method: &str) -> f64 {

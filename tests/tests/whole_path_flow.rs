@@ -8,8 +8,8 @@
 
 use fantoccini::{Client, Locator};
 use foa_tests::{
-    artifacts_dir, click, control_idle, dist_dir, look_at, pick_file, set_value, testid_attr,
-    testid_text, testid_value, wait_for, Driver, StaticServer,
+    artifacts_dir, click, control_idle, dist_dir, input_value, look_at, pick_file, set_value,
+    testid_attr, testid_text, testid_value, wait_for, Driver, StaticServer,
 };
 use sim_core::jig::{DecouplerChoice, JigModel, ModelFile};
 use std::path::{Path, PathBuf};
@@ -51,18 +51,6 @@ fn foa(args: &[&str], dir: &Path) -> String {
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * b.abs().max(1e-300)
-}
-
-async fn input_value(c: &Client, testid: &str) -> f64 {
-    c.find(Locator::Css(&format!("[data-testid='{testid}']")))
-        .await
-        .unwrap_or_else(|e| panic!("{testid}: {e}"))
-        .prop("value")
-        .await
-        .ok()
-        .flatten()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(f64::NAN)
 }
 
 /// The page's plant channels (model panel), in the model's order.

@@ -178,6 +178,17 @@ pub fn etfe(exp: &Experiment, opts: &SweepOptions) -> Result<Etfe> {
     etfe_of(u, y, dt, opts)
 }
 
+/// The second-order model of the channel `opts` names, simulated over `exp` from rest.
+fn channel_sim<'a>(exp: &'a Experiment, opts: &SweepOptions) -> Result<ExperimentFit<'a>> {
+    ExperimentFit::new(
+        ModelKind::SecondOrder,
+        BeamProperties::thesis_table_5_1(),
+        exp,
+        opts.output_x,
+        opts.input_x,
+    )
+}
+
 /// The band the input excites among bins `first..top`: from the first to the last bin whose
 /// power is at least `ratio` of the largest (all the bins between, so a sweep whose current
 /// is turned down at the resonance keeps the resonance). Empty when none is.
@@ -432,13 +443,7 @@ impl<'a> FreqFit<'a> {
             }
         }
         let used: Vec<&EtfePoint> = etfe.used().collect();
-        let sim = ExperimentFit::new(
-            ModelKind::SecondOrder,
-            BeamProperties::thesis_table_5_1(),
-            exp,
-            opts.output_x,
-            opts.input_x,
-        )?;
+        let sim = channel_sim(exp, opts)?;
         Ok(Self {
             g: used.iter().map(|p| Complex64::new(p.re, p.im)).collect(),
             sqrt_w: used
@@ -545,13 +550,7 @@ impl<'a> RecordFit<'a> {
                 bins.len()
             )));
         }
-        let sim = ExperimentFit::new(
-            ModelKind::SecondOrder,
-            BeamProperties::thesis_table_5_1(),
-            exp,
-            opts.output_x,
-            opts.input_x,
-        )?;
+        let sim = channel_sim(exp, opts)?;
         Ok(Self {
             y: bins.iter().map(|&k| yk[k]).collect(),
             bins,
@@ -756,7 +755,7 @@ pub fn fit_sweep_observed(
     let mut fitted_phase_deg: Vec<f64> = fitted_g.iter().map(|g| g.arg().to_degrees()).collect();
     unwrap_deg(&mut fitted_phase_deg);
     // The time domain: the fitted model driven by the record's input from rest.
-    let mut td = ExperimentFit::new(model, props, exp, opts.output_x, opts.input_x)?;
+    let mut td = channel_sim(exp, opts)?;
     let n = td.w_m.len();
     let mut fitted = vec![0.0; n];
     td.simulate(&theta, &mut fitted)?;
