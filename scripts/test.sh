@@ -5,7 +5,11 @@
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 cd "$ROOT"
 START=$(date +%s)
-step() { say "[$(( $(date +%s) - START ))s] $*"; }
+# Each step prints the disk space left where the build writes, so a run that runs out says where.
+free_disk() { df -Ph "$ROOT" | awk 'NR==2 {print $4}'; }
+step() { say "[$(( $(date +%s) - START ))s, $(free_disk) free] $*"; }
+# A one-shot run gains nothing from incremental compilation and its caches take disk.
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 
 ensure_web_tools
 ensure_chromium
@@ -45,4 +49,4 @@ done
 step "real-browser end-to-end tests (headless Chromium)"
 CHROMEDRIVER="$(command -v chromedriver)" cargo test -p foa-tests --locked -- --test-threads=1 --nocapture
 
-step "all test steps passed in $(( $(date +%s) - START )) s"
+step "all test steps passed in $(( $(date +%s) - START )) s; the build takes $(du -sh "${CARGO_TARGET_DIR:-$ROOT/target}" | cut -f1)"

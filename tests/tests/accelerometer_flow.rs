@@ -87,7 +87,8 @@ async fn the_instrument_reads_what_sim_core_predicts() {
         .unwrap_or_default();
     assert!(note.contains("1201 samples"), "{note}");
     // A damaged profile: a message naming the line, and the loaded one stays.
-    let bad = std::env::temp_dir().join("foa-bad-profile.csv");
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let bad = tmp.path().join("foa-bad-profile.csv");
     std::fs::write(&bad, "time_s,acceleration_m_s2\n0,0\n0.1,zero\n").expect("write");
     foa_tests::pick_file(&c, "acc-profile-file", &bad).await;
     let msg = wait_for("the profile error", T, || async {

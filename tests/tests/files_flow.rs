@@ -73,10 +73,8 @@ fn variants() -> Vec<(&'static str, String)> {
     ]
 }
 
-fn write_temp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("foa-files-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let p = dir.join(name);
+fn write_temp(dir: &tempfile::TempDir, name: &str, text: &str) -> PathBuf {
+    let p = dir.path().join(name);
     std::fs::write(&p, text).expect("write");
     p
 }
@@ -140,8 +138,9 @@ async fn logger_files_identify_like_the_clean_one() {
         r.natural_freq_hz
     );
 
+    let tmp = tempfile::tempdir().expect("temp dir");
     for (name, text) in variants() {
-        let path = write_temp(name, &text);
+        let path = write_temp(&tmp, name, &text);
         load(&c, &path).await;
         let notes = testid_text(&c, "ident-notes").await.unwrap_or_default();
         println!("{name}: {notes}");
@@ -204,7 +203,8 @@ async fn a_ten_megabyte_file_keeps_the_page_free_and_its_comparison_cancels() {
     look_at(&c, "ident-title").await;
     let text = big_file();
     let mb = text.len() as f64 / 1e6;
-    let path = write_temp("long-run-10MB.csv", &text);
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let path = write_temp(&tmp, "long-run-10MB.csv", &text);
     c.execute(
         "window.__longTasks = [];
          new PerformanceObserver(l => l.getEntries().forEach(e => window.__longTasks.push(e.duration)))

@@ -378,10 +378,11 @@ async fn a_dead_or_hung_worker_is_restarted_and_a_panic_shows_the_banner() {
 
 /// A copy of the built site whose worker answers with another build's id, as an old
 /// `worker.js` left in a cache would.
-fn site_with_a_stale_worker() -> std::path::PathBuf {
+/// The copy lives in a temporary folder removed when the returned guard drops.
+fn site_with_a_stale_worker() -> tempfile::TempDir {
     let src = dist_dir();
-    let dir = std::env::temp_dir().join(format!("foa-stale-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let dir = tmp.path().to_path_buf();
     fn copy(from: &std::path::Path, to: &std::path::Path) {
         std::fs::create_dir_all(to).expect("dir");
         for e in std::fs::read_dir(from).expect("read dist").flatten() {
@@ -400,12 +401,13 @@ fn site_with_a_stale_worker() -> std::path::PathBuf {
     let patch = "(() => { const post = self.postMessage.bind(self);
         self.postMessage = (m, t) => { if (m instanceof Uint8Array && m.length > 9) m[8] ^= 1; post(m, t); }; })();\n";
     std::fs::write(dir.join("worker.js"), format!("{patch}{js}")).expect("patch");
-    dir
+    tmp
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_worker_from_another_build_is_given_up_and_the_page_still_works() {
-    let server = StaticServer::start(site_with_a_stale_worker());
+    let site = site_with_a_stale_worker();
+    let server = StaticServer::start(site.path().to_path_buf());
     let driver = Driver::start();
     let c = driver.browser(1280, 900).await;
     c.goto(&server.url()).await.expect("open the app");
