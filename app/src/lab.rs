@@ -30,6 +30,7 @@ pub fn tuner(
             cost,
             bias_a: model.bias_current_a,
             max_current_a: model.driver_max_current_a,
+            band_limit_hz: model.sensor.sample_rate_hz / 10.0,
             ..TuneSpec::default()
         },
     )
@@ -45,6 +46,43 @@ pub fn compare(
     let tuner = tuner(model, CostKind::Iae, decoupler)?;
     sim_core::control::tune::table_5_6(&tuner.template, theta, tuner.spec)
         .map_err(|e| e.to_string())
+}
+
+/// Points of the instrument's trade-off sweep.
+pub const TRADEOFF_POINTS: usize = 5;
+
+/// The current limits of the trade-off sweep, A: evenly from a quarter of the way between
+/// the bias and the drivers' limit up to the limit.
+pub fn tradeoff_limits(model: &JigModel) -> Vec<f64> {
+    let (bias, max) = (model.bias_current_a, model.driver_max_current_a);
+    (0..TRADEOFF_POINTS)
+        .map(|k| {
+            let f = 0.25 + 0.75 * k as f64 / (TRADEOFF_POINTS - 1) as f64;
+            bias + f * (max - bias)
+        })
+        .collect()
+}
+
+/// The instrument's trade-off (bandwidth against the coil current limit) for a decoupler
+/// and start point; `progress` sees each iteration and may stop the sweep.
+pub fn tradeoff(
+    model: &JigModel,
+    decoupler: DecouplerChoice,
+    theta: &[f64; 4],
+    progress: impl FnMut(
+        usize,
+        &sim_core::control::tune::Progress,
+    ) -> sim_core::numerics::optimise::Flow,
+) -> Result<Vec<sim_core::control::tune::TradeoffPoint>, String> {
+    let tuner = tuner(model, CostKind::Bandwidth, decoupler)?;
+    sim_core::control::tune::bandwidth_tradeoff(
+        &tuner.template,
+        tuner.spec,
+        theta,
+        &tradeoff_limits(model),
+        progress,
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// Models offered, with the picker's labels.

@@ -53,7 +53,7 @@ pub struct SharedState {
     /// in mm).
     #[serde(default = "default_length_unit", with = "length_unit_name")]
     pub length_unit: LengthUnit,
-    /// Cost of the control panel (written ise, iae, itse, itae or hinf).
+    /// Cost of the control panel (written ise, iae, itse, itae, hinf or bandwidth).
     pub cost: CostKind,
     /// Decoupler of the control panel (written printed, simple or none).
     pub decoupler: DecouplerChoice,
@@ -929,7 +929,8 @@ mod edit_properties {
                 .prop_map(|u| Action::Plain(Edit::FreqUnit(u))),
             prop::sample::select(vec![LengthUnit::Mm, LengthUnit::M])
                 .prop_map(|u| Action::Plain(Edit::LengthUnit(u))),
-            prop::sample::select(CostKind::ALL.to_vec()).prop_map(|c| Action::Plain(Edit::Cost(c))),
+            prop::sample::select(CostKind::CHOICES.to_vec())
+                .prop_map(|c| Action::Plain(Edit::Cost(c))),
             prop::sample::select(DecouplerChoice::ALL.to_vec())
                 .prop_map(|d| Action::Plain(Edit::Decoupler(d))),
             (0usize..5, number(-1e5, 1e5)).prop_map(|(k, v)| Action::Plain(Edit::Coeff(k, v))),

@@ -99,6 +99,16 @@ pub enum ToWorker {
         /// Start point of every search.
         theta: [f64; 4],
     },
+    /// The instrument's trade-off: the bandwidth tuned under each of
+    /// [`crate::lab::tradeoff_limits`] from `theta` (answered when every point is done).
+    Tradeoff {
+        /// The jig's model.
+        model: Box<sim_core::jig::JigModel>,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
+        /// Start point.
+        theta: [f64; 4],
+    },
     /// Fit every input-driven model and rank them, one model per chunk.
     CompareModels {
         /// The data.
@@ -148,6 +158,9 @@ pub enum ToWorker {
         /// Q15 coefficient word.
         word: sim_core::control::digital::CoefficientWord,
     },
+    /// The reproduction report (the thesis's numbers beside ours): it solves beam models and
+    /// closed loops, so it is computed here and its code stays out of the page.
+    Reproduce,
     /// Panic (tests of the page's recovery).
     DebugPanic,
     /// Never answer again (tests of the watchdog).
@@ -197,6 +210,10 @@ pub enum FromWorker {
     },
     /// The five-cost comparison, with its time inside the worker (ms).
     Compared(Vec<sim_core::control::tune::ComparisonRow>, f64),
+    /// The reproduction report, or why it could not be computed.
+    Reproduced(Result<Vec<sim_core::report::reproduction::ReproductionItem>, String>),
+    /// The instrument's trade-off, with its time inside the worker (ms).
+    TradedOff(Vec<sim_core::control::tune::TradeoffPoint>, f64),
     /// A file read, with its import notes and the time inside the worker (ms).
     Parsed(Box<crate::lab::LoadedFile>, f64),
     /// A file that could not be read.
@@ -425,6 +442,33 @@ impl TuneWorker {
                 };
                 post(job, out);
             }
+            ToWorker::Tradeoff {
+                model,
+                decoupler,
+                theta,
+            } => {
+                let t0 = now_ms();
+                // Progress at most every PROGRESS_MS keeps the page's watchdog fed.
+                let mut last = t0;
+                let out = match crate::lab::tradeoff(&model, decoupler, &theta, |_, p| {
+                    let now = now_ms();
+                    if now - last >= PROGRESS_MS {
+                        last = now;
+                        post(
+                            job,
+                            FromWorker::Progress {
+                                iteration: p.iteration,
+                                best_cost: p.best_cost,
+                            },
+                        );
+                    }
+                    sim_core::numerics::optimise::Flow::Continue
+                }) {
+                    Ok(points) => FromWorker::TradedOff(points, now_ms() - t0),
+                    Err(e) => FromWorker::Failed(e),
+                };
+                post(job, out);
+            }
             ToWorker::Fit {
                 experiment,
                 model,
@@ -509,6 +553,13 @@ impl TuneWorker {
                 FromWorker::Bench(
                     crate::lab::bench(&model, decoupler, &coeffs, rate_hz, method, word)
                         .map(Box::new),
+                ),
+            ),
+            ToWorker::Reproduce => post(
+                job,
+                FromWorker::Reproduced(
+                    sim_core::report::reproduction::reproduction_report()
+                        .map_err(|e| e.to_string()),
                 ),
             ),
             ToWorker::DebugPanic => panic!("a worker panic asked for by a test"),

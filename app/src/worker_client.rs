@@ -335,6 +335,18 @@ impl WorkerClient {
         }
     }
 
+    /// Ends the worker for good once its one job is answered (the page keeps no idle worker
+    /// for a panel that asks once); later sends are dropped.
+    pub fn close(&self) {
+        let mut i = self.0.borrow_mut();
+        i.gave_up = true;
+        i.busy = None;
+        i._watchdog = None;
+        if let Some(w) = i.worker.take() {
+            w.terminate();
+        }
+    }
+
     /// False once the worker was given up (see [`Lost::GaveUp`]).
     pub fn usable(&self) -> bool {
         !self.0.borrow().gave_up

@@ -118,6 +118,8 @@ pub(crate) enum CostArg {
     Itse,
     Itae,
     Hinf,
+    /// The accelerometer's ±3 dB band, maximised under the current limit and the aperture.
+    Bandwidth,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -286,6 +288,10 @@ pub(crate) enum Command {
         /// Tune for all five costs and set each beside the printed Table 5.6 controller.
         #[arg(long)]
         compare: bool,
+        /// The instrument's trade-off: tune the bandwidth under each of these drivers' current
+        /// limits (A, comma-separated, e.g. 0.4,0.6,0.8,1): the band each allows.
+        #[arg(long, conflicts_with = "compare")]
+        tradeoff: Option<String>,
         /// Nelder–Mead iteration limit per start.
         #[arg(long, default_value_t = 800)]
         max_iterations: usize,

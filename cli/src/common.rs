@@ -294,6 +294,14 @@ pub(crate) fn print_evaluation(
     }
     outln!("  cost           {:.6e}", ev.cost);
     outln!(
+        "  instrument     {}",
+        match ev.instrument_band_hz {
+            Some(b) if b > 0.0 => format!("reads within ±3 dB up to {b:.4} Hz"),
+            Some(_) => "reads more than 3 dB off at DC".into(),
+            None => "reads within ±3 dB beyond 1 kHz".into(),
+        }
+    );
+    outln!(
         "  settling (2%)  {}",
         ev.settling_time_s
             .map(|t| format!("{t:.4} s"))

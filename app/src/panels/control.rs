@@ -41,6 +41,8 @@ struct Live {
     engine: RwSignal<&'static str>,
     /// The last five-cost comparison and its time, ms.
     comparison: RwSignal<Option<(Vec<ComparisonRow>, f64)>>,
+    /// The last instrument trade-off and its time, ms.
+    tradeoff: RwSignal<Option<(Vec<sim_core::control::tune::TradeoffPoint>, f64)>>,
     bridge: StoredValue<Option<WorkerClient>, LocalStorage>,
     shared: crate::Shared,
 }
@@ -64,6 +66,8 @@ pub enum SearchState {
     Running,
     /// The five-cost comparison is running.
     Comparing,
+    /// The instrument's trade-off sweep is running.
+    Sweeping,
     /// The last search ended at its stopping rule.
     Done,
     /// The last search was cancelled.
@@ -79,6 +83,7 @@ impl SearchState {
             SearchState::Idle => "idle",
             SearchState::Running => "running",
             SearchState::Comparing => "comparing",
+            SearchState::Sweeping => "sweeping",
             SearchState::Done => "done",
             SearchState::Cancelled => "cancelled",
             SearchState::Failed => "failed",
@@ -87,7 +92,10 @@ impl SearchState {
 
     /// True while a search or comparison runs.
     pub fn busy(self) -> bool {
-        matches!(self, SearchState::Running | SearchState::Comparing)
+        matches!(
+            self,
+            SearchState::Running | SearchState::Comparing | SearchState::Sweeping
+        )
     }
 }
 
@@ -124,6 +132,10 @@ fn on_worker(live: Live, msg: FromWorker) {
             live.comparison.set(Some((rows, ms)));
             live.state.set(SearchState::Idle);
         }
+        FromWorker::TradedOff(points, ms) => {
+            live.tradeoff.set(Some((points, ms)));
+            live.state.set(SearchState::Idle);
+        }
         // Fits and files are the identification panel's (its own worker).
         FromWorker::Hello
         | FromWorker::Fitted(..)
@@ -136,7 +148,8 @@ fn on_worker(live: Live, msg: FromWorker) {
         | FromWorker::Parsed(..)
         | FromWorker::ParseFailed(_)
         | FromWorker::Bench(_)
-        | FromWorker::SweepSeen(_) => {}
+        | FromWorker::SweepSeen(_)
+        | FromWorker::Reproduced(_) => {}
     }
 }
 
@@ -241,6 +254,7 @@ pub fn ControlPanel() -> impl IntoView {
         error: RwSignal::new(None),
         engine: RwSignal::new("worker"),
         comparison: RwSignal::new(None),
+        tradeoff: RwSignal::new(None),
         bridge: StoredValue::new_local(None),
         shared,
     };
@@ -390,14 +404,15 @@ pub fn ControlPanel() -> impl IntoView {
                 "The lead-lag C(s) = (s² + α₁s + α₂)/(s² + α₃s + α₄) (eq 4.4) on both axes of the "
                 "two-axis loop (figure 5.7: controllers → decoupler → coils → plant of eqs 5.5–5.8, "
                 "0.03 N step on X). Optimise by Nelder–Mead on ISE, IAE, ITSE, ITAE (eqs 4.9–4.12, "
-                "10 s) or H∞ (eq 4.8); unstable candidates are rejected by their poles. The printed "
+                "10 s) or H∞ (eq 4.8), or for the instrument: Bandwidth, the widest band of a reading within ±3 dB "
+                "under the current limit and the aperture; unstable candidates are rejected by their poles. The printed "
                 "Table 5.6 controllers are unstable in this loop (see the reproduction report)."
             </p>
             <div class="controls">
                 <label for="ctl-cost">"Cost"</label>
                 {crate::html::picker(
                     "ctl-cost",
-                    crate::html::items([CostKind::Iae, CostKind::Ise, CostKind::Itse, CostKind::Itae, CostKind::Hinf], |k| k.id().into(), |k| k.label().into()),
+                    crate::html::items([CostKind::Iae, CostKind::Ise, CostKind::Itse, CostKind::Itae, CostKind::Hinf, CostKind::Bandwidth], |k| k.id().into(), |k| k.label().into()),
                     Signal::derive(move || cost.get().id().to_string()),
                     Callback::new(move |v: String| {
                         let r = CostKind::parse(&v).map_err(|e| e.to_string()).and_then(|c| shared.apply(Edit::Cost(c)));
@@ -505,7 +520,20 @@ pub fn ControlPanel() -> impl IntoView {
                     None => "—".into(),
                 });
                 h += "<dt>Cost</dt>";
-                h += &dd("ctl-cost-value", e.as_ref().map(|e| e.cost.to_string()).unwrap_or_default(), e.as_ref().map(|e| sig(e.cost, 5)).unwrap_or_else(|| "—".into()));
+                let band_cost = cost.get() == CostKind::Bandwidth;
+                h += &dd("ctl-cost-value", e.as_ref().map(|e| e.cost.to_string()).unwrap_or_default(), e.as_ref().map(|e| format!("{}{}", sig(e.cost, 5), match band_cost {
+                    true if e.cost <= 0.0 => " (−band in Hz, credited up to a tenth of the sensor's rate)",
+                    true => " (infeasible: excess over the limits)",
+                    false => "",
+                })).unwrap_or_else(|| "—".into()));
+                h += "<dt>Instrument band (±3 dB)</dt>";
+                let band = e.as_ref().filter(|e| e.stable).map(|e| e.instrument_band_hz);
+                h += &dd("ctl-band-hz", band.flatten().map(|b| b.to_string()).unwrap_or_default(), match band {
+                    Some(Some(b)) if b > 0.0 => format!("{} Hz", sig(b, 4)),
+                    Some(Some(_)) => "none: the DC reading is off by more than 3 dB".into(),
+                    Some(None) => "above 1 kHz".into(),
+                    None => "—".into(),
+                });
                 h += "<dt>Settling time (2%)</dt>";
                 let ts = e.as_ref().and_then(|e| e.settling_time_s);
                 h += &dd("ctl-settling-s", ts.map(|v| v.to_string()).unwrap_or_default(), ts.map(|v| format!("{} s", sig(v, 4))).unwrap_or_else(|| "not within 10 s".into()));
@@ -548,6 +576,7 @@ pub fn ControlPanel() -> impl IntoView {
                 }>"Compare the five costs (Table 5.6)"</button>
                 <span role="status">{move || match (live.state.get(), live.comparison.get()) {
                     (SearchState::Comparing, _) => "tuning all five in the worker…".to_string(),
+                    (SearchState::Sweeping, _) => "tuning the band under each current limit in the worker…".to_string(),
                     (_, Some((_, ms))) => format!("five searches in {} ms", sig(ms, 3)),
                     _ => String::new(),
                 }}</span>
@@ -580,6 +609,46 @@ pub fn ControlPanel() -> impl IntoView {
                     </tbody>
                 </table>
             </Show>
+            <div class="controls">
+                <button data-testid="ctl-tradeoff" disabled=move || live.state.get().busy() on:click=move |_| {
+                    live.error.set(None);
+                    let (d, th) = (decoupler.get_untracked(), live.coeffs.get_untracked());
+                    let model = shared.loop_model.get_untracked();
+                    // Five searches take seconds: only off the page.
+                    if !bridge(live) {
+                        live.error.set(Some("the trade-off runs in a Web Worker, which this page could not start".into()));
+                        return;
+                    }
+                    live.state.set(SearchState::Sweeping);
+                    live.bridge.with_value(|b| if let Some(b) = b {
+                        b.send(ToWorker::Tradeoff { model: Box::new(model), decoupler: d, theta: th });
+                    });
+                }>"Instrument trade-off: band vs coil current"</button>
+                <span role="status">{move || live.tradeoff.get().map(|(p, ms)| format!("{} limits in {} ms", p.len(), sig(ms, 3)))}</span>
+            </div>
+            <table class="repro" data-testid="ctl-tradeoff-table"
+                on:click=move |ev| {
+                    use wasm_bindgen::JsCast;
+                    let k = ev.target().and_then(|t| t.dyn_into::<web_sys::Element>().ok()).and_then(|el| el.get_attribute("data-use")).and_then(|k| k.parse::<usize>().ok());
+                    let theta = k.and_then(|k| live.tradeoff.with_untracked(|t| t.as_ref().and_then(|(p, _)| p.get(k).map(|p| p.best.theta.clone()))));
+                    if let Some(theta) = theta { set_coeffs(live, &theta) }
+                }
+                inner_html=move || live.tradeoff.get().map(|(points, _)| {
+                    let mut h = String::from("<caption>The widest band over which the X reading stays within ±3 dB, tuned (cost “Bandwidth”) under each drivers' current limit, from the current controller</caption><tr><th>limit</th><th>band</th><th>peak coil current</th><th>peak tip</th><th>α₁…α₄</th><th></th></tr>");
+                    for (k, p) in points.iter().enumerate() {
+                        let e = &p.best;
+                        h += &format!(
+                            "<tr data-testid=\"ctl-tradeoff-{k}\" data-theta=\"{}\"><td class=\"num\" data-value=\"{}\">{} A</td><td class=\"num\" data-value=\"{}\">{}</td><td class=\"num\" data-value=\"{}\">{} A</td><td class=\"num\">{} mm</td><td class=\"num\">{}</td><td><button data-use=\"{k}\">use</button></td></tr>",
+                            e.theta.iter().map(f64::to_string).collect::<Vec<_>>().join(","),
+                            p.max_current_a, sig(p.max_current_a, 3),
+                            p.band_hz.map(|b| b.to_string()).unwrap_or_default(), p.band_hz.map(|b| format!("{} Hz", sig(b, 4))).unwrap_or_else(|| "infeasible".into()),
+                            e.peak_current_a, sig(e.peak_current_a, 4),
+                            sig(e.peak_deflection_m * 1e3, 3),
+                            e.theta.iter().map(|v| sig(*v, 4)).collect::<Vec<_>>().join(", "),
+                        );
+                    }
+                    h
+                }).unwrap_or_default()></table>
             <div class="controls exports">
                 <button data-testid="ctl-export-json" on:click=move |_| {
                     let doc = ev().map(|e| serde_json::json!({

@@ -1,8 +1,10 @@
 //! The reproduction panel: each printed thesis number beside the value sim-core computes.
 
 use crate::format::sig;
+use crate::worker::{FromWorker, ToWorker};
+use crate::worker_client::WorkerClient;
 use leptos::prelude::*;
-use sim_core::report::reproduction::{reproduction_report, ReproductionItem, Verdict};
+use sim_core::report::reproduction::{ReproductionItem, Verdict};
 
 /// A value, or "∞" for an unstable loop's settling time (the report's only non-finite value).
 fn shown(v: f64, digits: usize) -> String {
@@ -16,14 +18,33 @@ fn shown(v: f64, digits: usize) -> String {
 /// A table of printed numbers, ours, their ratio and the verdict.
 #[component]
 pub fn ReproductionPanel() -> impl IntoView {
-    // The report solves a few closed loops; it is computed after the first paint (a zero
-    // timeout yields to the browser) so the plant panel's plots appear first.
+    // The report solves beam models and closed loops: a worker computes it once the page has
+    // painted, and is ended when it has answered.
     let (report, set_report) = signal(None::<Result<Vec<ReproductionItem>, String>>);
+    let worker = StoredValue::new_local(None::<WorkerClient>);
+    let ready = crate::after_first_paint();
     Effect::new(move |_| {
-        gloo::timers::callback::Timeout::new(0, move || {
-            set_report.set(Some(reproduction_report().map_err(|e| e.to_string())));
-        })
-        .forget();
+        if !ready.get() || worker.with_value(Option::is_some) {
+            return;
+        }
+        let client = WorkerClient::spawn(
+            move |m| {
+                if let FromWorker::Reproduced(r) = m {
+                    set_report.set(Some(r));
+                    worker.with_value(|w| w.as_ref().map(WorkerClient::close));
+                }
+            },
+            move |why| set_report.set(Some(Err(why.message()))),
+        );
+        match client {
+            Some(c) => {
+                c.send(ToWorker::Reproduce);
+                worker.set_value(Some(c));
+            }
+            None => set_report.set(Some(Err(
+                "it is computed in a Web Worker, which this browser does not run".into(),
+            ))),
+        }
     });
     let body = move || {
         match report.get() {

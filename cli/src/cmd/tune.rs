@@ -3,7 +3,7 @@
 
 use crate::args::{CostArg, DecouplerArg, PlantArgs, StructureArg};
 use crate::common::{
-    errln, four_numbers, loop_setup, outln, print_evaluation, structure_of, CliResult,
+    errln, four_numbers, loop_setup, outln, print_evaluation, structure_of, CliResult, Failure,
 };
 
 #[allow(clippy::too_many_arguments)]
@@ -19,6 +19,7 @@ pub(crate) fn run(
     decoupler: Option<DecouplerArg>,
     plant: &PlantArgs,
     compare: bool,
+    tradeoff: Option<&str>,
     max_iterations: usize,
     progress: bool,
     json: bool,
@@ -29,12 +30,14 @@ pub(crate) fn run(
     let spec = sim_core::control::tune::TuneSpec {
         bias_a: model.bias_current_a,
         max_current_a: model.driver_max_current_a,
+        band_limit_hz: model.sensor.sample_rate_hz / 10.0,
         cost: match cost {
             CostArg::Ise => CostKind::Ise,
             CostArg::Iae => CostKind::Iae,
             CostArg::Itse => CostKind::Itse,
             CostArg::Itae => CostKind::Itae,
             CostArg::Hinf => CostKind::Hinf,
+            CostArg::Bandwidth => CostKind::Bandwidth,
         },
         structure: structure_of(structure),
         horizon_s,
@@ -44,6 +47,9 @@ pub(crate) fn run(
         max_iterations,
         ..sim_core::control::tune::TuneSpec::default()
     };
+    if let Some(limits) = tradeoff {
+        return run_tradeoff(&lp, spec, &theta0, limits, progress, json);
+    }
     if compare {
         let rows =
             sim_core::control::tune::table_5_6(&lp, &theta0, spec).map_err(|e| e.to_string())?;
@@ -135,5 +141,84 @@ pub(crate) fn run(
         result.iterations
     );
     print_evaluation(&result.best, spec.structure.names())?;
+    Ok(())
+}
+
+/// `--tradeoff`: the widest band under each current limit.
+fn run_tradeoff(
+    lp: &sim_core::control::closed_loop::ThesisLoop,
+    spec: sim_core::control::tune::TuneSpec,
+    theta0: &[f64],
+    limits: &str,
+    progress: bool,
+    json: bool,
+) -> CliResult<()> {
+    let limits_a = limits
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .ok_or_else(|| Failure::Usage(format!("'{p}' is not a positive current in A")))
+        })
+        .collect::<CliResult<Vec<f64>>>()?;
+    let t0 = std::time::Instant::now();
+    let points =
+        sim_core::control::tune::bandwidth_tradeoff(lp, spec, theta0, &limits_a, |k, p| {
+            if progress {
+                errln!(
+                    "limit {} iteration {:>4}: best cost {:.6e}",
+                    k,
+                    p.iteration,
+                    p.best_cost
+                );
+            }
+            sim_core::numerics::optimise::Flow::Continue
+        })
+        .map_err(|e| e.to_string())?;
+    let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    if json {
+        let doc = serde_json::json!({
+            "cost_kind": "bandwidth",
+            "elapsed_ms": elapsed_ms,
+            "points": points,
+        });
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    outln!(
+        "The instrument's trade-off ({} limits in {:.0} ms): the band over which the X reading \
+         stays within ±3 dB, tuned under each drivers' current limit",
+        points.len(),
+        elapsed_ms
+    );
+    outln!(
+        "{:>10} {:>12} {:>14} {:>16}   controller",
+        "limit (A)",
+        "band (Hz)",
+        "peak coil (A)",
+        "peak tip (mm)"
+    );
+    for p in &points {
+        outln!(
+            "{:>10.3} {:>12} {:>14.4} {:>16.3}   {}",
+            p.max_current_a,
+            p.band_hz
+                .map(|b| format!("{b:.4}"))
+                .unwrap_or_else(|| "infeasible".into()),
+            p.best.peak_current_a,
+            p.best.peak_deflection_m * 1e3,
+            p.best
+                .theta
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+    }
     Ok(())
 }

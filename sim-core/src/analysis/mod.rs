@@ -1,6 +1,7 @@
 //! Step metrics (MATLAB R2021b `stepinfo` definitions), the cost integrals of eqs 4.9–4.12, and
 //! a one-call overview of a SISO system for the app's first panel.
 
+pub mod band;
 pub mod discrete;
 pub mod hinf;
 pub mod loop_shape;

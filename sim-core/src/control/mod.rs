@@ -74,7 +74,7 @@ impl Pid {
     }
 }
 
-/// A cost function of section 4.3.
+/// A cost function of section 4.3, or the instrument's bandwidth (not in the thesis).
 ///
 /// Written in lower case ("iae", the spelling of share links and the CLI); the capitalised
 /// names earlier files used are read too.
@@ -96,16 +96,32 @@ pub enum CostKind {
     /// H∞ norm of the closed loop from disturbance to error (eq 4.8).
     #[serde(alias = "Hinf")]
     Hinf,
+    /// The accelerometer's bandwidth, maximised: the frequency up to which the reading â/a
+    /// of the X axis stays within ±3 dB of the true acceleration, subject to the drivers'
+    /// current limit and the aperture under the step disturbance (see
+    /// [`crate::control::tune::instrument_band_hz`]). Not a thesis cost: the thesis tunes the
+    /// loop, this tunes the instrument the loop makes (eqs 1.1–1.2).
+    Bandwidth,
 }
 
 impl CostKind {
-    /// Every cost, in the order of section 4.3.
+    /// The five costs of section 4.3, in its order (Table 5.6 has a row for each).
     pub const ALL: [CostKind; 5] = [
         CostKind::Ise,
         CostKind::Iae,
         CostKind::Itse,
         CostKind::Itae,
         CostKind::Hinf,
+    ];
+
+    /// Every cost a tuner can minimise: section 4.3's and the instrument's bandwidth.
+    pub const CHOICES: [CostKind; 6] = [
+        CostKind::Ise,
+        CostKind::Iae,
+        CostKind::Itse,
+        CostKind::Itae,
+        CostKind::Hinf,
+        CostKind::Bandwidth,
     ];
 
     /// The id links, files and the command line use ("iae").
@@ -116,6 +132,7 @@ impl CostKind {
             CostKind::Itse => "itse",
             CostKind::Itae => "itae",
             CostKind::Hinf => "hinf",
+            CostKind::Bandwidth => "bandwidth",
         }
     }
 
@@ -127,17 +144,18 @@ impl CostKind {
             CostKind::Itse => "ITSE",
             CostKind::Itae => "ITAE",
             CostKind::Hinf => "H∞",
+            CostKind::Bandwidth => "Bandwidth",
         }
     }
 
     /// The cost of `id` ([`CostKind::id`]), with a message naming the known ones otherwise.
     pub fn parse(id: &str) -> Result<Self> {
-        Self::ALL
+        Self::CHOICES
             .into_iter()
             .find(|c| c.id() == id.trim())
             .ok_or_else(|| {
                 SimError::InvalidArgument(format!(
-                    "unknown cost “{}” (ise, iae, itse, itae, hinf)",
+                    "unknown cost “{}” (ise, iae, itse, itae, hinf, bandwidth)",
                     id.trim()
                 ))
             })

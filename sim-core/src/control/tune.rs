@@ -2,8 +2,10 @@
 //! eq 4.4 (or a PID with a derivative filter) on both axes, tuned by Nelder–Mead on ISE, IAE,
 //! ITSE, ITAE (eqs 4.9–4.12) over a horizon of both axes' errors after a step disturbance, or
 //! on the H∞ norm from disturbance to error (eq 4.8), with optional penalties on the peak
-//! current and on the tip leaving the aperture. Unstable candidates are rejected by their
-//! closed-loop poles before anything is simulated.
+//! current and on the tip leaving the aperture; or for the instrument, maximising the band over
+//! which the accelerometer's reading is within ±3 dB of the true acceleration under the
+//! current limit and the aperture ([`CostKind::Bandwidth`], [`bandwidth_tradeoff`]). Unstable
+//! candidates are rejected by their closed-loop poles before anything is simulated.
 
 use crate::analysis::{step_info_sampled, StepInfoOptions};
 use crate::control::closed_loop::{acceleration_from_control_current_m_s2, Controller, ThesisLoop};
@@ -77,12 +79,24 @@ pub struct TuneSpec {
     /// The drivers' largest current, A (1 A on the jig): the current penalty's threshold.
     pub max_current_a: f64,
     /// Weight of the squared excess of a coil's peak current over 1 A (0: no penalty),
-    /// relative to the cost at the start point.
+    /// relative to the cost at the start point. The bandwidth cost holds the limit as a
+    /// constraint instead and ignores this weight.
     pub current_penalty: f64,
-    /// Weight of the squared excess of the peak deflection over the aperture radius (20 mm).
+    /// Weight of the squared excess of the peak deflection over the aperture radius (20 mm);
+    /// ignored by the bandwidth cost, which holds the aperture as a constraint.
     pub aperture_penalty: f64,
     /// Nelder–Mead iteration limit per start (fminsearch's default is 200 per parameter).
     pub max_iterations: usize,
+    /// Highest band the bandwidth cost credits, Hz: a tenth of the position sensor's sample
+    /// rate (10 Hz for the jig's 100 Hz sensor), the same rule as the bench step's rate
+    /// warning. The loop here is continuous; a band past it would be one the sampled sensor
+    /// cannot deliver, so wider designs all cost the same.
+    #[serde(default = "default_band_limit_hz")]
+    pub band_limit_hz: f64,
+}
+
+fn default_band_limit_hz() -> f64 {
+    10.0
 }
 
 impl Default for TuneSpec {
@@ -98,6 +112,7 @@ impl Default for TuneSpec {
             current_penalty: 0.0,
             aperture_penalty: 0.0,
             max_iterations: 800,
+            band_limit_hz: default_band_limit_hz(),
         }
     }
 }
@@ -153,6 +168,11 @@ pub struct Evaluation {
     pub leaves_aperture: bool,
     /// The frame acceleration the steady control current implies (eq 1.2, linear form), m/s².
     pub implied_accel_m_s2: f64,
+    /// The accelerometer's band with this controller: the frequency up to which the X
+    /// reading â/a is within ±3 dB of the true acceleration, Hz (0 when even the DC reading
+    /// is off by more; `None` when unstable, or inside up to 1 kHz).
+    #[serde(default)]
+    pub instrument_band_hz: Option<f64>,
 }
 
 /// The tuning problem: a loop template whose controllers are replaced by each candidate.
@@ -182,9 +202,15 @@ impl Tuner {
                 spec.max_current_a,
                 spec.current_penalty,
                 spec.aperture_penalty,
+                spec.band_limit_hz,
             ]
             .iter(),
         )?;
+        if spec.band_limit_hz <= 0.0 {
+            return Err(SimError::InvalidArgument(
+                "the band the bandwidth cost credits must be positive".into(),
+            ));
+        }
         if !(spec.dt_s > 0.0 && spec.horizon_s > spec.dt_s && spec.horizon_s / spec.dt_s <= 1e6) {
             return Err(SimError::InvalidArgument(
                 "the horizon must be longer than the step and at most 10⁶ steps".into(),
@@ -293,9 +319,10 @@ impl Tuner {
         StateSpace::new(acl, bcl, ccl, dcl)
     }
 
-    /// Only the outputs the cost needs: (x, y), plus the currents when they are penalised.
+    /// Only the outputs the cost needs: (x, y), plus the currents when they are penalised or
+    /// the cost is the instrument's.
     fn needed_outputs(&self, cl: StateSpace) -> Result<StateSpace> {
-        if self.spec.current_penalty > 0.0 {
+        if self.spec.current_penalty > 0.0 || self.spec.cost == CostKind::Bandwidth {
             return Ok(cl);
         }
         StateSpace::new(
@@ -334,6 +361,7 @@ impl Tuner {
             peak_voltage_v: f64::INFINITY,
             leaves_aperture: true,
             implied_accel_m_s2: f64::NAN,
+            instrument_band_hz: None,
         };
         if !stable {
             return Ok((ev, None));
@@ -349,6 +377,9 @@ impl Tuner {
         let g0 = cl.dc_gain()?;
         ev.steady_state_error_m = g0[(0, 0)] * dx + g0[(0, 1)] * dy;
         let ic = g0[(2, 0)] * dx + g0[(2, 1)] * dy;
+        if cl.outputs() >= 3 {
+            ev.instrument_band_hz = crate::analysis::band::true_band_hz(&self.instrument_of(&cl)?)?;
+        }
         ev.implied_accel_m_s2 = acceleration_from_control_current_m_s2(
             &self.template.reading,
             crate::physics::beam::BeamProperties::thesis_table_5_1().tip_mass_kg,
@@ -508,7 +539,7 @@ impl Tuner {
                 };
                 v.is_finite().then_some(v)
             }
-            CostKind::Hinf => None,
+            CostKind::Hinf | CostKind::Bandwidth => None,
         }
     }
 
@@ -519,6 +550,12 @@ impl Tuner {
 
     fn simulate_with(&self, cl: &StateSpace, stepper: Stepper, keep_x: bool) -> Result<RunSummary> {
         let spec = &self.spec;
+        if spec.cost == CostKind::Bandwidth {
+            let mut r = self.integrate(stepper, keep_x)?;
+            r.cost = self.bandwidth_cost(cl, &r)?;
+            r.penalised = r.cost;
+            return Ok(r);
+        }
         if spec.cost == CostKind::Hinf {
             // Disturbance (N) → error (m): outputs x, y of the loop (e = −x, same norm).
             let sub = StateSpace::new(
@@ -558,7 +595,8 @@ impl Tuner {
         let mut prev_i = (0.0, 0.0);
         let mut xs: Option<[Vec<f64>; 4]> =
             keep_x.then(|| std::array::from_fn(|_| Vec::with_capacity(steps + 1)));
-        let with_currents = self.spec.current_penalty > 0.0 || keep_x;
+        let with_currents =
+            spec.current_penalty > 0.0 || keep_x || spec.cost == CostKind::Bandwidth;
         for k in 0..=steps {
             let y = stepper.step(&u);
             let t = k as f64 * dt;
@@ -605,7 +643,7 @@ impl Tuner {
             CostKind::Iae => iae,
             CostKind::Itse => itse,
             CostKind::Itae => itae,
-            CostKind::Hinf => 0.0,
+            CostKind::Hinf | CostKind::Bandwidth => 0.0,
         };
         let excess_i = (peak_i - spec.max_current_a).max(0.0);
         let excess_x = (peak_x - APERTURE_RADIUS_M).max(0.0) / APERTURE_RADIUS_M;
@@ -619,6 +657,60 @@ impl Tuner {
             peak_voltage: peak_v,
             xy: xs,
         })
+    }
+}
+
+impl Tuner {
+    /// The accelerometer of the closed loop `cl` (outputs x, y, i_cx, i_cy; input 0 the X
+    /// disturbance force d = −M·a, eq 1.1): â/a = (k_F·i_cx/M)/(−d/M) = −k_F·i_cx/d (eq 1.2,
+    /// linear form), whatever the tip mass.
+    fn instrument_of(&self, cl: &StateSpace) -> Result<StateSpace> {
+        let kf = self.template.reading.force_per_control_current_n_per_a;
+        StateSpace::new(
+            cl.a().clone(),
+            cl.b().columns(0, 1).into_owned(),
+            cl.c().rows(2, 1) * (-kf),
+            cl.d().view((2, 0), (1, 1)) * (-kf),
+        )
+    }
+
+    /// The bandwidth cost of a stable loop `cl` whose step run is `run`: −f₃dB (Hz) when the
+    /// loop is feasible, i.e. the DC reading within ±3 dB, each coil's peak current
+    /// i_b + |i_c| within the drivers' limit and the tip within the aperture under the step
+    /// disturbance; otherwise how far it is from feasible (> 0, so any feasible loop is
+    /// better): the DC reading's excess in units of 3 dB plus the current's and the
+    /// deflection's relative excesses. The band is credited up to `spec.band_limit_hz`.
+    fn bandwidth_cost(&self, cl: &StateSpace, run: &RunSummary) -> Result<f64> {
+        if cl.outputs() < 3 {
+            return Err(SimError::InvalidArgument(
+                "the bandwidth cost needs the loop's control currents".into(),
+            ));
+        }
+        let h = self.instrument_of(cl)?;
+        let h0 = h.dc_gain()?[(0, 0)].abs();
+        let half_power = 2f64.sqrt().ln();
+        let reading_excess = if h0 > 0.0 {
+            (h0.ln().abs() - half_power).max(0.0) / half_power
+        } else {
+            f64::INFINITY
+        };
+        let current_excess =
+            (run.peak_current - self.spec.max_current_a).max(0.0) / self.spec.max_current_a;
+        let aperture_excess =
+            (run.peak_deflection - APERTURE_RADIUS_M).max(0.0) / APERTURE_RADIUS_M;
+        let infeasibility = reading_excess + current_excess + aperture_excess;
+        if !infeasibility.is_finite() {
+            return Err(SimError::Numerical(
+                "the loop's reading or response is not finite".into(),
+            ));
+        }
+        if infeasibility > 0.0 {
+            return Ok(infeasibility);
+        }
+        let band = crate::analysis::band::true_band_hz(&h)?;
+        Ok(-band
+            .unwrap_or(crate::analysis::band::BAND_SEARCH_MAX_HZ)
+            .min(self.spec.band_limit_hz))
     }
 }
 
@@ -720,7 +812,7 @@ impl Tuner {
             max_iter_per_param: (self.spec.max_iterations / theta0.len().max(1)).max(1),
             ..NelderMead::default()
         };
-        let (mut best_theta, mut best_cost) = (theta0.to_vec(), 1.0);
+        let (mut best_theta, mut best_cost) = (theta0.to_vec(), raw / self.scale);
         let (mut evaluations, mut iterations, mut cancelled) = (0, 0, false);
         for (k, s) in starts.iter().enumerate() {
             if self.cost(s) == f64::INFINITY {
@@ -868,6 +960,125 @@ pub fn table_5_6(
             })
         })
         .collect()
+}
+
+/// One point of the instrument's trade-off: the widest band the tuner found under one
+/// current limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TradeoffPoint {
+    /// The drivers' current limit of this point, A.
+    pub max_current_a: f64,
+    /// The band of the best controller found, Hz (its evaluation's; 1 kHz when wider); `None`
+    /// when no controller the search met kept the reading within ±3 dB at DC, the coils
+    /// within the limit and the tip within the aperture.
+    pub band_hz: Option<f64>,
+    /// The best controller's evaluation (its peak current is what the limit allowed).
+    pub best: Evaluation,
+}
+
+/// Most points a trade-off sweep takes.
+pub const MAX_TRADEOFF_POINTS: usize = 24;
+
+/// Most rounds of re-tuning the points from each other's controllers.
+const MAX_TRADEOFF_ROUNDS: usize = 3;
+
+/// The instrument's trade-off, bandwidth against coil current: for each limit of `limits_a`
+/// (sorted ascending here), the controller of `base.structure` maximising the bandwidth cost
+/// under that limit. The searches are local, so the sweep runs twice: up the limits, each
+/// search starting from whichever of `start` and the previous point's optimum (which meets a
+/// looser limit too) costs less under the new limit; then down, each point re-tuned from any
+/// other point's controller that does better under its limit (a design found for a loose limit
+/// may draw less current than a tighter one allows). So no point's controller beats another's
+/// under that other's limit, and the band never falls as the limit grows. `progress` sees each
+/// iteration with the point's index and may stop the sweep; the points finished by then are
+/// returned.
+pub fn bandwidth_tradeoff(
+    template: &ThesisLoop,
+    base: TuneSpec,
+    start: &[f64],
+    limits_a: &[f64],
+    mut progress: impl FnMut(usize, &Progress) -> Flow,
+) -> Result<Vec<TradeoffPoint>> {
+    ensure_finite("current limits", limits_a.iter())?;
+    if limits_a.is_empty() || limits_a.len() > MAX_TRADEOFF_POINTS {
+        return Err(SimError::InvalidArgument(format!(
+            "a trade-off takes 1 to {MAX_TRADEOFF_POINTS} current limits, got {}",
+            limits_a.len()
+        )));
+    }
+    if let Some(l) = limits_a.iter().find(|&&l| l <= base.bias_a) {
+        return Err(SimError::InvalidArgument(format!(
+            "a current limit of {l} A leaves no control current above the {} A bias",
+            base.bias_a
+        )));
+    }
+    let mut limits = limits_a.to_vec();
+    limits.sort_by(f64::total_cmp);
+    let tuners = limits
+        .iter()
+        .map(|&limit| {
+            Tuner::new(
+                template.clone(),
+                TuneSpec {
+                    cost: CostKind::Bandwidth,
+                    max_current_a: limit,
+                    ..base
+                },
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let point = |limit: f64, best: Evaluation| TradeoffPoint {
+        max_current_a: limit,
+        band_hz: (best.stable && best.cost <= 0.0).then(|| {
+            best.instrument_band_hz
+                .unwrap_or(crate::analysis::band::BAND_SEARCH_MAX_HZ)
+        }),
+        best,
+    };
+    // Up the limits.
+    let mut points: Vec<TradeoffPoint> = Vec::with_capacity(limits.len());
+    for (k, tuner) in tuners.iter().enumerate() {
+        let mut tuner = tuner.clone();
+        let from = match points.last() {
+            Some(p) if tuner.cost(&p.best.theta) < tuner.cost(start) => p.best.theta.clone(),
+            _ => start.to_vec(),
+        };
+        let r = tuner.tune(&from, 0, 1, |p| progress(k, p))?;
+        if r.cancelled {
+            return Ok(points);
+        }
+        points.push(point(limits[k], r.best));
+    }
+    // Then down and up again, until no point changes (at most MAX_TRADEOFF_ROUNDS rounds):
+    // each point re-tuned from the best of the others' controllers under its own limit.
+    let n = points.len();
+    for _ in 0..MAX_TRADEOFF_ROUNDS {
+        let mut changed = false;
+        for k in (0..n).rev().chain(0..n) {
+            let mut tuner = tuners[k].clone();
+            let own = tuner.cost(&points[k].best.theta);
+            let better = points
+                .iter()
+                .map(|p| (tuner.cost(&p.best.theta), &p.best.theta))
+                .filter(|(c, _)| *c < own)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, th)| th.clone());
+            let Some(from) = better else {
+                continue;
+            };
+            let r = tuner.tune(&from, 0, 1, |p| progress(k, p))?;
+            if r.cancelled {
+                return Ok(points);
+            }
+            // The search never ends above its start, which beats the point's own controller.
+            points[k] = point(limits[k], r.best);
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
+    Ok(points)
 }
 
 #[cfg(test)]
@@ -1130,5 +1341,138 @@ mod tests {
             assert!(!r.printed.stable, "{:?} is unstable in this loop", r.cost);
             assert!(r.tuned.stable);
         }
+    }
+
+    fn first_principles_loop() -> ThesisLoop {
+        crate::jig::JigModel::first_principles()
+            .thesis_loop(
+                crate::jig::DecouplerChoice::None,
+                thesis_table_5_6()[0].controller,
+            )
+            .unwrap()
+    }
+
+    fn bandwidth_spec() -> TuneSpec {
+        TuneSpec {
+            cost: CostKind::Bandwidth,
+            horizon_s: 3.0,
+            dt_s: 1e-3,
+            max_iterations: 200,
+            ..TuneSpec::default()
+        }
+    }
+
+    #[test]
+    fn the_bandwidth_cost_is_minus_the_band_the_instrument_reads() {
+        let lp = first_principles_loop();
+        let mut t = Tuner::new(lp.clone(), bandwidth_spec()).unwrap();
+        let before = t.evaluate(&START).unwrap();
+        let r = t.tune(&START, 0, 1, |_| Flow::Continue).unwrap();
+        let ev = &r.best;
+        assert!(ev.stable);
+        assert!(ev.cost < 0.0, "a feasible design was found: {ev:?}");
+        assert!(ev.cost <= before.cost, "{} vs {}", ev.cost, before.cost);
+        // Feasible: the coils within the limit, the tip within the aperture.
+        assert!(ev.peak_current_a <= t.spec.max_current_a + 1e-12, "{ev:?}");
+        assert!(!ev.leaves_aperture);
+        // The same band from the loop built the other way (interconnection, then the
+        // accelerometer's own figures).
+        let mut built = lp;
+        let c = Structure::LeadLag.controller(&ev.theta).unwrap();
+        built.controllers = [c, c];
+        let ins = crate::instrument::accelerometer::instrument(&built).unwrap();
+        let band = ins.true_band_hz.expect("a band below 1 kHz");
+        let credited = band.min(t.spec.band_limit_hz);
+        assert!(
+            (credited + ev.cost).abs() <= 1e-6 * band,
+            "{band} vs {}",
+            ev.cost
+        );
+        let own = ev.instrument_band_hz.expect("the evaluation's band");
+        assert!((own - band).abs() <= 1e-9 * band, "{own} vs {band}");
+        assert!((0.5f64.sqrt()..=2f64.sqrt()).contains(&ins.scale_factor.abs()));
+    }
+
+    #[test]
+    fn an_infeasible_loop_costs_more_than_any_feasible_one() {
+        // A limit the start exceeds: the cost measures the excess and is positive.
+        let spec = TuneSpec {
+            max_current_a: 0.2 + 1e-6,
+            ..bandwidth_spec()
+        };
+        let t = Tuner::new(first_principles_loop(), spec).unwrap();
+        let ev = t.evaluate(&START).unwrap();
+        assert!(ev.stable);
+        assert!(ev.peak_current_a > spec.max_current_a);
+        assert!(ev.cost > 0.0, "{ev:?}");
+        let expected = (ev.peak_current_a - spec.max_current_a) / spec.max_current_a;
+        assert!(ev.cost >= expected - 1e-12, "{} vs {expected}", ev.cost);
+    }
+
+    #[test]
+    fn a_looser_current_limit_never_narrows_the_band() {
+        let base = TuneSpec {
+            max_iterations: 120,
+            ..bandwidth_spec()
+        };
+        let limits = [0.8, 0.3, 0.5];
+        let mut seen = Vec::new();
+        let pts = bandwidth_tradeoff(&first_principles_loop(), base, &START, &limits, |k, _| {
+            seen.push(k);
+            Flow::Continue
+        })
+        .unwrap();
+        assert_eq!(
+            pts.iter().map(|p| p.max_current_a).collect::<Vec<_>>(),
+            [0.3, 0.5, 0.8]
+        );
+        assert!(seen.contains(&2));
+        let bands: Vec<f64> = pts.iter().map(|p| p.band_hz.unwrap_or(0.0)).collect();
+        assert!(bands[2] > 0.0, "{pts:?}");
+        for w in bands.windows(2) {
+            assert!(w[1] >= w[0] - 1e-9, "{bands:?}");
+        }
+        // No point's controller does better under another point's limit than that point's.
+        for (i, p) in pts.iter().enumerate() {
+            let t = Tuner::new(
+                first_principles_loop(),
+                TuneSpec {
+                    max_current_a: p.max_current_a,
+                    ..base
+                },
+            )
+            .unwrap();
+            for q in &pts {
+                assert!(
+                    t.cost(&q.best.theta) >= t.cost(&p.best.theta) - 1e-9,
+                    "point {i} ({} A) beaten by the {} A controller",
+                    p.max_current_a,
+                    q.max_current_a
+                );
+            }
+        }
+        for p in pts.iter().filter(|p| p.band_hz.is_some()) {
+            assert!(p.best.peak_current_a <= p.max_current_a + 1e-12, "{p:?}");
+        }
+        // A stop after the first iteration returns what was finished: nothing.
+        let none = bandwidth_tradeoff(&first_principles_loop(), base, &START, &limits, |_, _| {
+            Flow::Stop
+        })
+        .unwrap();
+        assert!(none.is_empty());
+        // Limits at or under the bias, or too many, are refused with a message.
+        let e = bandwidth_tradeoff(&first_principles_loop(), base, &START, &[0.2], |_, _| {
+            Flow::Continue
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("bias"), "{e}");
+        assert!(bandwidth_tradeoff(
+            &first_principles_loop(),
+            base,
+            &START,
+            &[0.5; 25],
+            |_, _| { Flow::Continue }
+        )
+        .is_err());
     }
 }

@@ -15,7 +15,6 @@ use crate::control::closed_loop::{
 use crate::error::{ensure_finite, Result, SimError};
 use crate::lti::ss::StateSpace;
 use crate::lti::Lti;
-use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 /// A frame acceleration along X.
@@ -270,6 +269,12 @@ pub struct Instrument {
     pub bandwidth_hz: Option<f64>,
     /// Largest |H(jω)|/|H(0)| up to the bandwidth (a resonant instrument overshoots).
     pub peak_ratio: f64,
+    /// Frequency up to which the reading itself is within ±3 dB of the true acceleration
+    /// (|H(jω)| in [1/√2, √2], no calibration), Hz: 0 when the DC reading is already off by
+    /// more, `None` when it stays inside up to 1 kHz. What the tuner's bandwidth cost
+    /// maximises.
+    #[serde(default)]
+    pub true_band_hz: Option<f64>,
 }
 
 /// The instrument of `lp`'s X axis: H(s) from frame acceleration to the estimate.
@@ -296,51 +301,20 @@ pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
         ));
     }
     let h0 = h.dc_gain()?[(0, 0)];
-    // A Hessenberg form makes each frequency an O(n²) solve, for any loop.
-    let mut form = crate::numerics::hess::HessForm::new(h.a(), h.b(), h.c());
-    let mut scratch = nalgebra::DMatrix::zeros(1, 1);
-    let d = h.d()[(0, 0)];
-    let mut gain = |w: f64| -> Result<f64> {
-        if !form.eval_into(Complex64::new(0.0, w), &mut scratch) {
-            return Err(SimError::Numerical(
-                "the instrument has a pole on the axis".into(),
-            ));
-        }
-        Ok((scratch[(0, 0)] + d).norm())
-    };
-    let omega =
-        crate::lti::freq::logspace(-3.0, (2.0 * std::f64::consts::PI * 1000.0).log10(), 300);
     let (lo, hi) = (h0.abs() / 2f64.sqrt(), h0.abs() * 2f64.sqrt());
-    let mut peak = 1.0f64;
-    let mut prev = 0.0;
-    let mut bandwidth = None;
-    for &w in &omega {
-        let g = gain(w)?;
-        if !(lo..=hi).contains(&g) {
-            // Refine the crossing between the last grid point inside and this one.
-            let target = if g < lo { lo } else { hi };
-            let (mut a, mut b) = (prev, w);
-            for _ in 0..60 {
-                let mid = 0.5 * (a + b);
-                let gm = gain(mid)?;
-                if (gm - target).signum() == (g - target).signum() {
-                    b = mid;
-                } else {
-                    a = mid;
-                }
-            }
-            bandwidth = Some(0.5 * (a + b) / (2.0 * std::f64::consts::PI));
-            break;
-        }
-        if h0 != 0.0 {
-            peak = peak.max(g / h0.abs());
-        }
-        prev = w;
-    }
+    let relative = crate::analysis::band::band_edge(&h, lo, hi)?;
+    let peak = if h0 != 0.0 {
+        (relative.peak_gain / h0.abs()).max(1.0)
+    } else {
+        1.0
+    };
+    let bandwidth = relative.edge_hz;
+    let true_band_hz = crate::analysis::band::true_band_hz(&h)?;
     Ok(Instrument {
         scale_factor: h0,
         bandwidth_hz: bandwidth,
         peak_ratio: peak,
+        true_band_hz,
     })
 }
 
@@ -430,6 +404,9 @@ mod tests {
         assert!((ins.scale_factor - 1.0).abs() < 1e-9, "{ins:?}");
         let bw = ins.bandwidth_hz.expect("a finite bandwidth");
         assert!(bw > 0.01 && bw < 1000.0);
+        // Reading the true value at DC, the uncalibrated band is the calibrated one.
+        let tb = ins.true_band_hz.expect("a band");
+        assert!((tb - bw).abs() <= 1e-6 * bw, "{tb} vs {bw}");
         // A slow sine well inside the bandwidth is read with a small error; a step settles.
         let r = run(
             &lp,
