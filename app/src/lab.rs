@@ -48,6 +48,23 @@ pub fn compare(
         .map_err(|e| e.to_string())
 }
 
+/// Monte Carlo over the model's fit uncertainty with the lead-lag `coeffs` on both axes
+/// (`sim_core::control::robust`, its default 200 draws, seed 1).
+pub fn robustness(
+    model: &JigModel,
+    decoupler: DecouplerChoice,
+    coeffs: &[f64; 4],
+) -> Result<sim_core::control::robust::RobustReport, String> {
+    let [a1, a2, a3, a4] = *coeffs;
+    sim_core::control::robust::robust(
+        model,
+        decoupler,
+        sim_core::control::LeadLag { a1, a2, a3, a4 },
+        &sim_core::control::robust::RobustOptions::default(),
+    )
+    .map_err(|e| e.to_string())
+}
+
 /// Points of the instrument's trade-off sweep.
 pub const TRADEOFF_POINTS: usize = 5;
 

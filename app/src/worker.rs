@@ -158,6 +158,15 @@ pub enum ToWorker {
         /// Q15 coefficient word.
         word: sim_core::control::digital::CoefficientWord,
     },
+    /// Monte Carlo over the model's fit uncertainty ([`crate::lab::robustness`]).
+    Robust {
+        /// The jig's model (its identified channels carry their covariance).
+        model: Box<sim_core::jig::JigModel>,
+        /// Decoupler of the nominal model.
+        decoupler: sim_core::jig::DecouplerChoice,
+        /// Lead-lag coefficients.
+        coeffs: [f64; 4],
+    },
     /// The reproduction report (the thesis's numbers beside ours): it solves beam models and
     /// closed loops, so it is computed here and its code stays out of the page.
     Reproduce,
@@ -210,6 +219,8 @@ pub enum FromWorker {
     },
     /// The five-cost comparison, with its time inside the worker (ms).
     Compared(Vec<sim_core::control::tune::ComparisonRow>, f64),
+    /// The Monte Carlo report with its time inside the worker (ms), or why there is none.
+    Robustness(Result<(Box<sim_core::control::robust::RobustReport>, f64), String>),
     /// The reproduction report, or why it could not be computed.
     Reproduced(Result<Vec<sim_core::report::reproduction::ReproductionItem>, String>),
     /// The instrument's trade-off, with its time inside the worker (ms).
@@ -555,6 +566,16 @@ impl TuneWorker {
                         .map(Box::new),
                 ),
             ),
+            ToWorker::Robust {
+                model,
+                decoupler,
+                coeffs,
+            } => {
+                let t0 = now_ms();
+                let r = crate::lab::robustness(&model, decoupler, &coeffs)
+                    .map(|r| (Box::new(r), now_ms() - t0));
+                post(job, FromWorker::Robustness(r));
+            }
             ToWorker::Reproduce => post(
                 job,
                 FromWorker::Reproduced(

@@ -109,6 +109,52 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("plant-from-fit.png"), &shot).expect("artifact");
 
+    // The fit's own uncertainty: 200 draws in the worker, opened as a person would, give
+    // sim-core's numbers for this model natively (its covariance travels with the plant).
+    let robust = app::lab::robustness(
+        &want,
+        sim_core::jig::DecouplerChoice::Simple,
+        &app::lab::START,
+    )
+    .expect("native draws");
+    look_at(&c, "ana-title").await;
+    c.find(Locator::Css("[data-testid='ana-robust'] summary"))
+        .await
+        .expect("the uncertainty section")
+        .click()
+        .await
+        .expect("open it");
+    let p = wait_for("the draws", T, || async {
+        testid_attr(&c, "ana-robust-pstable", "data-value")
+            .await?
+            .parse::<f64>()
+            .ok()
+    })
+    .await;
+    let ms = testid_attr(&c, "ana-robust-ms", "data-value")
+        .await
+        .and_then(|v| v.parse::<f64>().ok())
+        .expect("time");
+    println!(
+        "200 draws in the worker: {ms:.0} ms; P(stable) {p} (sim-core natively {})",
+        robust.p_stable
+    );
+    assert_eq!(p, robust.p_stable);
+    let disk = testid_attr(&c, "ana-robust-disk", "data-value")
+        .await
+        .and_then(|v| v.parse::<f64>().ok())
+        .expect("the disk margin's median");
+    let want_disk = robust.disk_alpha.expect("stable draws").median;
+    assert!(
+        (disk - want_disk).abs() <= 1e-6 * want_disk.abs(),
+        "{disk} vs {want_disk}"
+    );
+    for plot in ["ana-robust-fan", "ana-robust-loop", "ana-robust-instrument"] {
+        wait_for(plot, T, || foa_tests::chart_maps(&c, plot)).await;
+    }
+    let shot = c.screenshot().await.expect("screenshot");
+    std::fs::write(artifacts_dir().join("robust-from-fit.png"), &shot).expect("artifact");
+
     // A reload keeps the plant.
     tokio::time::sleep(Duration::from_millis(600)).await;
     c.refresh().await.expect("reload");

@@ -6,10 +6,12 @@
 use crate::format::sig;
 use crate::plots::Canvas;
 use crate::plots::{
-    draw_db_curves, draw_loop_bode, draw_nichols, draw_nyquist, draw_phase_portrait,
+    draw_db_curves, draw_fan, draw_loop_bode, draw_nichols, draw_nyquist, draw_phase_portrait,
     draw_pole_zero, draw_root_locus, draw_two_series, LoopMarks,
 };
 use crate::pointer::Readout;
+use crate::worker::{FromWorker, ToWorker};
+use crate::worker_client::WorkerClient;
 use leptos::html;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
@@ -21,6 +23,7 @@ use sim_core::analysis::margins::Margins;
 use sim_core::control::loop_analysis::{
     gang_of_four_on, LoopAnalysis, ResponseAnalysis, ResponseSpectra,
 };
+use sim_core::control::robust::{RobustReport, Spread};
 use sim_core::lti::freq::logspace;
 use sim_core::numerics::spectrum::SpectrumPlan;
 use sim_core::{Bode, Complex64};
@@ -270,6 +273,75 @@ fn shape_cell(v: f64, unit: &str) -> String {
     }
 }
 
+/// The uncertainty section's table: P(stable) and each figure's spread over the draws (the
+/// worst, the 5th percentile on the bad side, the median), each row with a test id.
+fn robust_html(r: &RobustReport, ms: f64) -> String {
+    let mut h = format!(
+        "<p>With the current controller and decoupler, <b data-testid=\"ana-robust-pstable\" \
+         data-value=\"{}\">{} of {}</b> draws of the identified channels ({}) give a stable \
+         loop (P = {}){}; computed in <span data-testid=\"ana-robust-ms\" data-value=\"{ms}\">{} \
+         ms</span> in the worker.</p><table data-testid=\"ana-robust-table\"><caption>Over the \
+         stable draws</caption><tr><th>figure</th><th>worst</th><th>5 %</th><th>median</th></tr>",
+        r.p_stable,
+        r.stable_draws,
+        r.draws,
+        r.channels
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(", "),
+        sig(r.p_stable, 3),
+        if r.non_physical_draws > 0 {
+            format!(
+                ", {} of them not a string (ωn² ≤ 0 or c < 0)",
+                r.non_physical_draws
+            )
+        } else {
+            String::new()
+        },
+        sig(ms, 3),
+    );
+    let rows: [(&str, &str, Option<Spread>, &str); 5] = [
+        ("ana-robust-gm", "gain margin", r.gain_margin_db, " dB"),
+        ("ana-robust-pm", "phase margin", r.phase_margin_deg, "°"),
+        (
+            "ana-robust-disk",
+            "balanced disk margin α",
+            r.disk_alpha,
+            "",
+        ),
+        ("ana-robust-ms-peak", "Ms = ‖S‖∞", r.ms, ""),
+        (
+            "ana-robust-band",
+            "accelerometer bandwidth",
+            r.bandwidth_hz,
+            " Hz",
+        ),
+    ];
+    for (id, name, s, unit) in rows {
+        let cell = |v: f64| {
+            if v.is_finite() {
+                format!("<td class=\"num\">{}{unit}</td>", sig(v, 4))
+            } else {
+                "<td class=\"num\">∞</td>".into()
+            }
+        };
+        h += &match s {
+            Some(s) => format!(
+                "<tr data-testid=\"{id}\" data-value=\"{}\"><td>{name}</td>{}{}{}</tr>",
+                s.median,
+                cell(s.worst),
+                cell(s.p05),
+                cell(s.median)
+            ),
+            None => {
+                format!("<tr data-testid=\"{id}\"><td>{name}</td><td colspan=\"3\">—</td></tr>")
+            }
+        };
+    }
+    h + "</table>"
+}
+
 /// The loop-shaping table: Ms, Mt, the three disk margins and the root locus's stable
 /// gains, each row with a test id.
 fn shape_html(view: Option<&ShapingView>) -> String {
@@ -381,8 +453,125 @@ pub fn AnalysisPanel() -> impl IntoView {
     let locus_canvas = NodeRef::<html::Canvas>::new();
     let nichols_canvas = NodeRef::<html::Canvas>::new();
     let (gang_draws, set_gang_draws) = signal(0u32);
-    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp, p_gang, p_locus, p_nichols] =
-        [(); 11].map(|_| readout.pointer());
+    let [p_bode, p_pz, p_pp, p_ny, p_xy, p_ic, p_fc, p_sp, p_gang, p_locus, p_nichols, p_fan, p_lband, p_iband] =
+        [(); 14].map(|_| readout.pointer());
+    // Uncertainty from the model's own fit: 200 draws in a worker, asked while the section is
+    // open, once the inputs have rested (a drag asks once, at its end).
+    let robust_open = RwSignal::new(false);
+    let robust = RwSignal::new(None::<Result<(Box<RobustReport>, f64), String>>);
+    let robust_worker = StoredValue::new_local(None::<WorkerClient>);
+    let robust_pending = StoredValue::new_local(None::<gloo::timers::callback::Timeout>);
+    Effect::new(move |_| {
+        if !robust_open.get() {
+            return;
+        }
+        let Some(k) = key.get() else { return };
+        if robust_worker.with_value(Option::is_none) {
+            let client = WorkerClient::spawn(
+                move |m| {
+                    if let FromWorker::Robustness(r) = m {
+                        robust.set(Some(r));
+                    }
+                },
+                move |why| robust.set(Some(Err(why.message()))),
+            );
+            robust_worker.set_value(client);
+        }
+        if !robust_worker.with_value(|w| w.as_ref().is_some_and(WorkerClient::usable)) {
+            robust.set(Some(Err(
+                "the draws run in a Web Worker, which this page could not start".into(),
+            )));
+            return;
+        }
+        let ask = move || {
+            robust_worker.with_value(|w| {
+                if let Some(w) = w {
+                    w.send(ToWorker::Robust {
+                        model: Box::new(k.model),
+                        decoupler: k.decoupler,
+                        coeffs: k.coeffs,
+                    });
+                }
+            })
+        };
+        robust_pending.set_value(Some(gloo::timers::callback::Timeout::new(150, ask)));
+    });
+    let fan_canvas = NodeRef::<html::Canvas>::new();
+    let lband_canvas = NodeRef::<html::Canvas>::new();
+    let iband_canvas = NodeRef::<html::Canvas>::new();
+    let (robust_draws, set_robust_draws) = signal(0u32);
+    Effect::new(move |_| {
+        let unit = shared.freq_unit.get();
+        let length = shared.length_unit.get();
+        let (Some(fc), Some(lc), Some(ic)) =
+            (fan_canvas.get(), lband_canvas.get(), iband_canvas.get())
+        else {
+            return;
+        };
+        robust.with(|r| {
+            let Some(Ok((r, _))) = r else { return };
+            let area = |c| {
+                Canvas::new(c)
+                    .map(|b| b.into_drawing_area())
+                    .ok_or_else(|| "the browser gave no 2D context".to_string())
+            };
+            let scaled = |v: &[f64]| v.iter().map(|x| x * length.per_m()).collect::<Vec<_>>();
+            let y_desc = format!("X deflection ({})", length.symbol());
+            let res = p_fan
+                .keep(area(fc).and_then(|a| {
+                    draw_fan(
+                        &a,
+                        &r.fan.x,
+                        (
+                            &scaled(&r.fan.p05),
+                            &scaled(&r.fan.median),
+                            &scaled(&r.fan.p95),
+                        ),
+                        ("time (s)", &y_desc),
+                        "median after the 0.03 N step",
+                    )
+                }))
+                .and_then(|_| {
+                    let lin =
+                        |v: &[f64]| v.iter().map(|d| 10f64.powf(d / 20.0)).collect::<Vec<_>>();
+                    let mut out = Ok(());
+                    for (c, p, band, title) in [
+                        (
+                            lc,
+                            p_lband,
+                            &r.loop_gain_db,
+                            "|L| of the X loop over the draws",
+                        ),
+                        (
+                            ic,
+                            p_iband,
+                            &r.instrument_db,
+                            "The accelerometer's |â/a| over the draws",
+                        ),
+                    ] {
+                        let (lo, mid, hi) = (lin(&band.p05), lin(&band.median), lin(&band.p95));
+                        out = out.and_then(|_| {
+                            p.keep(area(c).and_then(|a| {
+                                draw_db_curves(
+                                    &a,
+                                    (title, "magnitude (dB)"),
+                                    &band.x,
+                                    &[
+                                        (&hi, RGBColor(150, 180, 230), "95 %"),
+                                        (&mid, RGBColor(0, 90, 200), "median"),
+                                        (&lo, RGBColor(150, 180, 230), "5 %"),
+                                    ],
+                                    unit,
+                                )
+                            }))
+                        });
+                    }
+                    out
+                });
+            set_plot_error.set(res.err());
+            set_robust_draws.update(|n| *n += 1);
+        });
+    });
     // The loop-shaping section: computed and drawn only while it is open (three H∞ norms and
     // a plot a move are more than the slider's frame can spare with every panel on screen).
     let shaping_open = RwSignal::new(false);
@@ -632,6 +821,21 @@ pub fn AnalysisPanel() -> impl IntoView {
                     {p_gang.canvas(gang_canvas, "ana-gang", (640, 380), "Gang of Four: S, T, PS and CS of the X loop", gang_draws)}
                     {p_locus.canvas(locus_canvas, "ana-locus", (420, 420), "Root locus of the X loop against a gain multiplier", gang_draws)}
                     {p_nichols.canvas(nichols_canvas, "ana-nichols", (520, 420), "Nichols chart of the X loop with constant closed-loop gain contours", gang_draws)}
+                </div>
+            </details>
+            <details data-testid="ana-robust" on:toggle=move |ev| {
+                robust_open.set(event_target::<web_sys::HtmlDetailsElement>(&ev).open());
+            }>
+                <summary>"Uncertainty from your fit: 200 draws of the identified model"</summary>
+                <div inner_html=move || robust.with(|r| match r {
+                    None => "<p>Drawing…</p>".to_string(),
+                    Some(Ok((r, ms))) => robust_html(r, *ms),
+                    Some(Err(e)) => format!("<p class=\"error\" role=\"alert\" data-testid=\"ana-robust-error\">{}</p>", crate::html::esc(e)),
+                })></div>
+                <div class="plots">
+                    {p_fan.canvas(fan_canvas, "ana-robust-fan", (520, 300), "The X deflection after the disturbance: median and 5–95 % band over the draws", robust_draws)}
+                    {p_lband.canvas(lband_canvas, "ana-robust-loop", (520, 300), "The X loop gain's 5th, 50th and 95th percentiles over the draws", robust_draws)}
+                    {p_iband.canvas(iband_canvas, "ana-robust-instrument", (520, 300), "The accelerometer's response: 5th, 50th and 95th percentiles over the draws", robust_draws)}
                 </div>
             </details>
             <div class="plots">

@@ -149,7 +149,8 @@ fn on_worker(live: Live, msg: FromWorker) {
         | FromWorker::ParseFailed(_)
         | FromWorker::Bench(_)
         | FromWorker::SweepSeen(_)
-        | FromWorker::Reproduced(_) => {}
+        | FromWorker::Reproduced(_)
+        | FromWorker::Robustness(_) => {}
     }
 }
 

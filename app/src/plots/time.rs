@@ -151,6 +151,59 @@ pub fn draw_two_series<DB: DrawingBackend>(
     Ok(vec![map])
 }
 
+/// A fan: the band between `lo` and `hi` (e.g. the 5th and 95th percentiles of many runs)
+/// shaded, and the `mid` curve (their median) drawn over it, against one linear x.
+pub fn draw_fan<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    x: &[f64],
+    (lo, mid, hi): (&[f64], &[f64], &[f64]),
+    (x_desc, y_desc): (&str, &str),
+    label: &str,
+) -> Result<Charts, PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let budget = line_budget(root.dim_in_pixel().0);
+    let (pl, pm, ph) = (
+        line_points(x, lo, budget),
+        line_points(x, mid, budget),
+        line_points(x, hi, budget),
+    );
+    let all = || pl.iter().chain(&pm).chain(&ph);
+    let (x0, x1) = padded_range(all().map(|p| p.0), 0.0);
+    let (y0, y1) = padded_range(all().map(|p| p.1), 0.05);
+    let mut chart = ChartBuilder::on(root)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(LIGHT_LINES)
+        .draw()
+        .map_err(err)?;
+    let shade = RGBColor(150, 180, 230);
+    // The band as one polygon: the upper edge out, the lower edge back.
+    let outline: Vec<(f64, f64)> = ph.iter().chain(pl.iter().rev()).copied().collect();
+    if outline.len() >= 3 {
+        chart
+            .draw_series([Polygon::new(outline, shade.mix(0.5).filled())])
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(LineSeries::new(pm, BLUE.stroke_width(2)))
+        .map_err(err)?;
+    draw_legend(
+        &chart,
+        &[("5–95 % of the draws", shade, 6), (label, BLUE, 2)],
+    )?;
+    let map = chart_map(&chart, false, (x_desc, y_desc));
+    root.present().map_err(err)?;
+    Ok(vec![map])
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::test_support::{loop_view, overview, recorder};
@@ -189,6 +242,32 @@ mod tests {
         assert!(stats.borrow().lines > 1000);
         let (root, _) = recorder();
         draw_phase_portrait(&root, &[], &[], "mm").unwrap();
+    }
+
+    #[test]
+    fn a_fan_shades_its_band_and_draws_its_median() {
+        let t: Vec<f64> = (0..201).map(|k| k as f64 * 0.05).collect();
+        let mid: Vec<f64> = t.iter().map(|x| (-x).exp() * (3.0 * x).sin()).collect();
+        let lo: Vec<f64> = mid.iter().map(|v| v - 0.1).collect();
+        let hi: Vec<f64> = mid.iter().map(|v| v + 0.1).collect();
+        let (root, stats) = recorder();
+        draw_fan(
+            &root,
+            &t,
+            (&lo, &mid, &hi),
+            ("time (s)", "X (mm)"),
+            "median",
+        )
+        .unwrap();
+        let s = stats.borrow();
+        // The shading's scan lines and the median's segments.
+        assert!(s.lines > 300, "{}", s.lines);
+        assert!(s.texts.iter().any(|x| x == "median"));
+        assert!(s.texts.iter().any(|x| x == "5–95 % of the draws"));
+        assert_eq!(s.out_of_bounds, 0);
+        // No draws (an unstable model everywhere): an empty fan, no panic.
+        let (root, _) = recorder();
+        draw_fan(&root, &[], (&[], &[], &[]), ("t", "y"), "median").unwrap();
     }
 
     #[test]
