@@ -271,6 +271,16 @@ impl LoopShape {
     }
 }
 
+/// Ms = ‖S‖∞ and the balanced disk margin of the loop gain `l` alone: two of
+/// [`LoopShape::of_loop_gain`]'s three H∞ norms, for a Monte Carlo that needs no Mt.
+pub fn ms_and_balanced(l: &StateSpace<Continuous>) -> Result<(HinfNorm, DiskMargin)> {
+    let s = sensitivity(l)?;
+    Ok((
+        hinf_norm(&s, PEAK_TOL)?,
+        disk_margin_of_sensitivity(&s, 0.0)?,
+    ))
+}
+
 /// The root locus of the loop gain `l` (SISO, negative feedback) against a gain multiplier:
 /// for each k of `gains` the closed-loop poles of 1 + k·L = 0, the eigenvalues of
 /// A − B·k(1 + kD)⁻¹·C (the loop u = −k·L·u closed around L's realisation). A gain where

@@ -22,7 +22,6 @@
 //! A draw whose channel is not a string (ωₙ² ≤ 0 or c < 0) or leaves the model's limits is
 //! counted apart and not simulated. Percentiles are linear between order statistics (numpy's default).
 
-use crate::analysis::loop_shape::LoopShape;
 use crate::analysis::margins::margins_ss;
 use crate::control::closed_loop::{Controller, ThesisLoop};
 use crate::error::{Result, SimError};
@@ -313,14 +312,19 @@ pub fn robust(
         gm.push(20.0 * m.gain_margin.log10());
         pm.push(m.phase_margin_deg);
         loop_db.push(db(l.freq_response(&omega)?.bode(0, 0)?));
-        let h = crate::instrument::accelerometer::instrument_response(&lp)?;
+        // The instrument and the loop shape from what is built already (one linear form,
+        // two H∞ norms: Mt is not reported).
+        let h = crate::instrument::accelerometer::instrument_of_linear(
+            &cl,
+            lp.reading.force_per_control_current_n_per_a,
+        )?;
         inst_db.push(db(h.freq_response(&omega)?.bode(0, 0)?));
-        if let Some(bw) = crate::instrument::accelerometer::instrument(&lp)?.bandwidth_hz {
+        if let Some(bw) = crate::instrument::accelerometer::instrument_figures(&h)?.bandwidth_hz {
             bandwidth.push(bw);
         }
-        let shape = LoopShape::of_loop_gain(&l)?;
-        alpha.push(shape.balanced().alpha);
-        ms.push(shape.ms.norm);
+        let (s_peak, balanced) = crate::analysis::loop_shape::ms_and_balanced(&l)?;
+        alpha.push(balanced.alpha);
+        ms.push(s_peak.norm);
         let r = crate::sim::step_response(&cl, 0, opts.horizon_s, opts.samples)?;
         if t_s.is_empty() {
             t_s = r.t_s.clone();
@@ -352,6 +356,7 @@ pub fn robust(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::loop_shape::LoopShape;
     use crate::control::LeadLag;
     use crate::identify::data::InputKind;
     use crate::identify::fit::{fit_experiment, FitOptions};

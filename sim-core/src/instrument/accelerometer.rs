@@ -279,9 +279,13 @@ pub struct Instrument {
 
 /// The instrument of `lp`'s X axis: H(s) from frame acceleration to the estimate.
 pub fn instrument_response(lp: &ThesisLoop) -> Result<StateSpace> {
-    let sys = lp.linear()?;
+    instrument_of_linear(&lp.linear()?, lp.reading.force_per_control_current_n_per_a)
+}
+
+/// [`instrument_response`] from the loop's linear form `sys` ([`ThesisLoop::linear`]) and its
+/// k_F, for a caller that has built it already.
+pub fn instrument_of_linear(sys: &StateSpace, kf: f64) -> Result<StateSpace> {
     // â/a = (k_F/M)·T_{d→ic}·(−M) = −k_F·T: built from the loop's (d_x → i_cx) channel.
-    let kf = lp.reading.force_per_control_current_n_per_a;
     let c = sys.c().rows(2, 1) * (-kf);
     let d = sys.d().view((2, 0), (1, 1)) * (-kf);
     StateSpace::new(
@@ -294,7 +298,12 @@ pub fn instrument_response(lp: &ThesisLoop) -> Result<StateSpace> {
 
 /// Scale factor, bandwidth and peak of the instrument (the loop must be stable).
 pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
-    let h = instrument_response(lp)?;
+    instrument_figures(&instrument_response(lp)?)
+}
+
+/// [`instrument`]'s figures of the instrument `h` ([`instrument_response`]; it must be stable).
+pub fn instrument_figures(h: &StateSpace) -> Result<Instrument> {
+    let h = h.clone();
     if !h.is_stable()? {
         return Err(SimError::Unstable(
             "the loop is unstable: the instrument reads nothing".into(),
