@@ -392,7 +392,8 @@ type PlaneChart<'a, DB> = ChartContext<
 >;
 
 /// A linear x–y chart with a caption, both axes described and light grid lines: the common
-/// frame of the pole-zero map, the Nyquist plot and the phase portrait; with its [`ChartMap`].
+/// frame of the pole-zero map, the Nyquist plot, the phase portrait and the plots over time
+/// (without a caption when `caption` is empty); with its [`ChartMap`].
 fn plane_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
@@ -400,13 +401,15 @@ fn plane_chart<'a, DB: DrawingBackend>(
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
 ) -> Result<(PlaneChart<'a, DB>, ChartMap), PlotError> {
-    let mut chart = ChartBuilder::on(area)
+    let mut builder = ChartBuilder::on(area);
+    builder
         .margin(12)
-        .caption(caption, ("sans-serif", 15))
         .x_label_area_size(36)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
+        .y_label_area_size(64);
+    if !caption.is_empty() {
+        builder.caption(caption, ("sans-serif", 15));
+    }
+    let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
     chart
         .configure_mesh()
         .x_desc(x_desc)

@@ -124,20 +124,7 @@ pub fn draw_two_series<DB: DrawingBackend>(
     let (pa, pb) = (line_points(x, a, budget), line_points(x, b, budget));
     let (t0, t1) = padded_range(pa.iter().chain(&pb).map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(pa.iter().chain(&pb).map(|p| p.1), 0.05);
-    let mut chart = ChartBuilder::on(root)
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(64)
-        .build_cartesian_2d(t0..t1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .light_line_style(RGBColor(235, 235, 235))
-        .max_light_lines(LIGHT_LINES)
-        .draw()
-        .map_err(err)?;
+    let (mut chart, map) = plane_chart(root, "", (x_desc, y_desc), (t0, t1), (y0, y1))?;
     let grey = RGBColor(140, 140, 140);
     chart
         .draw_series(LineSeries::new(pa, grey.stroke_width(2)))
@@ -146,7 +133,6 @@ pub fn draw_two_series<DB: DrawingBackend>(
         .draw_series(LineSeries::new(pb, BLUE.stroke_width(1)))
         .map_err(err)?;
     draw_legend(&chart, &[(labels.0, grey, 2), (labels.1, BLUE, 2)])?;
-    let map = chart_map(&chart, false, (x_desc, y_desc));
     root.present().map_err(err)?;
     Ok(vec![map])
 }
@@ -170,20 +156,7 @@ pub fn draw_fan<DB: DrawingBackend>(
     let all = || pl.iter().chain(&pm).chain(&ph);
     let (x0, x1) = padded_range(all().map(|p| p.0), 0.0);
     let (y0, y1) = padded_range(all().map(|p| p.1), 0.05);
-    let mut chart = ChartBuilder::on(root)
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .light_line_style(RGBColor(235, 235, 235))
-        .max_light_lines(LIGHT_LINES)
-        .draw()
-        .map_err(err)?;
+    let (mut chart, map) = plane_chart(root, "", (x_desc, y_desc), (x0, x1), (y0, y1))?;
     let shade = RGBColor(150, 180, 230);
     // The band as one polygon: the upper edge out, the lower edge back.
     let outline: Vec<(f64, f64)> = ph.iter().chain(pl.iter().rev()).copied().collect();
@@ -199,7 +172,6 @@ pub fn draw_fan<DB: DrawingBackend>(
         &chart,
         &[("5–95 % of the draws", shade, 6), (label, BLUE, 2)],
     )?;
-    let map = chart_map(&chart, false, (x_desc, y_desc));
     root.present().map_err(err)?;
     Ok(vec![map])
 }
