@@ -292,6 +292,13 @@ pub(crate) enum Command {
         /// limits (A, comma-separated, e.g. 0.4,0.6,0.8,1): the band each allows.
         #[arg(long, conflicts_with = "compare")]
         tradeoff: Option<String>,
+        /// Tune for the model's fit uncertainty: minimise the cost's --quantile over this many
+        /// draws of its identified channels (a model file from `foa identify --out`).
+        #[arg(long, conflicts_with_all = ["compare", "tradeoff"])]
+        robust_draws: Option<usize>,
+        /// The quantile of the draws' costs a robust tuning minimises.
+        #[arg(long, default_value_t = 0.9, requires = "robust_draws")]
+        quantile: f64,
         /// Nelder–Mead iteration limit per start.
         #[arg(long, default_value_t = 800)]
         max_iterations: usize,

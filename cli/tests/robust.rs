@@ -99,3 +99,63 @@ fn robust_reads_the_fit_uncertainty_of_a_model_file() {
     );
     assert_eq!(code, 3, "{err}");
 }
+
+#[test]
+fn tune_minimises_the_cost_quantile_over_the_fit_draws_as_sim_core_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    assert_eq!(foa(&["generate", "--seed", "3", "--out", "x.csv"], d).0, 0);
+    let (code, _, err) = foa(&["identify", "x.csv", "--out", "m.json"], d);
+    assert_eq!(code, 0, "{err}");
+    let args = [
+        "tune",
+        "--model",
+        "m.json",
+        "--robust-draws",
+        "12",
+        "--quantile",
+        "0.8",
+        "--horizon-s",
+        "2",
+        "--max-iterations",
+        "60",
+        "--json",
+    ];
+    let (code, out, err) = foa(&args, d);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let file = ModelFile::from_json(&std::fs::read_to_string(d.join("m.json")).unwrap()).unwrap();
+    let spec = sim_core::control::tune::TuneSpec {
+        bias_a: file.model.bias_current_a,
+        max_current_a: file.model.driver_max_current_a,
+        band_limit_hz: file.model.sensor.sample_rate_hz / 10.0,
+        horizon_s: 2.0,
+        max_iterations: 60,
+        ..sim_core::control::tune::TuneSpec::default()
+    };
+    let native = sim_core::control::robust::robust_tune(
+        &file.model,
+        file.decoupler.unwrap_or(DecouplerChoice::Printed),
+        spec,
+        &sim_core::control::robust::RobustTuneOptions {
+            draws: 12,
+            seed: 1,
+            quantile: 0.8,
+        },
+        &[20.0, 100.0, 40.0, 400.0],
+        &mut sim_core::numerics::optimise::Silent,
+    )
+    .expect("native");
+    assert_eq!(v["quantile"], 0.8);
+    assert_eq!(
+        v["result"]["quantile_cost"].as_f64(),
+        Some(native.quantile_cost)
+    );
+    assert_eq!(v["result"]["theta"][3].as_f64(), Some(native.theta[3]));
+    assert_eq!(v["result"]["p_stable"].as_f64(), Some(native.p_stable));
+    assert!(native.quantile_cost <= native.start_quantile_cost);
+    // A preset has no fit to draw from: a data error with the reason.
+    let (code, _, err) = foa(&["tune", "--robust-draws", "5"], d);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("no fit uncertainty"), "{err}");
+}

@@ -20,6 +20,7 @@ pub(crate) fn run(
     plant: &PlantArgs,
     compare: bool,
     tradeoff: Option<&str>,
+    robust_draws: Option<(usize, f64)>,
     max_iterations: usize,
     progress: bool,
     json: bool,
@@ -47,6 +48,15 @@ pub(crate) fn run(
         max_iterations,
         ..sim_core::control::tune::TuneSpec::default()
     };
+    if let Some((draws, quantile)) = robust_draws {
+        let (jig, choice) = crate::common::model_and_decoupler(plant, decoupler)?;
+        let opts = sim_core::control::robust::RobustTuneOptions {
+            draws,
+            seed,
+            quantile,
+        };
+        return run_robust(&jig, choice, spec, &opts, &theta0, progress, json);
+    }
     if let Some(limits) = tradeoff {
         return run_tradeoff(&lp, spec, &theta0, limits, progress, json);
     }
@@ -220,5 +230,69 @@ fn run_tradeoff(
                 .join(",")
         );
     }
+    Ok(())
+}
+
+/// `--robust-draws`: the cost's quantile over draws of the model's fit, minimised.
+fn run_robust(
+    jig: &sim_core::jig::JigModel,
+    choice: sim_core::jig::DecouplerChoice,
+    spec: sim_core::control::tune::TuneSpec,
+    opts: &sim_core::control::robust::RobustTuneOptions,
+    theta0: &[f64],
+    progress: bool,
+    json: bool,
+) -> CliResult<()> {
+    struct Progress(bool);
+    impl sim_core::numerics::optimise::Observer for Progress {
+        fn observe(
+            &mut self,
+            iteration: usize,
+            cost: f64,
+            _: &[f64],
+        ) -> sim_core::numerics::optimise::Flow {
+            if self.0 {
+                errln!("iteration {iteration:>4}: best quantile cost {cost:.6e} (normalised)");
+            }
+            sim_core::numerics::optimise::Flow::Continue
+        }
+    }
+    let t0 = std::time::Instant::now();
+    let r = sim_core::control::robust::robust_tune(
+        jig,
+        choice,
+        spec,
+        opts,
+        theta0,
+        &mut Progress(progress),
+    )
+    .map_err(|e| Failure::Data(e.to_string()))?;
+    let elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    if json {
+        let doc = serde_json::json!({
+            "cost_kind": spec.cost.id(),
+            "quantile": opts.quantile,
+            "draws": opts.draws,
+            "seed": opts.seed,
+            "elapsed_ms": elapsed_ms,
+            "result": r,
+        });
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    outln!(
+        "{} tuned for its {:.0}th percentile over {} draws of the fit in {:.0} ms: {:.6e} (from {:.6e}), stable in {:.1} % of the draws; on the nominal model:",
+        spec.cost.label(),
+        100.0 * opts.quantile,
+        r.draws_used,
+        elapsed_ms,
+        r.quantile_cost,
+        r.start_quantile_cost,
+        100.0 * r.p_stable
+    );
+    print_evaluation(&r.nominal, spec.structure.names())?;
     Ok(())
 }

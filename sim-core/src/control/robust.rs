@@ -246,6 +246,175 @@ fn uncertain_channels(model: &JigModel) -> Result<Vec<Uncertain>> {
     Ok(out)
 }
 
+/// `draws` models drawn from `uncertain`'s channels of `model` (seeded): `None` for a draw
+/// outside what a string can be (ωₙ² ≤ 0 or c < 0) or outside the model's limits (a draw far
+/// in a wide interval's tail), which is not a jig to simulate.
+fn draw_models(
+    model: &JigModel,
+    uncertain: &[Uncertain],
+    draws: usize,
+    seed: u64,
+) -> Result<Vec<Option<JigModel>>> {
+    let mut noise = NoiseSource::new(seed);
+    let mut out = Vec::with_capacity(draws);
+    for _ in 0..draws {
+        let mut drawn = model.clone();
+        let mut physical = true;
+        for u in uncertain {
+            let z = DVector::from_fn(3, |_, _| noise.normal());
+            let th = &u.centre + &u.factor * z;
+            if !(th[1] >= 0.0 && th[2] > 0.0 && th.iter().all(|v| v.is_finite())) {
+                physical = false;
+            }
+            drawn.channels[u.channel.index()] = Channel {
+                gain: th[0] * 1e3,
+                damping_per_s: th[1],
+                stiffness_per_s2: th[2],
+            };
+        }
+        out.push((physical && drawn.validate().is_ok()).then_some(drawn));
+    }
+    Ok(out)
+}
+
+/// How a robust tuning weighs the draws.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RobustTuneOptions {
+    /// Draws of the identified channels (1 to 1000; each costs a simulation per candidate).
+    pub draws: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// The quantile of the draws' costs minimised (0.9: the cost's 90th percentile). An
+    /// unstable draw costs ∞, so a candidate whose share of unstable draws exceeds 1 − q is
+    /// rejected like an unstable nominal loop.
+    pub quantile: f64,
+}
+
+impl Default for RobustTuneOptions {
+    /// 40 draws, seed 1, the 90th percentile.
+    fn default() -> Self {
+        Self {
+            draws: 40,
+            seed: 1,
+            quantile: 0.9,
+        }
+    }
+}
+
+/// A controller tuned on the draws.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustTuneResult {
+    /// The controller's parameters.
+    pub theta: Vec<f64>,
+    /// The quantile of the draws' costs at the start.
+    pub start_quantile_cost: f64,
+    /// The quantile of the draws' costs at the result (what was minimised).
+    pub quantile_cost: f64,
+    /// The share of the (physical) draws whose loop is stable with the result.
+    pub p_stable: f64,
+    /// Draws used (the physical ones).
+    pub draws_used: usize,
+    /// The nominal model's evaluation of the result.
+    pub nominal: crate::control::tune::Evaluation,
+    /// Nelder–Mead iterations.
+    pub iterations: usize,
+    /// Evaluations of the quantile cost.
+    pub evaluations: usize,
+}
+
+/// The `q` quantile (0…1) of `costs` by the nearest rank from below (∞ sorts last).
+fn quantile_of(costs: &mut [f64], q: f64) -> f64 {
+    costs.sort_by(f64::total_cmp);
+    let k = ((q * costs.len() as f64).ceil() as usize).clamp(1, costs.len());
+    costs[k - 1]
+}
+
+/// A robust tuning (issue: "minimise the cost's 90th percentile over the draws"): the
+/// controller of `spec.structure` minimising the `opts.quantile` of `spec.cost` over draws
+/// of `model`'s identified channels from their fit covariance, the decoupler `decoupler` of
+/// the nominal model held, by Nelder–Mead from `start`; `progress` sees each iteration (the
+/// normalised quantile cost) and may stop it.
+pub fn robust_tune(
+    model: &JigModel,
+    decoupler: DecouplerChoice,
+    spec: crate::control::tune::TuneSpec,
+    opts: &RobustTuneOptions,
+    start: &[f64],
+    progress: &mut impl crate::numerics::optimise::Observer,
+) -> Result<RobustTuneResult> {
+    use crate::control::tune::Tuner;
+    if !(1..=1000).contains(&opts.draws) {
+        return Err(SimError::InvalidArgument(format!(
+            "a robust tuning takes 1 to 1000 draws, got {}",
+            opts.draws
+        )));
+    }
+    if !(opts.quantile > 0.0 && opts.quantile <= 1.0) {
+        return Err(SimError::InvalidArgument(format!(
+            "the quantile must be in (0, 1], got {}",
+            opts.quantile
+        )));
+    }
+    crate::error::ensure_finite("start point", start.iter())?;
+    let uncertain = uncertain_channels(model)?;
+    let placeholder = spec.structure.controller(start)?;
+    let nominal = model.thesis_loop(decoupler, placeholder)?;
+    let mut tuners = Vec::new();
+    for drawn in draw_models(model, &uncertain, opts.draws, opts.seed)?
+        .into_iter()
+        .flatten()
+    {
+        let mut lp = nominal.clone();
+        lp.plant = drawn.plant_channels()?;
+        tuners.push(Tuner::new(lp, spec)?);
+    }
+    if tuners.is_empty() {
+        return Err(SimError::InvalidArgument(
+            "no draw of the fit is a string to tune for: the intervals are too wide".into(),
+        ));
+    }
+    let mut costs = vec![0.0; tuners.len()];
+    let mut quantile = |theta: &[f64]| {
+        for (c, t) in costs.iter_mut().zip(&tuners) {
+            *c = t.cost(theta);
+        }
+        quantile_of(&mut costs, opts.quantile)
+    };
+    let start_cost = quantile(start);
+    if !start_cost.is_finite() {
+        return Err(SimError::Unstable(format!(
+            "the start point's loop is unstable in more than {:.0} % of the draws; start from a \
+             controller that holds them",
+            100.0 * (1.0 - opts.quantile)
+        )));
+    }
+    let scale = if start_cost > 0.0 { start_cost } else { 1.0 };
+    let nm = crate::numerics::optimise::NelderMead {
+        tol_x: 1e-4,
+        tol_f: 1e-6,
+        max_iter_per_param: (spec.max_iterations / start.len().max(1)).max(1),
+        ..crate::numerics::optimise::NelderMead::default()
+    };
+    let m = nm.minimize_cost(&mut |th: &[f64]| quantile(th) / scale, start, progress)?;
+    let (best, best_cost) = if m.ssr * scale <= start_cost {
+        (m.theta, m.ssr * scale)
+    } else {
+        (start.to_vec(), start_cost)
+    };
+    let stable = tuners.iter().filter(|t| t.cost(&best).is_finite()).count();
+    let nominal_eval = Tuner::new(nominal, spec)?.evaluate(&best)?;
+    Ok(RobustTuneResult {
+        theta: best,
+        start_quantile_cost: start_cost,
+        quantile_cost: best_cost,
+        p_stable: stable as f64 / tuners.len() as f64,
+        draws_used: tuners.len(),
+        nominal: nominal_eval,
+        iterations: m.iterations,
+        evaluations: m.evaluations,
+    })
+}
+
 /// Monte Carlo over `model`'s fit uncertainty with `controller` on both axes and the
 /// decoupler `decoupler` of the nominal model (see the module's documentation).
 pub fn robust(
@@ -271,7 +440,7 @@ pub fn robust(
     }
     let uncertain = uncertain_channels(model)?;
     let nominal: ThesisLoop = model.thesis_loop(decoupler, controller)?;
-    let mut noise = NoiseSource::new(opts.seed);
+    let drawn_models = draw_models(model, &uncertain, opts.draws, opts.seed)?;
     let (mut stable_draws, mut non_physical) = (0usize, 0usize);
     let (mut gm, mut pm, mut alpha, mut ms) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut responses: Vec<Vec<f64>> = Vec::new();
@@ -279,27 +448,11 @@ pub fn robust(
     let omega = crate::lti::freq::logspace(-1.0, 3.0, BAND_POINTS);
     let (mut loop_db, mut inst_db, mut bandwidth) = (Vec::new(), Vec::new(), Vec::new());
     let db = |b: crate::lti::freq::Bode| b.mag_db;
-    for _ in 0..opts.draws {
-        let mut drawn = model.clone();
-        let mut physical = true;
-        for u in &uncertain {
-            let z = DVector::from_fn(3, |_, _| noise.normal());
-            let th = &u.centre + &u.factor * z;
-            if !(th[1] >= 0.0 && th[2] > 0.0 && th.iter().all(|v| v.is_finite())) {
-                physical = false;
-            }
-            drawn.channels[u.channel.index()] = Channel {
-                gain: th[0] * 1e3,
-                damping_per_s: th[1],
-                stiffness_per_s2: th[2],
-            };
-        }
-        // Outside what a string can be, or outside the model's limits (a draw far in a wide
-        // interval's tail): not a jig to simulate.
-        if !physical || drawn.validate().is_err() {
+    for drawn in drawn_models {
+        let Some(drawn) = drawn else {
             non_physical += 1;
             continue;
-        }
+        };
         let mut lp = nominal.clone();
         lp.plant = drawn.plant_channels()?;
         let cl = lp.linear()?;
@@ -502,5 +655,90 @@ mod tests {
         }
         assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 0.5), 2.5);
         assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.05), 1.2);
+    }
+
+    #[test]
+    fn a_robust_tuning_lowers_the_quantile_over_the_same_draws() {
+        let model = identified(5e-4);
+        let spec = crate::control::tune::TuneSpec {
+            horizon_s: 3.0,
+            dt_s: 5e-3,
+            max_iterations: 60,
+            ..crate::control::tune::TuneSpec::default()
+        };
+        let opts = RobustTuneOptions {
+            draws: 12,
+            ..RobustTuneOptions::default()
+        };
+        let start = [C.a1, C.a2, C.a3, C.a4];
+        struct Count(usize);
+        impl crate::numerics::optimise::Observer for Count {
+            fn observe(&mut self, _: usize, _: f64, _: &[f64]) -> crate::numerics::optimise::Flow {
+                self.0 += 1;
+                crate::numerics::optimise::Flow::Continue
+            }
+        }
+        let mut seen = Count(0);
+        let r = robust_tune(
+            &model,
+            DecouplerChoice::Printed,
+            spec,
+            &opts,
+            &start,
+            &mut seen,
+        )
+        .unwrap();
+        assert!(seen.0 > 0);
+        assert!(r.quantile_cost <= r.start_quantile_cost, "{r:?}");
+        assert!(r.quantile_cost.is_finite() && r.nominal.stable);
+        assert!(r.p_stable >= 0.9, "{}", r.p_stable);
+        // The same quantile from the draws rebuilt here.
+        let uncertain = uncertain_channels(&model).unwrap();
+        let nominal = model.thesis_loop(DecouplerChoice::Printed, C).unwrap();
+        let mut costs: Vec<f64> = draw_models(&model, &uncertain, opts.draws, opts.seed)
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .map(|d| {
+                let mut lp = nominal.clone();
+                lp.plant = d.plant_channels().unwrap();
+                crate::control::tune::Tuner::new(lp, spec)
+                    .unwrap()
+                    .cost(&r.theta)
+            })
+            .collect();
+        assert_eq!(costs.len(), r.draws_used);
+        assert_eq!(quantile_of(&mut costs, opts.quantile), r.quantile_cost);
+        // The 90th percentile of 12 is the 11th smallest.
+        assert_eq!(quantile_of(&mut [3.0, 1.0, 2.0], 0.5), 2.0);
+        assert_eq!(quantile_of(&mut [f64::INFINITY, 1.0], 0.9), f64::INFINITY);
+        // A preset has no draws; bad options are refused.
+        let e = robust_tune(
+            &JigModel::thesis(),
+            DecouplerChoice::Printed,
+            spec,
+            &opts,
+            &start,
+            &mut crate::numerics::optimise::Silent,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("no fit uncertainty"), "{e}");
+        for bad in [
+            RobustTuneOptions { draws: 0, ..opts },
+            RobustTuneOptions {
+                quantile: 0.0,
+                ..opts
+            },
+        ] {
+            assert!(robust_tune(
+                &model,
+                DecouplerChoice::Printed,
+                spec,
+                &bad,
+                &start,
+                &mut crate::numerics::optimise::Silent
+            )
+            .is_err());
+        }
     }
 }
