@@ -65,6 +65,27 @@ pub fn robustness(
     .map_err(|e| e.to_string())
 }
 
+/// A robust tuning ([`sim_core::control::robust::robust_tune`], its default 40 draws and 90th
+/// percentile) of `cost` from `theta`, as the control panel's "robust" search asks for.
+pub fn robust_tune(
+    model: &JigModel,
+    cost: CostKind,
+    decoupler: DecouplerChoice,
+    theta: &[f64; 4],
+    observer: &mut impl Observer,
+) -> Result<sim_core::control::robust::RobustTuneResult, String> {
+    let spec = tuner(model, cost, decoupler)?.spec;
+    sim_core::control::robust::robust_tune(
+        model,
+        decoupler,
+        spec,
+        &sim_core::control::robust::RobustTuneOptions::default(),
+        theta,
+        observer,
+    )
+    .map_err(|e| e.to_string())
+}
+
 /// Points of the instrument's trade-off sweep.
 pub const TRADEOFF_POINTS: usize = 5;
 

@@ -87,6 +87,18 @@ pub enum ToWorker {
         /// Start point.
         theta: [f64; 4],
     },
+    /// A robust search: the cost's 90th percentile over 40 draws of the model's fit
+    /// ([`crate::lab::robust_tune`]), answered by `Done` when it ends.
+    RobustTune {
+        /// The jig's model (its identified channels carry their covariance).
+        model: Box<sim_core::jig::JigModel>,
+        /// Cost.
+        cost: sim_core::control::CostKind,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
+        /// Start point.
+        theta: [f64; 4],
+    },
     /// Stop the running search or comparison and report its best point.
     Cancel,
     /// Table 5.6 recomputed: each cost tuned from `theta`, and the printed controllers
@@ -449,6 +461,51 @@ impl TuneWorker {
                 let t0 = now_ms();
                 let out = match crate::lab::compare(&model, decoupler, &theta) {
                     Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
+                    Err(e) => FromWorker::Failed(e),
+                };
+                post(job, out);
+            }
+            ToWorker::RobustTune {
+                model,
+                cost,
+                decoupler,
+                theta,
+            } => {
+                let t0 = now_ms();
+                // Progress at most every PROGRESS_MS keeps the page's watchdog fed.
+                struct Relay {
+                    job: u64,
+                    last: f64,
+                }
+                impl sim_core::numerics::optimise::Observer for Relay {
+                    fn observe(
+                        &mut self,
+                        iteration: usize,
+                        cost: f64,
+                        _: &[f64],
+                    ) -> sim_core::numerics::optimise::Flow {
+                        let now = now_ms();
+                        if now - self.last >= PROGRESS_MS {
+                            self.last = now;
+                            post(
+                                self.job,
+                                FromWorker::Progress {
+                                    iteration,
+                                    best_cost: cost,
+                                },
+                            );
+                        }
+                        sim_core::numerics::optimise::Flow::Continue
+                    }
+                }
+                let mut relay = Relay { job, last: t0 };
+                let out = match crate::lab::robust_tune(&model, cost, decoupler, &theta, &mut relay)
+                {
+                    Ok(r) => FromWorker::Done {
+                        theta: r.theta,
+                        cancelled: false,
+                        longest_chunk_ms: now_ms() - t0,
+                    },
                     Err(e) => FromWorker::Failed(e),
                 };
                 post(job, out);

@@ -155,6 +155,40 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("robust-from-fit.png"), &shot).expect("artifact");
 
+    // A robust search: the IAE's 90th percentile over 40 draws of the fit, in the worker,
+    // gives sim-core's controller natively.
+    let native_robust = app::lab::robust_tune(
+        &want,
+        sim_core::control::CostKind::Iae,
+        sim_core::jig::DecouplerChoice::Simple,
+        &app::lab::START,
+        &mut sim_core::numerics::optimise::Silent,
+    )
+    .expect("native robust search");
+    look_at(&c, "ctl-title").await;
+    click(&c, "ctl-robust").await;
+    click(&c, "ctl-run").await;
+    wait_for("the robust search", T, || async {
+        (testid_attr(&c, "ctl-state", "data-value").await? == "done").then_some(())
+    })
+    .await;
+    let total = testid_attr(&c, "ctl-time-ms", "data-value")
+        .await
+        .unwrap_or_default();
+    println!("robust search in the browser: {total} ms, from the start's 90th percentile {} to {} natively", native_robust.start_quantile_cost, native_robust.quantile_cost);
+    for (k, want_a) in native_robust.theta.iter().enumerate() {
+        let a = input_value(&c, &format!("ctl-a{}", k + 1)).await;
+        assert!(
+            (a - want_a).abs() <= 0.05 * want_a.abs().max(1e-3),
+            "α{}: {a} vs {want_a}",
+            k + 1
+        );
+    }
+    click(&c, "ctl-robust").await;
+    for (k, v) in app::lab::START.iter().enumerate() {
+        set_value(&c, &format!("ctl-a{}", k + 1), &v.to_string()).await;
+    }
+
     // A reload keeps the plant.
     tokio::time::sleep(Duration::from_millis(600)).await;
     c.refresh().await.expect("reload");

@@ -41,6 +41,8 @@ struct Live {
     engine: RwSignal<&'static str>,
     /// The last five-cost comparison and its time, ms.
     comparison: RwSignal<Option<(Vec<ComparisonRow>, f64)>>,
+    /// Searches minimise the cost's 90th percentile over draws of the model's fit.
+    robust: RwSignal<bool>,
     /// The last instrument trade-off and its time, ms.
     tradeoff: RwSignal<Option<(Vec<sim_core::control::tune::TradeoffPoint>, f64)>>,
     bridge: StoredValue<Option<WorkerClient>, LocalStorage>,
@@ -256,6 +258,7 @@ pub fn ControlPanel() -> impl IntoView {
         engine: RwSignal::new("worker"),
         comparison: RwSignal::new(None),
         tradeoff: RwSignal::new(None),
+        robust: RwSignal::new(false),
         bridge: StoredValue::new_local(None),
         shared,
     };
@@ -331,22 +334,43 @@ pub fn ControlPanel() -> impl IntoView {
             return;
         }
         live.error.set(None);
+        let robust = live.robust.get_untracked();
         if bridge(live) {
             live.state.set(SearchState::Running);
             live.longest_chunk_ms.set(0.0);
             live.total_ms.set(None);
             live.started_ms.set(now_ms());
             live.iteration.set(0);
+            let (model, cost, decoupler, theta) = (
+                Box::new(shared.loop_model.get_untracked()),
+                cost.get_untracked(),
+                decoupler.get_untracked(),
+                live.coeffs.get_untracked(),
+            );
             live.bridge.with_value(|b| {
                 if let Some(b) = b {
-                    b.send(ToWorker::Tune {
-                        model: Box::new(shared.loop_model.get_untracked()),
-                        cost: cost.get_untracked(),
-                        decoupler: decoupler.get_untracked(),
-                        theta: live.coeffs.get_untracked(),
+                    b.send(match robust {
+                        true => ToWorker::RobustTune {
+                            model,
+                            cost,
+                            decoupler,
+                            theta,
+                        },
+                        false => ToWorker::Tune {
+                            model,
+                            cost,
+                            decoupler,
+                            theta,
+                        },
                     });
                 }
             });
+            return;
+        }
+        if robust {
+            live.error.set(Some(
+                "a robust search runs in a Web Worker, which this page could not start".into(),
+            ));
             return;
         }
         match tuner(
@@ -477,6 +501,10 @@ pub fn ControlPanel() -> impl IntoView {
                         }
                     })
                     .collect_view()}
+                <label title="Minimise the cost's 90th percentile over 40 draws of the identified channels from their fit's covariance (a model identified from your data)">
+                    <input type="checkbox" data-testid="ctl-robust" prop:checked=move || live.robust.get() on:change=move |ev| live.robust.set(event_target_checked(&ev))/>
+                    " robust to your fit"
+                </label>
                 <button data-testid="ctl-run" on:click=optimise disabled=move || live.state.get().busy()>"Optimise"</button>
                 <button data-testid="ctl-cancel" on:click=move |_| {
                     live.cancel.set(true);
