@@ -183,9 +183,29 @@ async fn the_bandwidth_cost_and_the_tradeoff_match_sim_core() {
         "{a1} vs {:?}",
         rows[pick].1
     );
-    // The accelerometer panel reads it: its scale factor within ±3 dB of the truth.
+    // The accelerometer panel reads it (sim-core's scale factor for this controller, once the
+    // panel has caught up): within ±3 dB of the truth.
+    let th = &rows[pick].1;
+    let picked = fp
+        .thesis_loop(
+            decoupler,
+            sim_core::control::LeadLag {
+                a1: th[0],
+                a2: th[1],
+                a3: th[2],
+                a4: th[3],
+            },
+        )
+        .expect("the picked loop");
+    let want_scale = sim_core::instrument::accelerometer::instrument(&picked)
+        .expect("native instrument")
+        .scale_factor;
     look_at(&c, "acc-title").await;
-    let scale = wait_for("the scale factor", T, || testid_value(&c, "acc-scale")).await;
+    let scale = wait_for("the picked controller's scale factor", T, || async {
+        let s = testid_value(&c, "acc-scale").await?;
+        close(s, want_scale, 1e-6).then_some(s)
+    })
+    .await;
     assert!(
         (0.5f64.sqrt()..=2f64.sqrt()).contains(&scale.abs()),
         "scale factor {scale}"
