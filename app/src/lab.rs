@@ -65,6 +65,26 @@ pub fn robustness(
     .map_err(|e| e.to_string())
 }
 
+/// Iterations of a live re-tune (a warm start from the last optimum needs few).
+pub const RETUNE_ITERATIONS: usize = 60;
+
+/// A live re-tune: the search of [`tuner`] from `theta` (the last optimum) for at most
+/// [`RETUNE_ITERATIONS`] iterations, for a plant that has just changed a little.
+pub fn retune(
+    model: &JigModel,
+    cost: CostKind,
+    decoupler: DecouplerChoice,
+    theta: &[f64; 4],
+) -> Result<Vec<f64>, String> {
+    let mut t = tuner(model, cost, decoupler)?;
+    t.spec.max_iterations = RETUNE_ITERATIONS;
+    let mut run = t.start(theta).map_err(|e| e.to_string())?;
+    while run.advance(RETUNE_ITERATIONS) == sim_core::numerics::optimise::RunState::Running {}
+    run.finish(false)
+        .map(|r| r.best.theta)
+        .map_err(|e| e.to_string())
+}
+
 /// A robust tuning ([`sim_core::control::robust::robust_tune`], its default 40 draws and 90th
 /// percentile) of `cost` from `theta`, as the control panel's "robust" search asks for.
 pub fn robust_tune(

@@ -87,6 +87,18 @@ pub enum ToWorker {
         /// Start point.
         theta: [f64; 4],
     },
+    /// A live re-tune after the plant changed ([`crate::lab::retune`]: a warm start, few
+    /// iterations), answered by `Done`; a newer one replaces it.
+    Retune {
+        /// The jig's model as it is now.
+        model: Box<sim_core::jig::JigModel>,
+        /// Cost.
+        cost: sim_core::control::CostKind,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
+        /// The last optimum.
+        theta: [f64; 4],
+    },
     /// A robust search: the cost's 90th percentile over 40 draws of the model's fit
     /// ([`crate::lab::robust_tune`]), answered by `Done` when it ends.
     RobustTune {
@@ -461,6 +473,23 @@ impl TuneWorker {
                 let t0 = now_ms();
                 let out = match crate::lab::compare(&model, decoupler, &theta) {
                     Ok(rows) => FromWorker::Compared(rows, now_ms() - t0),
+                    Err(e) => FromWorker::Failed(e),
+                };
+                post(job, out);
+            }
+            ToWorker::Retune {
+                model,
+                cost,
+                decoupler,
+                theta,
+            } => {
+                let t0 = now_ms();
+                let out = match crate::lab::retune(&model, cost, decoupler, &theta) {
+                    Ok(theta) => FromWorker::Done {
+                        theta,
+                        cancelled: false,
+                        longest_chunk_ms: now_ms() - t0,
+                    },
                     Err(e) => FromWorker::Failed(e),
                 };
                 post(job, out);

@@ -366,3 +366,58 @@ async fn five_cost_comparison_table() {
     }
     c.close().await.expect("close session");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn live_retuning_follows_the_plant() {
+    let server = StaticServer::start(dist_dir());
+    let driver = Driver::start();
+    let c = driver.browser(1280, 1100).await;
+    c.goto(&server.url()).await.expect("open the app");
+    control_idle(&c).await;
+    look_at(&c, "ctl-title").await;
+    foa_tests::click(&c, "ctl-live-retune").await;
+    // Turning it on re-tunes for the plant as it is; then each edit of ωn² re-tunes from the
+    // last optimum: the worker's answer is sim-core's short search natively.
+    let mut model = sim_core::jig::JigModel::thesis();
+    let mut from = START;
+    let mut times = Vec::new();
+    for (step, w2) in [None, Some(175.0), Some(180.0)].into_iter().enumerate() {
+        if let Some(w2) = w2 {
+            model.channels[0].stiffness_per_s2 = w2;
+            look_at(&c, "model-title").await;
+            set_value(&c, "model-gxx-w2", &w2.to_string()).await;
+            look_at(&c, "ctl-title").await;
+        }
+        let want = app::lab::retune(
+            &model,
+            sim_core::control::CostKind::Iae,
+            sim_core::jig::DecouplerChoice::Printed,
+            &from,
+        )
+        .expect("native re-tune");
+        let got = wait_for(&format!("re-tune {step}"), T, || async {
+            (testid_attr(&c, "ctl-state", "data-value").await? == "done").then_some(())?;
+            let mut th = [0.0; 4];
+            for (k, v) in th.iter_mut().enumerate() {
+                *v = foa_tests::input_value(&c, &format!("ctl-a{}", k + 1)).await;
+            }
+            th.iter()
+                .zip(&want)
+                .all(|(a, b)| (a - b).abs() <= 0.02 * b.abs().max(1e-3))
+                .then_some(th)
+        })
+        .await;
+        let ms = attr_f64(&c, "ctl-time-ms", "data-value")
+            .await
+            .unwrap_or(f64::NAN);
+        times.push(ms);
+        from = got;
+    }
+    println!("live re-tunes (page input to the coefficients set), ms: {times:?}");
+    // The aim is 100 ms a step; the bound here leaves room for a loaded CI machine.
+    assert!(
+        times.iter().all(|t| *t <= 250.0),
+        "a re-tune took too long: {times:?}"
+    );
+    c.close().await.expect("close session");
+}

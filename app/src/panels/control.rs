@@ -43,6 +43,8 @@ struct Live {
     comparison: RwSignal<Option<(Vec<ComparisonRow>, f64)>>,
     /// Searches minimise the cost's 90th percentile over draws of the model's fit.
     robust: RwSignal<bool>,
+    /// A change of the plant re-tunes from the last optimum in the worker.
+    live_retune: RwSignal<bool>,
     /// The last instrument trade-off and its time, ms.
     tradeoff: RwSignal<Option<(Vec<sim_core::control::tune::TradeoffPoint>, f64)>>,
     bridge: StoredValue<Option<WorkerClient>, LocalStorage>,
@@ -259,6 +261,7 @@ pub fn ControlPanel() -> impl IntoView {
         comparison: RwSignal::new(None),
         tradeoff: RwSignal::new(None),
         robust: RwSignal::new(false),
+        live_retune: RwSignal::new(false),
         bridge: StoredValue::new_local(None),
         shared,
     };
@@ -329,6 +332,42 @@ pub fn ControlPanel() -> impl IntoView {
         set_draws.update(|n| *n += 1);
     });
 
+    // Live re-tuning: each change of the plant (or of the cost or decoupler) asks the worker
+    // for a short search from the current coefficients; a newer request replaces a running
+    // one, whose late answer is dropped. Turning it on re-tunes for the plant as it is.
+    Effect::new(move |_| {
+        let on = live.live_retune.get();
+        let (model, cost, decoupler) = (shared.loop_model.get(), cost.get(), decoupler.get());
+        if !on
+            || matches!(
+                live.state.get_untracked(),
+                SearchState::Comparing | SearchState::Sweeping
+            )
+        {
+            return;
+        }
+        if !bridge(live) {
+            live.error.set(Some(
+                "live re-tuning runs in a Web Worker, which this page could not start".into(),
+            ));
+            return;
+        }
+        live.error.set(None);
+        live.state.set(SearchState::Running);
+        live.started_ms.set(now_ms());
+        live.total_ms.set(None);
+        let theta = live.coeffs.get_untracked();
+        live.bridge.with_value(|b| {
+            if let Some(b) = b {
+                b.send(ToWorker::Retune {
+                    model: Box::new(model),
+                    cost,
+                    decoupler,
+                    theta,
+                });
+            }
+        });
+    });
     let optimise = move |_| {
         if live.run.with_value(Option::is_some) || live.state.get_untracked().busy() {
             return;
@@ -504,6 +543,10 @@ pub fn ControlPanel() -> impl IntoView {
                 <label title="Minimise the cost's 90th percentile over 40 draws of the identified channels from their fit's covariance (a model identified from your data)">
                     <input type="checkbox" data-testid="ctl-robust" prop:checked=move || live.robust.get() on:change=move |ev| live.robust.set(event_target_checked(&ev))/>
                     " robust to your fit"
+                </label>
+                <label title="Each change of the plant re-tunes the controller from its last optimum in the worker (60 iterations)">
+                    <input type="checkbox" data-testid="ctl-live-retune" prop:checked=move || live.live_retune.get() on:change=move |ev| live.live_retune.set(event_target_checked(&ev))/>
+                    " re-tune live"
                 </label>
                 <button data-testid="ctl-run" on:click=optimise disabled=move || live.state.get().busy()>"Optimise"</button>
                 <button data-testid="ctl-cancel" on:click=move |_| {
