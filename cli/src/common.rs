@@ -293,14 +293,11 @@ pub(crate) fn print_evaluation(
         return Ok(());
     }
     outln!("  cost           {:.6e}", ev.cost);
-    outln!(
-        "  instrument     {}",
-        match ev.instrument_band_hz {
-            Some(b) if b > 0.0 => format!("reads within ±3 dB up to {b:.4} Hz"),
-            Some(_) => "reads more than 3 dB off at DC".into(),
-            None => "reads within ±3 dB beyond 1 kHz".into(),
-        }
-    );
+    match ev.instrument_band_hz {
+        Some(b) if b > 0.0 => outln!("  instrument     reads within ±3 dB up to {b:.4} Hz"),
+        Some(_) => outln!("  instrument     reads more than 3 dB off at DC"),
+        None => {}
+    }
     outln!(
         "  settling (2%)  {}",
         ev.settling_time_s

@@ -603,8 +603,8 @@ pub fn ControlPanel() -> impl IntoView {
                 h += &dd("ctl-band-hz", band.flatten().map(|b| b.to_string()).unwrap_or_default(), match band {
                     Some(Some(b)) if b > 0.0 => format!("{} Hz", sig(b, 4)),
                     Some(Some(_)) => "none: the DC reading is off by more than 3 dB".into(),
-                    Some(None) => "above 1 kHz".into(),
-                    None => "—".into(),
+                    Some(None) if band_cost => "above 1 kHz".into(),
+                    _ => "— (computed for the Bandwidth cost)".into(),
                 });
                 h += "<dt>Settling time (2%)</dt>";
                 let ts = e.as_ref().and_then(|e| e.settling_time_s);

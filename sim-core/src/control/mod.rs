@@ -99,7 +99,7 @@ pub enum CostKind {
     /// The accelerometer's bandwidth, maximised: the frequency up to which the reading â/a
     /// of the X axis stays within ±3 dB of the true acceleration, subject to the drivers'
     /// current limit and the aperture under the step disturbance (see
-    /// [`crate::control::tune::instrument_band_hz`]). Not a thesis cost: the thesis tunes the
+    /// [`crate::analysis::band::true_band_hz`]). Not a thesis cost: the thesis tunes the
     /// loop, this tunes the instrument the loop makes (eqs 1.1–1.2).
     Bandwidth,
 }

@@ -168,9 +168,10 @@ pub struct Evaluation {
     pub leaves_aperture: bool,
     /// The frame acceleration the steady control current implies (eq 1.2, linear form), m/s².
     pub implied_accel_m_s2: f64,
-    /// The accelerometer's band with this controller: the frequency up to which the X
-    /// reading â/a is within ±3 dB of the true acceleration, Hz (0 when even the DC reading
-    /// is off by more; `None` when unstable, or inside up to 1 kHz).
+    /// The accelerometer's band with this controller, for the bandwidth cost: the frequency up
+    /// to which the X reading â/a is within ±3 dB of the true acceleration, Hz (0 when even
+    /// the DC reading is off by more; `None` for the other costs, when unstable, or when
+    /// inside up to 1 kHz).
     #[serde(default)]
     pub instrument_band_hz: Option<f64>,
 }
@@ -377,7 +378,9 @@ impl Tuner {
         let g0 = cl.dc_gain()?;
         ev.steady_state_error_m = g0[(0, 0)] * dx + g0[(0, 1)] * dy;
         let ic = g0[(2, 0)] * dx + g0[(2, 1)] * dy;
-        if cl.outputs() >= 3 {
+        // Only where it is the cost: the page evaluates the loop on every slider move, and the
+        // band search costs as much as a quarter of that evaluation.
+        if cl.outputs() >= 3 && self.spec.cost == CostKind::Bandwidth {
             ev.instrument_band_hz = crate::analysis::band::true_band_hz(&self.instrument_of(&cl)?)?;
         }
         ev.implied_accel_m_s2 = acceleration_from_control_current_m_s2(
