@@ -308,6 +308,35 @@ impl sim_core::numerics::optimise::Observer for FitReporter {
     }
 }
 
+/// Sends a search's progress (a robust search, a trade-off sweep: they run in one go) to the
+/// page at most every [`PROGRESS_MS`], which keeps its watchdog fed.
+struct SearchReporter {
+    job: u64,
+    last_ms: f64,
+}
+
+impl sim_core::numerics::optimise::Observer for SearchReporter {
+    fn observe(
+        &mut self,
+        iteration: usize,
+        cost: f64,
+        _: &[f64],
+    ) -> sim_core::numerics::optimise::Flow {
+        let now = now_ms();
+        if now - self.last_ms >= PROGRESS_MS {
+            self.last_ms = now;
+            post(
+                self.job,
+                FromWorker::Progress {
+                    iteration,
+                    best_cost: cost,
+                },
+            );
+        }
+        sim_core::numerics::optimise::Flow::Continue
+    }
+}
+
 /// A model comparison in progress: one model fitted per chunk.
 struct ModelsRun {
     experiment: sim_core::identify::data::Experiment,
@@ -501,33 +530,7 @@ impl TuneWorker {
                 theta,
             } => {
                 let t0 = now_ms();
-                // Progress at most every PROGRESS_MS keeps the page's watchdog fed.
-                struct Relay {
-                    job: u64,
-                    last: f64,
-                }
-                impl sim_core::numerics::optimise::Observer for Relay {
-                    fn observe(
-                        &mut self,
-                        iteration: usize,
-                        cost: f64,
-                        _: &[f64],
-                    ) -> sim_core::numerics::optimise::Flow {
-                        let now = now_ms();
-                        if now - self.last >= PROGRESS_MS {
-                            self.last = now;
-                            post(
-                                self.job,
-                                FromWorker::Progress {
-                                    iteration,
-                                    best_cost: cost,
-                                },
-                            );
-                        }
-                        sim_core::numerics::optimise::Flow::Continue
-                    }
-                }
-                let mut relay = Relay { job, last: t0 };
+                let mut relay = SearchReporter { job, last_ms: t0 };
                 let out = match crate::lab::robust_tune(&model, cost, decoupler, &theta, &mut relay)
                 {
                     Ok(r) => FromWorker::Done {
@@ -545,21 +548,14 @@ impl TuneWorker {
                 theta,
             } => {
                 let t0 = now_ms();
-                // Progress at most every PROGRESS_MS keeps the page's watchdog fed.
-                let mut last = t0;
+                let mut reporter = SearchReporter { job, last_ms: t0 };
                 let out = match crate::lab::tradeoff(&model, decoupler, &theta, |_, p| {
-                    let now = now_ms();
-                    if now - last >= PROGRESS_MS {
-                        last = now;
-                        post(
-                            job,
-                            FromWorker::Progress {
-                                iteration: p.iteration,
-                                best_cost: p.best_cost,
-                            },
-                        );
-                    }
-                    sim_core::numerics::optimise::Flow::Continue
+                    sim_core::numerics::optimise::Observer::observe(
+                        &mut reporter,
+                        p.iteration,
+                        p.best_cost,
+                        &p.best,
+                    )
                 }) {
                     Ok(points) => FromWorker::TradedOff(points, now_ms() - t0),
                     Err(e) => FromWorker::Failed(e),

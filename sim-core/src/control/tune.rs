@@ -710,7 +710,8 @@ impl Tuner {
         if infeasibility > 0.0 {
             return Ok(infeasibility);
         }
-        let band = crate::analysis::band::true_band_hz(&h)?;
+        // The DC reading is inside the band (checked above): where the gain first leaves it.
+        let band = crate::analysis::band::band_edge(&h, 0.5f64.sqrt(), 2f64.sqrt())?.edge_hz;
         Ok(-band
             .unwrap_or(crate::analysis::band::BAND_SEARCH_MAX_HZ)
             .min(self.spec.band_limit_hz))
