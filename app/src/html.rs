@@ -58,6 +58,42 @@ pub fn esc(t: &str) -> String {
     out
 }
 
+/// One read-out of a `<dl>`: its label, test id, exact value (`data-value`, none when
+/// absent) and the text shown ("—" when the text is empty).
+pub struct Readout<'a> {
+    /// The `<dt>`.
+    pub label: &'a str,
+    /// The `<dd>`'s `data-testid`.
+    pub testid: &'a str,
+    /// The exact value.
+    pub value: Option<String>,
+    /// What a person reads.
+    pub text: String,
+}
+
+/// The `<dt>`/`<dd>` pairs of a read-out list (set as the `<dl>`'s `inner_html`).
+pub fn readouts(items: &[Readout<'_>]) -> String {
+    items
+        .iter()
+        .map(|r| {
+            format!(
+                "<dt>{}</dt><dd data-testid=\"{}\"{}>{}</dd>",
+                esc(r.label),
+                r.testid,
+                r.value
+                    .as_ref()
+                    .map(|v| format!(" data-value=\"{}\"", esc(v)))
+                    .unwrap_or_default(),
+                if r.text.is_empty() {
+                    "—".to_string()
+                } else {
+                    esc(&r.text)
+                }
+            )
+        })
+        .collect()
+}
+
 /// A number cell: the exact value in `data-value`, `digits` significant digits shown, then
 /// `extra` (already HTML); "—" when there is no value.
 pub fn num_cell(v: Option<f64>, digits: usize, extra: &str) -> String {

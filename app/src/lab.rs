@@ -55,12 +55,45 @@ pub fn robustness(
     decoupler: DecouplerChoice,
     coeffs: &[f64; 4],
 ) -> Result<sim_core::control::robust::RobustReport, String> {
+    let whole = robust_run(
+        model,
+        decoupler,
+        coeffs,
+        sim_core::control::robust::Part::WHOLE,
+    )?
+    .finish()
+    .map_err(|e| e.to_string())?;
+    sim_core::control::robust::RobustReport::from_parts(&ROBUST_OPTIONS, &[whole])
+        .map_err(|e| e.to_string())
+}
+
+/// The Monte Carlo's options: sim-core's default (200 draws, seed 1).
+pub const ROBUST_OPTIONS: sim_core::control::robust::RobustOptions =
+    sim_core::control::robust::RobustOptions {
+        draws: 200,
+        seed: 1,
+        horizon_s: 10.0,
+        samples: 201,
+        disturbance_n: 0.03,
+    };
+
+/// Workers the analysis panel deals the draws to (one a core of a two-core machine).
+pub const ROBUST_WORKERS: usize = 2;
+
+/// One share of [`robustness`]'s draws, ready for its two stages.
+pub fn robust_run(
+    model: &JigModel,
+    decoupler: DecouplerChoice,
+    coeffs: &[f64; 4],
+    part: sim_core::control::robust::Part,
+) -> Result<sim_core::control::robust::RobustRun, String> {
     let [a1, a2, a3, a4] = *coeffs;
-    sim_core::control::robust::robust(
+    sim_core::control::robust::RobustRun::new(
         model,
         decoupler,
         sim_core::control::LeadLag { a1, a2, a3, a4 },
-        &sim_core::control::robust::RobustOptions::default(),
+        &ROBUST_OPTIONS,
+        part,
     )
     .map_err(|e| e.to_string())
 }
@@ -76,12 +109,8 @@ pub fn retune(
     decoupler: DecouplerChoice,
     theta: &[f64; 4],
 ) -> Result<Vec<f64>, String> {
-    let mut t = tuner(model, cost, decoupler)?;
-    t.spec.max_iterations = RETUNE_ITERATIONS;
-    let mut run = t.start(theta).map_err(|e| e.to_string())?;
-    while run.advance(RETUNE_ITERATIONS) == sim_core::numerics::optimise::RunState::Running {}
-    run.finish(false)
-        .map(|r| r.best.theta)
+    tuner(model, cost, decoupler)?
+        .retune(theta, RETUNE_ITERATIONS)
         .map_err(|e| e.to_string())
 }
 
@@ -597,6 +626,14 @@ pub fn bench(
 mod tests {
     use super::*;
     use sim_core::jig::model::{ChannelId, Estimator, Origin};
+
+    #[test]
+    fn the_pages_monte_carlo_is_sim_cores_default() {
+        assert_eq!(
+            ROBUST_OPTIONS,
+            sim_core::control::robust::RobustOptions::default()
+        );
+    }
 
     #[test]
     fn a_second_order_fit_becomes_the_channel_it_identified() {

@@ -65,6 +65,7 @@ impl Readout {
         Pointer {
             charts: RwSignal::new(Vec::new()),
             at: self.at,
+            on_drag: None,
         }
     }
 
@@ -86,6 +87,9 @@ impl Readout {
 pub struct Pointer {
     charts: RwSignal<Charts>,
     at: RwSignal<Option<(String, f64, f64)>>,
+    /// Called with each pointer event of a drag (the button pressed, then each move while
+    /// it is held), for a plot a person drags on.
+    on_drag: Option<Callback<web_sys::PointerEvent>>,
 }
 
 impl Pointer {
@@ -115,6 +119,26 @@ impl Pointer {
         self.at.set(found);
     }
 
+    /// The data point under a pointer event on this canvas and the chart's pixels per unit
+    /// on each axis (for distances as the eye sees them), if it is inside a chart.
+    pub fn data_under(&self, ev: &web_sys::PointerEvent) -> Option<((f64, f64), (f64, f64))> {
+        let (px, py) = canvas_pixel(ev)?;
+        self.charts.with_untracked(|cs| {
+            let (k, x, y) = locate(cs, px, py)?;
+            let m = &cs[k];
+            let per = |p: (f64, f64), v: (f64, f64)| ((p.1 - p.0) / (v.1 - v.0)).abs();
+            Some(((x, y), (per(m.px, m.x), per(m.py, m.y))))
+        })
+    }
+
+    /// The same pointer, its canvas handing drags to `on_drag`.
+    pub fn with_drag(self, on_drag: Callback<web_sys::PointerEvent>) -> Self {
+        Self {
+            on_drag: Some(on_drag),
+            ..self
+        }
+    }
+
     /// Handles the pointer leaving the canvas.
     pub fn left(&self) {
         self.at.set(None);
@@ -130,11 +154,26 @@ impl Pointer {
         label: &'static str,
         draws: ReadSignal<u32>,
     ) -> impl IntoView {
+        let drag = self.on_drag;
         view! {
             <canvas node_ref=node data-testid=testid
                 data-draws=move || draws.get().to_string()
                 data-charts=move || self.charts_json()
-                on:pointermove=move |ev| self.moved(ev)
+                style=drag.map(|_| "touch-action: none; cursor: crosshair")
+                on:pointerdown=move |ev| {
+                    if let Some(cb) = drag {
+                        if let Some(t) = ev.target().and_then(|t| t.dyn_into::<web_sys::Element>().ok()) {
+                            let _ = t.set_pointer_capture(ev.pointer_id());
+                        }
+                        cb.run(ev);
+                    }
+                }
+                on:pointermove=move |ev| {
+                    if let Some(cb) = drag.filter(|_| ev.buttons() & 1 == 1) {
+                        cb.run(ev.clone());
+                    }
+                    self.moved(ev)
+                }
                 on:pointerleave=move |_| self.left()
                 width=width.to_string() height=height.to_string() aria-label=label></canvas>
         }

@@ -182,14 +182,18 @@ pub enum ToWorker {
         /// Q15 coefficient word.
         word: sim_core::control::digital::CoefficientWord,
     },
-    /// Monte Carlo over the model's fit uncertainty ([`crate::lab::robustness`]).
-    Robust {
+    /// A share of the Monte Carlo over the model's fit uncertainty
+    /// ([`crate::lab::robust_run`]): answered twice, with the curves
+    /// ([`FromWorker::RobustFans`]) and then with the margins too ([`FromWorker::RobustDrawn`]).
+    RobustPart {
         /// The jig's model (its identified channels carry their covariance).
         model: Box<sim_core::jig::JigModel>,
         /// Decoupler of the nominal model.
         decoupler: sim_core::jig::DecouplerChoice,
         /// Lead-lag coefficients.
         coeffs: [f64; 4],
+        /// Which share of the draws.
+        part: sim_core::control::robust::Part,
     },
     /// The reproduction report (the thesis's numbers beside ours): it solves beam models and
     /// closed loops, so it is computed here and its code stays out of the page.
@@ -198,6 +202,26 @@ pub enum ToWorker {
     DebugPanic,
     /// Never answer again (tests of the watchdog).
     DebugHang,
+    /// The report of shares of the draws ([`FromWorker::RobustFans`] or
+    /// [`FromWorker::RobustDrawn`] bytes, one a share), answered by
+    /// [`FromWorker::Robustness`]. The page only passes the bytes on, so the report's code
+    /// stays in the worker.
+    MergeRobust(Vec<serde_bytes::ByteBuf>),
+    /// The analysis panel's loop-shaping section for this loop
+    /// ([`crate::panels::analysis::shaping_of`]).
+    Shaping {
+        /// The jig's model.
+        model: Box<sim_core::jig::JigModel>,
+        /// Cost function (the loop evaluation's).
+        cost: sim_core::control::CostKind,
+        /// Decoupler.
+        decoupler: sim_core::jig::DecouplerChoice,
+        /// Lead-lag coefficients.
+        coeffs: [f64; 4],
+    },
+    /// An acceleration profile's CSV text for the accelerometer panel (files are read here,
+    /// so the readers stay out of the page).
+    ParseProfile(String),
 }
 
 /// What the worker reports.
@@ -243,8 +267,8 @@ pub enum FromWorker {
     },
     /// The five-cost comparison, with its time inside the worker (ms).
     Compared(Vec<sim_core::control::tune::ComparisonRow>, f64),
-    /// The Monte Carlo report with its time inside the worker (ms), or why there is none.
-    Robustness(Result<(Box<sim_core::control::robust::RobustReport>, f64), String>),
+    /// The merged report of [`ToWorker::MergeRobust`], or why there is none.
+    Robustness(Result<Box<sim_core::control::robust::RobustReport>, String>),
     /// The reproduction report, or why it could not be computed.
     Reproduced(Result<Vec<sim_core::report::reproduction::ReproductionItem>, String>),
     /// The instrument's trade-off, with its time inside the worker (ms).
@@ -257,6 +281,15 @@ pub enum FromWorker {
     SweepSeen(Box<crate::lab::SweepSummary>),
     /// The bench step, or why it could not be computed.
     Bench(Result<Box<crate::lab::BenchView>, String>),
+    /// A share's curves (the first stage): its encoded `RobustDraws` and the time inside the
+    /// worker (ms).
+    RobustFans(serde_bytes::ByteBuf, f64),
+    /// A share's every number (its encoded `RobustDraws`), or why there is none.
+    RobustDrawn(Result<serde_bytes::ByteBuf, String>),
+    /// The loop-shaping section's view, or why there is none.
+    Shaped(Result<Box<crate::panels::analysis::ShapingView>, String>),
+    /// The profile read, or why it could not be.
+    ProfileParsed(Result<Box<sim_core::instrument::accelerometer::Profile>, String>),
 }
 
 impl FromWorker {
@@ -269,6 +302,7 @@ impl FromWorker {
                 | FromWorker::FitProgress(_)
                 | FromWorker::CompareProgress(_)
                 | FromWorker::SweepSeen(_)
+                | FromWorker::RobustFans(..)
         )
     }
 }
@@ -648,16 +682,70 @@ impl TuneWorker {
                         .map(Box::new),
                 ),
             ),
-            ToWorker::Robust {
+            ToWorker::RobustPart {
                 model,
                 decoupler,
                 coeffs,
+                part,
             } => {
                 let t0 = now_ms();
-                let r = crate::lab::robustness(&model, decoupler, &coeffs)
-                    .map(|r| (Box::new(r), now_ms() - t0));
+                let r = crate::lab::robust_run(&model, decoupler, &coeffs, part).and_then(|run| {
+                    if let Ok(bytes) = encode(&run.fans()) {
+                        post(
+                            job,
+                            FromWorker::RobustFans(
+                                serde_bytes::ByteBuf::from(bytes),
+                                now_ms() - t0,
+                            ),
+                        );
+                    }
+                    run.finish()
+                        .map_err(|e| e.to_string())
+                        .and_then(|d| encode(&d))
+                        .map(serde_bytes::ByteBuf::from)
+                });
+                post(job, FromWorker::RobustDrawn(r));
+            }
+            ToWorker::MergeRobust(parts) => {
+                let r = parts
+                    .iter()
+                    .map(|b| decode::<sim_core::control::robust::RobustDraws>(b))
+                    .collect::<Result<Vec<_>, String>>()
+                    .and_then(|p| {
+                        sim_core::control::robust::RobustReport::from_parts(
+                            &crate::lab::ROBUST_OPTIONS,
+                            &p,
+                        )
+                        .map_err(|e| e.to_string())
+                    })
+                    .map(Box::new);
                 post(job, FromWorker::Robustness(r));
             }
+            ToWorker::Shaping {
+                model,
+                cost,
+                decoupler,
+                coeffs,
+            } => post(
+                job,
+                FromWorker::Shaped(
+                    crate::panels::analysis::shaping_of(&crate::LoopKey {
+                        model: *model,
+                        cost,
+                        decoupler,
+                        coeffs,
+                    })
+                    .map(Box::new),
+                ),
+            ),
+            ToWorker::ParseProfile(text) => post(
+                job,
+                FromWorker::ProfileParsed(
+                    sim_core::instrument::accelerometer::Profile::parse_csv(&text)
+                        .map(Box::new)
+                        .map_err(|e| e.to_string()),
+                ),
+            ),
             ToWorker::Reproduce => post(
                 job,
                 FromWorker::Reproduced(

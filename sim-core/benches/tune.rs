@@ -1,5 +1,6 @@
 //! Criterion benchmarks of controller tuning on the two-axis loop (16 states), 10 s at
-//! 1 kHz per evaluation. Run: `cargo bench -p sim-core --bench tune`.
+//! 1 kHz per evaluation, the uncertainty fan and the live re-tune step. Run:
+//! `cargo bench -p sim-core --bench tune`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sim_core::control::tune::{TuneSpec, Tuner};
@@ -86,6 +87,63 @@ fn benches(c: &mut Criterion) {
             )
         })
     });
+    // The first stage alone: what the page draws before the margins (its curves, P(stable)).
+    group.bench_function("the curves' stage, 200 draws (16-state loop)", |b| {
+        b.iter(|| {
+            black_box(
+                sim_core::control::robust::RobustRun::new(
+                    &model,
+                    sim_core::jig::DecouplerChoice::Printed,
+                    sim_core::control::LeadLag {
+                        a1: START[0],
+                        a2: START[1],
+                        a3: START[2],
+                        a4: START[3],
+                    },
+                    &sim_core::control::robust::RobustOptions::default(),
+                    sim_core::control::robust::Part::WHOLE,
+                )
+                .expect("robust")
+                .fans(),
+            )
+        })
+    });
+    group.finish();
+    // The live re-tune step: the page's re-tune after a drag of a plant parameter (60
+    // iterations of the search from the last optimum, the tuner rebuilt for the new plant).
+    let spec = |m: &sim_core::jig::JigModel| TuneSpec {
+        cost: CostKind::Iae,
+        bias_a: m.bias_current_a,
+        max_current_a: m.driver_max_current_a,
+        band_limit_hz: m.sensor.sample_rate_hz / 10.0,
+        ..TuneSpec::default()
+    };
+    let base = sim_core::jig::JigModel::thesis();
+    let template = |m: &sim_core::jig::JigModel| {
+        m.loop_template(sim_core::jig::DecouplerChoice::Printed)
+            .expect("template")
+    };
+    let optimum = Tuner::new(template(&base), spec(&base))
+        .and_then(|mut t| t.tune(&START, 0, 1, |_| Flow::Continue))
+        .expect("optimum")
+        .best
+        .theta;
+    let mut moved = base.clone();
+    moved.channels[0].stiffness_per_s2 *= 1.02;
+    let mut group = c.benchmark_group("live re-tune");
+    group.sample_size(10);
+    group.bench_function(
+        "60 iterations from the optimum after ωn² of G_XX moves 2 % (IAE, 16 states)",
+        |b| {
+            b.iter(|| {
+                black_box(
+                    Tuner::new(template(&moved), spec(&moved))
+                        .and_then(|t| t.retune(&optimum, 60))
+                        .expect("re-tune"),
+                )
+            })
+        },
+    );
     group.finish();
 }
 

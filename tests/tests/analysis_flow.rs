@@ -12,6 +12,168 @@ use std::time::Duration;
 
 const T: Duration = Duration::from_secs(60);
 
+/// Drags on the root locus as a person would (press at the loop's own pole, move along a
+/// branch, release) and checks the page's gain k and its poles against sim-core natively for
+/// the point the page saw last; then moves the gain slider.
+async fn drag_on_the_locus(c: &fantoccini::Client, v: &app::panels::analysis::ShapingView) {
+    use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
+    let maps = wait_for("the locus's chart", T, || chart_maps(c, "ana-locus")).await;
+    let m = &maps[0];
+    // Canvas pixels to the viewport's CSS pixels.
+    let rect: Vec<f64> = c
+        .execute(
+            "const el = document.querySelector(\"[data-testid='ana-locus']\");
+             el.scrollIntoView({block: 'center'});
+             const r = el.getBoundingClientRect();
+             return [r.left, r.top, r.width / el.width, r.height / el.height];",
+            vec![],
+        )
+        .await
+        .expect("the canvas's place")
+        .as_array()
+        .expect("numbers")
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect();
+    let to_view = |z: sim_core::Complex64| {
+        let px = m.px.0 + (z.re - m.x.0) / (m.x.1 - m.x.0) * (m.px.1 - m.px.0);
+        let py = m.py.0 + (z.im - m.y.0) / (m.y.1 - m.y.0) * (m.py.1 - m.py.0);
+        (rect[0] + px * rect[2], rect[1] + py * rect[3])
+    };
+    let inside = |z: &&sim_core::Complex64| {
+        z.re > m.x.0.min(m.x.1)
+            && z.re < m.x.0.max(m.x.1)
+            && z.im > m.y.0.min(m.y.1)
+            && z.im < m.y.0.max(m.y.1)
+    };
+    // From the highest pole at k = 1 to that branch's pole three grid gains up.
+    let one = v.gains.iter().position(|k| *k == 1.0).expect("k = 1");
+    let top = |poles: &[sim_core::Complex64]| {
+        poles
+            .iter()
+            .filter(inside)
+            .copied()
+            .max_by(|a, b| a.im.total_cmp(&b.im))
+            .expect("a pole in view")
+    };
+    let (from, to) = (to_view(top(&v.locus[one])), to_view(top(&v.locus[one + 3])));
+    let mv = |(x, y): (f64, f64)| PointerAction::MoveTo {
+        duration: Some(Duration::from_millis(50)),
+        x: x.round(),
+        y: y.round(),
+    };
+    let mid = (0.5 * (from.0 + to.0), 0.5 * (from.1 + to.1));
+    let drag = MouseActions::new("mouse".into())
+        .then(mv(from))
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(mv(mid))
+        .then(mv(to))
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(drag).await.expect("drag on the locus");
+    c.release_actions().await.expect("release");
+    let got = wait_for("the dragged gain", T, || async {
+        testid_attr(c, "ana-locus-k", "data-value")
+            .await?
+            .parse::<f64>()
+            .ok()
+    })
+    .await;
+    // The point the page saw last (the pointer read-out) gives sim-core's gain natively.
+    let (x, y) = (
+        testid_attr(c, "ana-pointer", "data-x")
+            .await
+            .and_then(|v| v.parse::<f64>().ok())
+            .expect("x"),
+        testid_attr(c, "ana-pointer", "data-y")
+            .await
+            .and_then(|v| v.parse::<f64>().ok())
+            .expect("y"),
+    );
+    let per = |p: (f64, f64), r: (f64, f64)| ((p.1 - p.0) / (r.1 - r.0)).abs();
+    let want = v
+        .locus_form
+        .gain_nearest(
+            &v.gains,
+            &v.locus,
+            sim_core::Complex64::new(x, y),
+            (per(m.px, m.x), per(m.py, m.y)),
+        )
+        .expect("native gain");
+    assert!(same(got, want), "dragged to k = {got}, natively {want}");
+    // The marked poles are as near the pointer as any point of the drawn locus (on screen).
+    let weight = (per(m.px, m.x), per(m.py, m.y));
+    let dist = |poles: &[sim_core::Complex64]| {
+        poles
+            .iter()
+            .map(|p| (weight.0 * (p.re - x)).hypot(weight.1 * (p.im - y)))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let at_got = dist(&v.locus_form.poles(got).expect("poles"));
+    let grid = v
+        .locus
+        .iter()
+        .map(|p| dist(p))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        at_got <= grid + 1e-9,
+        "k = {got} puts a pole {at_got} px from the pointer, the drawn locus {grid} px"
+    );
+    let at = app::panels::analysis::LocusPoint::of(v, got).expect("native poles");
+    let unstable = testid_attr(c, "ana-locus-k", "data-unstable").await;
+    assert_eq!(unstable, Some(at.unstable_poles().to_string()));
+    let zeta = testid_attr(c, "ana-locus-k", "data-zeta").await;
+    assert_eq!(
+        zeta,
+        Some(
+            at.least_damping()
+                .map(|z| z.to_string())
+                .unwrap_or_default()
+        )
+    );
+    println!(
+        "root locus dragged to k = {got:.4}: {} pole(s) in the RHP, least damping {:?}",
+        at.unstable_poles(),
+        at.least_damping()
+    );
+    let shot = c.screenshot().await.expect("screenshot");
+    std::fs::write(artifacts_dir().join("root-locus-drag.png"), &shot).expect("artifact");
+    // The slider: k = 10^1.5, the poles sim-core gives there.
+    c.execute(
+        "const el = document.querySelector(\"[data-testid='ana-locus-k-slider']\");
+         el.value = '1.5';
+         el.dispatchEvent(new Event('input', { bubbles: true }));",
+        vec![],
+    )
+    .await
+    .expect("move the slider");
+    let k = 10f64.powf(1.5);
+    wait_for("the slider's gain", T, || async {
+        let g = testid_attr(c, "ana-locus-k", "data-value")
+            .await?
+            .parse::<f64>()
+            .ok()?;
+        same(g, k).then_some(())
+    })
+    .await;
+    let at = app::panels::analysis::LocusPoint::of(v, k).expect("native poles");
+    assert_eq!(
+        testid_attr(c, "ana-locus-k", "data-unstable").await,
+        Some(at.unstable_poles().to_string())
+    );
+    foa_tests::click(c, "ana-locus-reset").await;
+    wait_for("k back to 1", T, || async {
+        testid_attr(c, "ana-locus-k", "data-value")
+            .await
+            .filter(|v| v.is_empty())
+            .map(|_| ())
+    })
+    .await;
+}
+
 fn same(a: f64, b: f64) -> bool {
     a == b || (a - b).abs() <= 1e-9 * b.abs()
 }
@@ -130,6 +292,9 @@ async fn margins_follow_the_controller() {
             wait_for(&format!("the charts of {id}"), T, || chart_maps(&c, id)).await;
         }
         println!("root locus: stable for k from {lo} to {hi} of the grid");
+        if step == 0 {
+            drag_on_the_locus(&c, &want_view).await;
+        }
         // The Gang of Four is drawn: four curves on a log axis over the Bode grid.
         let maps = wait_for("the Gang of Four's charts", T, || {
             chart_maps(&c, "ana-gang")

@@ -147,6 +147,31 @@ async fn the_bandwidth_cost_and_the_tradeoff_match_sim_core() {
     for w in rows.windows(2) {
         assert!(w[1].2 <= w[0].2 + 1e-9, "the band fell as the limit grew");
     }
+    // The curve: its axes hold every limit and every feasible band (log₁₀ Hz).
+    let maps = wait_for("the trade-off curve", T, || {
+        foa_tests::chart_maps(&c, "ctl-tradeoff-plot")
+    })
+    .await;
+    let m = &maps[0];
+    let limits = app::lab::tradeoff_limits(&fp);
+    for (k, limit) in limits.iter().enumerate() {
+        let row = format!("ctl-tradeoff-{k}");
+        if let Some(band) = cell(&c, &row, 2).await {
+            assert!(
+                m.x.0 <= *limit
+                    && *limit <= m.x.1
+                    && m.y.0 <= band.log10()
+                    && band.log10() <= m.y.1,
+                "limit {limit} A, band {band} Hz outside the curve's axes {m:?}"
+            );
+        }
+    }
+    c.execute(
+        "document.querySelector(\"[data-testid='ctl-tradeoff-plot']\").scrollIntoView({block: 'center'});",
+        vec![],
+    )
+    .await
+    .expect("scroll to the curve");
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("instrument-tradeoff.png"), &shot).expect("artifact");
 

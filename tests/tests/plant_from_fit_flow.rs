@@ -133,13 +133,31 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     .await;
     let ms = testid_attr(&c, "ana-robust-ms", "data-value")
         .await
-        .and_then(|v| v.parse::<f64>().ok())
-        .expect("time");
+        .and_then(|v| v.parse::<f64>().ok());
+    let Some(ms) = ms else {
+        let html = c
+            .execute(
+                "return document.querySelector(\"[data-testid='ana-robust']\").innerHTML;",
+                vec![],
+            )
+            .await;
+        panic!("no time in the uncertainty section: {html:?}");
+    };
+    assert_eq!(p, robust.p_stable);
+    // The margins follow the curves.
+    let total = wait_for("the draws' margins", T, || async {
+        testid_attr(&c, "ana-robust-total-ms", "data-value")
+            .await?
+            .parse::<f64>()
+            .ok()
+    })
+    .await;
     println!(
-        "200 draws in the worker: {ms:.0} ms; P(stable) {p} (sim-core natively {})",
+        "200 draws in {} workers: curves and P(stable) {ms:.0} ms, margins {total:.0} ms; \
+         P(stable) {p} (sim-core natively {})",
+        app::lab::ROBUST_WORKERS,
         robust.p_stable
     );
-    assert_eq!(p, robust.p_stable);
     let disk = testid_attr(&c, "ana-robust-disk", "data-value")
         .await
         .and_then(|v| v.parse::<f64>().ok())
@@ -154,6 +172,60 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
     }
     let shot = c.screenshot().await.expect("screenshot");
     std::fs::write(artifacts_dir().join("robust-from-fit.png"), &shot).expect("artifact");
+    // With the workers started, each change of the loop draws again: the time a person waits
+    // for the curves (the first answer above included starting three workers). Five changes
+    // of α₁, each equal to sim-core's P(stable) natively.
+    let mut warm = Vec::new();
+    for (k, a1) in [21.0, 22.0, 23.0, 24.0, 25.0].into_iter().enumerate() {
+        let before: u32 = testid_attr(&c, "ana-robust-ms", "data-request")
+            .await
+            .and_then(|v| v.parse().ok())
+            .expect("the request number");
+        look_at(&c, "ctl-title").await;
+        foa_tests::set_value(&c, "ctl-a1", &a1.to_string()).await;
+        look_at(&c, "ana-title").await;
+        let total = wait_for(&format!("the draws after change {k}"), T, || async {
+            let r: u32 = testid_attr(&c, "ana-robust-ms", "data-request")
+                .await?
+                .parse()
+                .ok()?;
+            let t = testid_attr(&c, "ana-robust-total-ms", "data-value").await?;
+            (r > before).then_some(t)
+        })
+        .await;
+        let fan = testid_attr(&c, "ana-robust-ms", "data-value")
+            .await
+            .and_then(|v| v.parse::<f64>().ok())
+            .expect("the curves' time");
+        let inside = testid_attr(&c, "ana-robust-ms", "data-worker-ms")
+            .await
+            .and_then(|v| v.parse::<f64>().ok())
+            .expect("the time inside the workers");
+        let fans_in = testid_attr(&c, "ana-robust-ms", "data-fans-in-ms")
+            .await
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN);
+        println!("curves {fan} ms: inside a worker {inside}, every share in at {fans_in}");
+        let mut theta = app::lab::START;
+        theta[0] = a1;
+        let native = app::lab::robustness(&want, sim_core::jig::DecouplerChoice::Simple, &theta)
+            .expect("native draws");
+        let p = testid_attr(&c, "ana-robust-pstable", "data-value")
+            .await
+            .and_then(|v| v.parse::<f64>().ok());
+        assert_eq!(p, Some(native.p_stable), "α₁ = {a1}");
+        warm.push((fan, inside, total.parse::<f64>().unwrap_or(f64::NAN)));
+    }
+    println!(
+        "200 draws with the workers running (curves, of them inside a worker, margins), ms: {warm:?}"
+    );
+    let mut fans: Vec<f64> = warm.iter().map(|w| w.0).collect();
+    fans.sort_by(f64::total_cmp);
+    // The issue's aim is 100 ms (met here: see the README); the bound leaves room for a
+    // loaded CI machine.
+    assert!(fans[2] <= 150.0, "the curves' median time {} ms", fans[2]);
+    look_at(&c, "ctl-title").await;
+    foa_tests::set_value(&c, "ctl-a1", &app::lab::START[0].to_string()).await;
 
     // A robust search: the IAE's 90th percentile over 40 draws of the fit, in the worker,
     // gives sim-core's controller natively.

@@ -222,6 +222,52 @@ pub fn AccelerometerPanel() -> impl IntoView {
             )))
         }
     };
+    // Profiles are read in a worker (the CSV readers stay out of the page), started the first
+    // time a file is picked.
+    let reader = StoredValue::new_local(None::<crate::worker_client::WorkerClient>);
+    let reading = StoredValue::new(String::new());
+    let read_profile = move |name: String, text: String| {
+        if reader.with_value(Option::is_none) {
+            let client = crate::worker_client::WorkerClient::spawn(
+                move |m| {
+                    let crate::worker::FromWorker::ProfileParsed(r) = m else {
+                        return;
+                    };
+                    let name = reading.get_value();
+                    match r {
+                        Ok(p) => {
+                            set_input_error.set(None);
+                            set_profile_note.set(format!(
+                                "{name}: {} samples over {} s",
+                                p.t_s().len(),
+                                sig(p.end_s(), 4)
+                            ));
+                            motion.update(|m| {
+                                m.profile = Some(*p);
+                                m.kind = MotionKind::Profile;
+                            });
+                        }
+                        Err(e) => set_input_error.set(Some(format!("{name}: {e}"))),
+                    }
+                },
+                move |why| set_input_error.set(Some(why.message())),
+            );
+            reader.set_value(client);
+        }
+        reading.set_value(name);
+        let sent = reader.with_value(|w| match w {
+            Some(w) if w.usable() => {
+                w.send(crate::worker::ToWorker::ParseProfile(text));
+                true
+            }
+            _ => false,
+        });
+        if !sent {
+            set_input_error.set(Some(
+                "profiles are read in a Web Worker, which this page could not start".into(),
+            ));
+        }
+    };
     let ok = move || result.get().ok();
     let err = move || {
         input_error
@@ -256,16 +302,9 @@ pub fn AccelerometerPanel() -> impl IntoView {
                         if let Some(file) = crate::panels::identify_common::picked_file(&ev) {
                             let name = file.name();
                             leptos::task::spawn_local(async move {
-                                match crate::panels::identify_common::read_file(file).await.and_then(|t| Profile::parse_csv(&t).map_err(|e| e.to_string())) {
-                                    Ok(p) => {
-                                        set_input_error.set(None);
-                                        set_profile_note.set(format!("{name}: {} samples over {} s", p.t_s().len(), sig(p.end_s(), 4)));
-                                        motion.update(|m| {
-                                            m.profile = Some(p);
-                                            m.kind = MotionKind::Profile;
-                                        });
-                                    }
-                                    // The last good profile and run stay: a bad file loses nothing.
+                                // The last good profile and run stay: a bad file loses nothing.
+                                match crate::panels::identify_common::read_file(file).await {
+                                    Ok(text) => read_profile(name, text),
                                     Err(e) => set_input_error.set(Some(format!("{name}: {e}"))),
                                 }
                             });

@@ -17,7 +17,7 @@ use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
 use plotters::style::RGBColor;
 use sim_core::analysis::loop_shape::{
-    locus_gains, nichols_m_contour, root_locus, LoopShape, MContour,
+    locus_gains, nichols_m_contour, root_locus, LocusForm, LoopShape, MContour,
 };
 use sim_core::analysis::margins::Margins;
 use sim_core::control::loop_analysis::{
@@ -64,8 +64,8 @@ pub struct AnalysisView {
     pub spectrum_peak_hz: Option<f64>,
 }
 
-/// The loop-shaping section's numbers (computed only while it is open).
-#[derive(Debug, Clone, PartialEq)]
+/// The loop-shaping section's numbers (computed in a worker while the section is open).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShapingView {
     /// Ms, Mt and the disk margins of L.
     pub shape: LoopShape,
@@ -80,6 +80,39 @@ pub struct ShapingView {
     pub stable_gains: Option<(f64, f64)>,
     /// Constant-|T| contours of the Nichols chart: (M in dB, polylines of (deg, dB)).
     pub contours: Vec<MContour>,
+    /// What the locus of the X loop gain L is computed from (the page follows a drag with it).
+    pub locus_form: LocusForm,
+}
+
+/// The loop at a gain multiplier k dragged to on the root locus.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocusPoint {
+    /// k.
+    pub gain: f64,
+    /// The closed-loop poles of 1 + k·L = 0.
+    pub poles: Vec<Complex64>,
+}
+
+impl LocusPoint {
+    /// The poles of 1 + `gain`·L = 0 for the view's L.
+    pub fn of(v: &ShapingView, gain: f64) -> Result<Self, String> {
+        let poles = v.locus_form.poles(gain).map_err(|e| e.to_string())?;
+        Ok(Self { gain, poles })
+    }
+
+    /// Poles in the right half-plane.
+    pub fn unstable_poles(&self) -> usize {
+        self.poles.iter().filter(|p| p.re >= 0.0).count()
+    }
+
+    /// The least damping ratio ζ = −Re p/|p| over the oscillatory poles (`None`: none).
+    pub fn least_damping(&self) -> Option<f64> {
+        self.poles
+            .iter()
+            .filter(|p| p.im.abs() > 1e-9 * p.norm())
+            .map(|p| -p.re / p.norm())
+            .min_by(f64::total_cmp)
+    }
 }
 
 /// The |T| contours drawn on the Nichols chart, dB.
@@ -143,6 +176,7 @@ pub fn loop_shaping(le: &crate::LoopEval, v: &AnalysisView) -> Result<ShapingVie
         locus,
         stable_gains,
         contours,
+        locus_form: LocusForm::of(&l).map_err(e)?,
     })
 }
 
@@ -243,22 +277,10 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
     })
 }
 
-/// The shaping view of `key`'s loop, from the control panel's evaluation when it matches
-/// (else evaluated afresh) and the analysis memo's view.
-fn timed_shaping(
-    key: &crate::LoopKey,
-    shared_loop: &Memo<Result<crate::LoopEval, String>>,
-    analysis: Memo<Result<AnalysisView, String>>,
-) -> Result<ShapingView, String> {
-    crate::timing::timed("loop shaping", || {
-        analysis.with_untracked(|a| {
-            let v = a.as_ref().map_err(|e| e.clone())?;
-            shared_loop.with_untracked(|l| match l {
-                Ok(l) if l.key == *key => loop_shaping(l, v),
-                _ => loop_shaping(&crate::LoopEval::compute(key)?, v),
-            })
-        })
-    })
+/// The shaping view of `key`'s loop (what the worker computes for the section).
+pub fn shaping_of(key: &crate::LoopKey) -> Result<ShapingView, String> {
+    let le = crate::LoopEval::compute(key)?;
+    loop_shaping(&le, &analyse_loop(&le)?)
 }
 
 /// A number with its exact value in `data-value` ("inf" for ∞), `unit` after it.
@@ -275,13 +297,134 @@ fn shape_cell(v: f64, unit: &str) -> String {
 
 /// The uncertainty section's table: P(stable) and each figure's spread over the draws (the
 /// worst, the 5th percentile on the bad side, the median), each row with a test id.
-fn robust_html(r: &RobustReport, ms: f64) -> String {
+/// The Monte Carlo as shown: the report (its margins pending until both workers finish)
+/// and the page's times from the request, ms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustShown {
+    /// The merged report.
+    pub report: Box<RobustReport>,
+    /// Until the report of every worker's curves came back from the merging worker.
+    pub fan_ms: f64,
+    /// Until the report with every margin came back (`None` while they are computed).
+    pub total_ms: Option<f64>,
+    /// The longest first stage inside a worker, ms (the rest of `fan_ms` is messages, the
+    /// merge and waiting for a core).
+    pub worker_ms: f64,
+    /// When every worker's curves were in, before the merge, ms from the request.
+    pub fans_in_ms: f64,
+    /// Which request of the section's this answers (1, 2, …).
+    pub request: u32,
+}
+
+/// The workers' answers to the latest request: each stage's shares, passed on to the merging
+/// worker once all are in (the page never decodes them).
+#[derive(Debug, Default)]
+struct PartsInFlight {
+    started_ms: f64,
+    fan_ms: Option<f64>,
+    fans: Vec<Option<serde_bytes::ByteBuf>>,
+    full: Vec<Option<serde_bytes::ByteBuf>>,
+    /// A merge of this request's shares was asked for and not answered yet.
+    merging: bool,
+    /// The longest first stage inside a worker, ms.
+    worker_ms: f64,
+    /// When every worker's curves were in, ms from the request.
+    fans_in_ms: f64,
+    /// Requests so far (this one's number).
+    request: u32,
+}
+
+/// What a worker's answer asks the panel to do.
+enum Next {
+    /// Have the merging worker make the report of these shares.
+    Merge(Vec<serde_bytes::ByteBuf>),
+    /// Show this.
+    Show(Result<RobustShown, String>),
+}
+
+impl PartsInFlight {
+    fn start(&mut self, now_ms: f64) {
+        let n = crate::lab::ROBUST_WORKERS;
+        let request = self.request + 1;
+        *self = PartsInFlight {
+            request,
+            started_ms: now_ms,
+            fan_ms: None,
+            fans: vec![None; n],
+            full: vec![None; n],
+            merging: false,
+            worker_ms: 0.0,
+            fans_in_ms: 0.0,
+        };
+    }
+
+    /// Worker `i`'s message (`i` = [`crate::lab::ROBUST_WORKERS`] is the merging worker).
+    fn heard(&mut self, i: usize, m: FromWorker) -> Option<Next> {
+        let now = js_sys::Date::now();
+        let full = match m {
+            FromWorker::RobustFans(bytes, ms) => {
+                self.worker_ms = self.worker_ms.max(ms);
+                *self.fans.get_mut(i)? = Some(bytes);
+                false
+            }
+            FromWorker::RobustDrawn(Ok(bytes)) => {
+                *self.full.get_mut(i)? = Some(bytes);
+                true
+            }
+            FromWorker::RobustDrawn(Err(e)) => return Some(Next::Show(Err(e))),
+            FromWorker::Robustness(r) => {
+                if !std::mem::take(&mut self.merging) {
+                    return None; // an earlier request's report
+                }
+                return Some(Next::Show(r.map(|report| {
+                    let fan_ms = *self.fan_ms.get_or_insert(now - self.started_ms);
+                    let total_ms = (!report.margins_pending).then_some(now - self.started_ms);
+                    RobustShown {
+                        report,
+                        fan_ms,
+                        total_ms,
+                        worker_ms: self.worker_ms,
+                        fans_in_ms: self.fans_in_ms,
+                        request: self.request,
+                    }
+                })));
+            }
+            _ => return None,
+        };
+        // The curves are merged once, before the margins (a late stage-one share after the
+        // other worker's full one changes nothing).
+        if !full && self.full.iter().any(Option::is_some) {
+            return None;
+        }
+        let parts: Vec<serde_bytes::ByteBuf> = if full { &self.full } else { &self.fans }
+            .iter()
+            .cloned()
+            .collect::<Option<_>>()?;
+        self.merging = true;
+        if !full {
+            self.fans_in_ms = now - self.started_ms;
+        }
+        Some(Next::Merge(parts))
+    }
+}
+
+fn robust_html(shown: &RobustShown) -> String {
+    let (r, fan_ms) = (&shown.report, shown.fan_ms);
+    let total = match shown.total_ms {
+        Some(ms) => format!(
+            "; the margins after <span data-testid=\"ana-robust-total-ms\" data-value=\"{ms}\">{} \
+             ms</span>",
+            sig(ms, 3)
+        ),
+        None => "; the margins are being computed".into(),
+    };
     let mut h = format!(
         "<p>With the current controller and decoupler, <b data-testid=\"ana-robust-pstable\" \
          data-value=\"{}\">{} of {}</b> draws of the identified channels ({}) give a stable \
-         loop (P = {}){}; computed in <span data-testid=\"ana-robust-ms\" data-value=\"{ms}\">{} \
-         ms</span> in the worker.</p><table data-testid=\"ana-robust-table\"><caption>Over the \
-         stable draws</caption><tr><th>figure</th><th>worst</th><th>5 %</th><th>median</th></tr>",
+         loop (P = {}){}. The curves took <span data-testid=\"ana-robust-ms\" \
+         data-value=\"{fan_ms}\" data-worker-ms=\"{}\" data-fans-in-ms=\"{}\" data-request=\"{}\">{} ms</span> in {} workers{total}.</p><table \
+         data-testid=\"ana-robust-table\"><caption>Over the stable draws</caption><tr>\
+         <th>figure</th><th>worst</th><th>5 %</th><th>median</th></tr>",
         r.p_stable,
         r.stable_draws,
         r.draws,
@@ -299,7 +442,11 @@ fn robust_html(r: &RobustReport, ms: f64) -> String {
         } else {
             String::new()
         },
-        sig(ms, 3),
+        shown.worker_ms,
+        shown.fans_in_ms,
+        shown.request,
+        sig(fan_ms, 3),
+        crate::lab::ROBUST_WORKERS,
     );
     let rows: [(&str, &str, Option<Spread>, &str); 5] = [
         ("ana-robust-gm", "gain margin", r.gain_margin_db, " dB"),
@@ -334,12 +481,47 @@ fn robust_html(r: &RobustReport, ms: f64) -> String {
                 cell(s.p05),
                 cell(s.median)
             ),
+            None if r.margins_pending => format!(
+                "<tr data-testid=\"{id}\"><td>{name}</td><td colspan=\"3\">computing…</td></tr>"
+            ),
             None => {
                 format!("<tr data-testid=\"{id}\"><td>{name}</td><td colspan=\"3\">—</td></tr>")
             }
         };
     }
     h + "</table>"
+}
+
+/// The root locus's read-out at the dragged gain (`data-value` k, `data-unstable` the poles
+/// in the right half-plane, `data-zeta` the least damping).
+fn locus_html(d: Option<&Result<LocusPoint, String>>) -> String {
+    match d {
+        None => "<span data-testid=\"ana-locus-k\" data-value=\"\">Drag along the locus (or move \
+                 the slider) to see the poles at k·L (○).</span>"
+            .into(),
+        Some(Err(e)) => format!(
+            "<span data-testid=\"ana-locus-k\" data-value=\"\" role=\"alert\">{}</span>",
+            crate::html::esc(e)
+        ),
+        Some(Ok(d)) => {
+            let zeta = d.least_damping();
+            format!(
+                "<span data-testid=\"ana-locus-k\" data-value=\"{}\" data-unstable=\"{}\" \
+                 data-zeta=\"{}\">k = {} ({} dB): {}{}</span>",
+                d.gain,
+                d.unstable_poles(),
+                zeta.map(|z| z.to_string()).unwrap_or_default(),
+                sig(d.gain, 4),
+                sig(20.0 * d.gain.log10(), 3),
+                match d.unstable_poles() {
+                    0 => "stable".to_string(),
+                    n => format!("unstable, {n} pole(s) in the right half-plane"),
+                },
+                zeta.map(|z| format!(", least damping ζ = {}", sig(z, 3)))
+                    .unwrap_or_default(),
+            )
+        }
+    }
 }
 
 /// The loop-shaping table: Ms, Mt, the three disk margins and the root locus's stable
@@ -416,6 +598,88 @@ fn db(v: f64) -> String {
     }
 }
 
+/// The panel's read-out list (margins, force, spectrum peak, verdict); dashes without a loop.
+fn readouts_html(v: Option<&Readouts>) -> String {
+    use crate::html::Readout;
+    let m = v.map(|v| &v.margins);
+    let at = |w: Option<f64>| {
+        w.map(|w| format!(" at {} rad/s", sig(w, 4)))
+            .unwrap_or_default()
+    };
+    let value = |x: Option<f64>| x.map(|x| x.to_string());
+    crate::html::readouts(&[
+        Readout {
+            label: "Gain margin",
+            testid: "ana-gm",
+            value: value(m.map(|m| m.gain_margin)),
+            text: m
+                .map(|m| format!("{}{}", db(m.gain_margin), at(m.gain_margin_omega_rad_s)))
+                .unwrap_or_default(),
+        },
+        Readout {
+            label: "Phase margin",
+            testid: "ana-pm",
+            value: value(m.map(|m| m.phase_margin_deg)),
+            text: m
+                .map(|m| {
+                    if m.phase_margin_deg.is_finite() {
+                        format!(
+                            "{}°{}",
+                            sig(m.phase_margin_deg, 4),
+                            at(m.phase_margin_omega_rad_s)
+                        )
+                    } else {
+                        "∞ (no gain crossover)".into()
+                    }
+                })
+                .unwrap_or_default(),
+        },
+        Readout {
+            label: "Delay margin",
+            testid: "ana-dm",
+            value: None,
+            text: m
+                .map(|m| {
+                    if m.delay_margin_s.is_finite() {
+                        format!("{} ms", sig(m.delay_margin_s * 1e3, 4))
+                    } else {
+                        "∞".into()
+                    }
+                })
+                .unwrap_or_default(),
+        },
+        Readout {
+            label: "Peak control force k_F·|i_c|",
+            testid: "ana-peak-force-n",
+            value: value(v.and_then(|v| v.peak_control_force_n)),
+            text: v
+                .and_then(|v| v.peak_control_force_n)
+                .map(|f| format!("{} N", sig(f, 4)))
+                .unwrap_or_default(),
+        },
+        Readout {
+            label: "Strongest frequency in the X response",
+            testid: "ana-spectrum-peak-hz",
+            value: value(v.and_then(|v| v.spectrum_peak_hz)),
+            text: v
+                .and_then(|v| v.spectrum_peak_hz)
+                .map(|f| format!("{} Hz", sig(f, 4)))
+                .unwrap_or_default(),
+        },
+        Readout {
+            label: "Closed loop (Nyquist)",
+            testid: "ana-rhp",
+            value: m.map(|m| m.closed_loop_rhp_poles.to_string()),
+            text: m
+                .map(|m| match m.closed_loop_rhp_poles {
+                    0 => "stable".to_string(),
+                    n => format!("unstable: {n} pole(s) in the right half-plane"),
+                })
+                .unwrap_or_default(),
+        },
+    ])
+}
+
 /// Bode, margins, pole-zero map and phase portrait of the current loop.
 #[component]
 pub fn AnalysisPanel() -> impl IntoView {
@@ -458,38 +722,57 @@ pub fn AnalysisPanel() -> impl IntoView {
     // Uncertainty from the model's own fit: 200 draws in a worker, asked while the section is
     // open, once the inputs have rested (a drag asks once, at its end).
     let robust_open = RwSignal::new(false);
-    let robust = RwSignal::new(None::<Result<(Box<RobustReport>, f64), String>>);
-    let robust_worker = StoredValue::new_local(None::<WorkerClient>);
+    let robust = RwSignal::new(None::<Result<RobustShown, String>>);
+    let robust_workers = StoredValue::new_local(Vec::<WorkerClient>::new());
+    let robust_parts = StoredValue::new_local(PartsInFlight::default());
     let robust_pending = StoredValue::new_local(None::<gloo::timers::callback::Timeout>);
     Effect::new(move |_| {
         if !robust_open.get() {
             return;
         }
         let Some(k) = key.get() else { return };
-        if robust_worker.with_value(Option::is_none) {
-            let client = WorkerClient::spawn(
-                move |m| {
-                    if let FromWorker::Robustness(r) = m {
-                        robust.set(Some(r));
-                    }
-                },
-                move |why| robust.set(Some(Err(why.message()))),
-            );
-            robust_worker.set_value(client);
+        if robust_workers.with_value(Vec::is_empty) {
+            // The draws are dealt to two workers, one a core (sim-core's `Part`); a third
+            // merges their shares into the report.
+            let clients: Option<Vec<WorkerClient>> = (0..=crate::lab::ROBUST_WORKERS)
+                .map(|i| {
+                    WorkerClient::spawn(
+                        move |m| {
+                            let next = robust_parts.try_update_value(|p| p.heard(i, m)).flatten();
+                            match next {
+                                Some(Next::Merge(parts)) => robust_workers.with_value(|w| {
+                                    if let Some(merger) = w.get(crate::lab::ROBUST_WORKERS) {
+                                        merger.send(ToWorker::MergeRobust(parts));
+                                    }
+                                }),
+                                Some(Next::Show(shown)) => robust.set(Some(shown)),
+                                None => {}
+                            }
+                        },
+                        move |why| robust.set(Some(Err(why.message()))),
+                    )
+                })
+                .collect();
+            robust_workers.set_value(clients.unwrap_or_default());
         }
-        if !robust_worker.with_value(|w| w.as_ref().is_some_and(WorkerClient::usable)) {
+        if !robust_workers.with_value(|w| !w.is_empty() && w.iter().all(WorkerClient::usable)) {
             robust.set(Some(Err(
-                "the draws run in a Web Worker, which this page could not start".into(),
+                "the draws run in Web Workers, which this page could not start".into(),
             )));
             return;
         }
         let ask = move || {
-            robust_worker.with_value(|w| {
-                if let Some(w) = w {
-                    w.send(ToWorker::Robust {
-                        model: Box::new(k.model),
+            robust_parts.update_value(|p| p.start(js_sys::Date::now()));
+            robust_workers.with_value(|w| {
+                for (i, w) in w.iter().take(crate::lab::ROBUST_WORKERS).enumerate() {
+                    w.send(ToWorker::RobustPart {
+                        model: Box::new(k.model.clone()),
                         decoupler: k.decoupler,
                         coeffs: k.coeffs,
+                        part: sim_core::control::robust::Part {
+                            index: i,
+                            of: crate::lab::ROBUST_WORKERS,
+                        },
                     });
                 }
             })
@@ -509,7 +792,9 @@ pub fn AnalysisPanel() -> impl IntoView {
             return;
         };
         robust.with(|r| {
-            let Some(Ok((r, _))) = r else { return };
+            let Some(Ok(RobustShown { report: r, .. })) = r else {
+                return;
+            };
             let area = |c| {
                 Canvas::new(c)
                     .map(|b| b.into_drawing_area())
@@ -575,14 +860,68 @@ pub fn AnalysisPanel() -> impl IntoView {
     // The loop-shaping section: computed and drawn only while it is open (three H∞ norms and
     // a plot a move are more than the slider's frame can spare with every panel on screen).
     let shaping_open = RwSignal::new(false);
-    let shaping = Memo::new(move |_| {
+    let shaping = RwSignal::new(None::<Result<ShapingView, String>>);
+    let shaping_worker = StoredValue::new_local(None::<WorkerClient>);
+    Effect::new(move |_| {
         if !shaping_open.get() {
-            return None;
+            return;
         }
-        analysis.track();
-        let key = key.get()?;
-        Some(timed_shaping(&key, &shared_loop, analysis))
+        let Some(k) = key.get() else { return };
+        if shaping_worker.with_value(Option::is_none) {
+            let client = WorkerClient::spawn(
+                move |m| {
+                    if let FromWorker::Shaped(r) = m {
+                        shaping.set(Some(r.map(|v| *v)));
+                    }
+                },
+                move |why| shaping.set(Some(Err(why.message()))),
+            );
+            shaping_worker.set_value(client);
+        }
+        let sent = shaping_worker.with_value(|w| match w {
+            Some(w) if w.usable() => {
+                w.send(ToWorker::Shaping {
+                    model: Box::new(k.model),
+                    cost: k.cost,
+                    decoupler: k.decoupler,
+                    coeffs: k.coeffs,
+                });
+                true
+            }
+            _ => false,
+        });
+        if !sent {
+            shaping.set(Some(Err(
+                "loop shaping runs in a Web Worker, which this page could not start".into(),
+            )));
+        }
     });
+    // A gain multiplier k dragged to on the root locus (or set by its slider): the loop's
+    // poles at k·L, a what-if (the lead-lag of eq 4.4 has no gain of its own to change).
+    let locus_k = RwSignal::new(None::<f64>);
+    let locus_at = Memo::new(move |_| {
+        let k = locus_k.get()?;
+        shaping.with(|s| match s {
+            Some(Ok(v)) => Some(LocusPoint::of(v, k)),
+            _ => None,
+        })
+    });
+    let drag_locus = move |ev: web_sys::PointerEvent| {
+        let Some((at, weight)) = p_locus.data_under(&ev) else {
+            return;
+        };
+        let k = shaping.with_untracked(|s| match s {
+            Some(Ok(v)) => v
+                .locus_form
+                .gain_nearest(&v.gains, &v.locus, Complex64::new(at.0, at.1), weight)
+                .ok(),
+            _ => None,
+        });
+        if let Some(k) = k {
+            locus_k.set(Some(k));
+        }
+    };
+    let p_locus = p_locus.with_drag(Callback::new(drag_locus));
     Effect::new(move |_| {
         let unit = shared.freq_unit.get();
         let Some(gc) = gang_canvas.get() else { return };
@@ -617,7 +956,13 @@ pub fn AnalysisPanel() -> impl IntoView {
                         .ok_or("the browser gave no 2D context")?;
                     let one = v.gains.iter().position(|k| *k == 1.0).unwrap_or(0);
                     let now = v.locus.get(one).map(Vec::as_slice).unwrap_or(&[]);
-                    p_locus.keep(draw_root_locus(&area, &v.locus, now))
+                    locus_at.with(|d| {
+                        let dragged = match d {
+                            Some(Ok(d)) => d.poles.as_slice(),
+                            _ => &[],
+                        };
+                        p_locus.keep(draw_root_locus(&area, &v.locus, now, dragged))
+                    })
                 })
                 .and_then(|_| {
                     let c = nc.ok_or("no canvas for the Nichols chart")?;
@@ -777,39 +1122,7 @@ pub fn AnalysisPanel() -> impl IntoView {
             <Show when=move || err().is_some()>
                 <p class="error" role="alert" data-testid="ana-error">{move || err().unwrap_or_default()}</p>
             </Show>
-            <dl class="readouts">
-                <dt>"Gain margin"</dt>
-                <dd data-testid="ana-gm" data-value=move || ok().map(|v| v.margins.gain_margin.to_string()).unwrap_or_default()>
-                    {move || ok().map(|v| {
-                        let w = v.margins.gain_margin_omega_rad_s.map(|w| format!(" at {} rad/s", sig(w, 4))).unwrap_or_default();
-                        format!("{}{w}", db(v.margins.gain_margin))
-                    }).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Phase margin"</dt>
-                <dd data-testid="ana-pm" data-value=move || ok().map(|v| v.margins.phase_margin_deg.to_string()).unwrap_or_default()>
-                    {move || ok().map(|v| {
-                        let w = v.margins.phase_margin_omega_rad_s.map(|w| format!(" at {} rad/s", sig(w, 4))).unwrap_or_default();
-                        if v.margins.phase_margin_deg.is_finite() { format!("{}°{w}", sig(v.margins.phase_margin_deg, 4)) } else { "∞ (no gain crossover)".into() }
-                    }).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Delay margin"</dt>
-                <dd data-testid="ana-dm">{move || ok().map(|v| if v.margins.delay_margin_s.is_finite() { format!("{} ms", sig(v.margins.delay_margin_s * 1e3, 4)) } else { "∞".into() }).unwrap_or_else(|| "—".into())}</dd>
-                <dt>"Peak control force k_F·|i_c|"</dt>
-                <dd data-testid="ana-peak-force-n" data-value=move || ok().and_then(|v| v.peak_control_force_n).map(|f| f.to_string()).unwrap_or_default()>
-                    {move || ok().and_then(|v| v.peak_control_force_n).map(|f| format!("{} N", sig(f, 4))).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Strongest frequency in the X response"</dt>
-                <dd data-testid="ana-spectrum-peak-hz" data-value=move || ok().and_then(|v| v.spectrum_peak_hz).map(|f| f.to_string()).unwrap_or_default()>
-                    {move || ok().and_then(|v| v.spectrum_peak_hz).map(|f| format!("{} Hz", sig(f, 4))).unwrap_or_else(|| "—".into())}
-                </dd>
-                <dt>"Closed loop (Nyquist)"</dt>
-                <dd data-testid="ana-rhp" data-value=move || ok().map(|v| v.margins.closed_loop_rhp_poles.to_string()).unwrap_or_default()>
-                    {move || ok().map(|v| match v.margins.closed_loop_rhp_poles {
-                        0 => "stable".to_string(),
-                        n => format!("unstable: {n} pole(s) in the right half-plane"),
-                    }).unwrap_or_else(|| "—".into())}
-                </dd>
-            </dl>
+            <dl class="readouts" inner_html=move || readouts_html(ok().as_ref())></dl>
             <details data-testid="ana-shaping" on:toggle=move |ev| {
                 let open = event_target::<web_sys::HtmlDetailsElement>(&ev).open();
                 shaping_open.set(open);
@@ -819,7 +1132,23 @@ pub fn AnalysisPanel() -> impl IntoView {
                 <div inner_html=move || shaping.with(|s| shape_html(s.as_ref().and_then(|r| r.as_ref().ok())))></div>
                 <div class="plots">
                     {p_gang.canvas(gang_canvas, "ana-gang", (640, 380), "Gang of Four: S, T, PS and CS of the X loop", gang_draws)}
-                    {p_locus.canvas(locus_canvas, "ana-locus", (420, 420), "Root locus of the X loop against a gain multiplier", gang_draws)}
+                    <figure class="locus">
+                        {p_locus.canvas(locus_canvas, "ana-locus", (420, 420), "Root locus of the X loop against a gain multiplier: drag along it to see the poles at another gain", gang_draws)}
+                        <figcaption>
+                            <label>"gain multiplier k "
+                                <input type="range" data-testid="ana-locus-k-slider" min="-2" max="2" step="0.01"
+                                    aria-label="gain multiplier k, log scale from 0.01 to 100"
+                                    prop:value=move || locus_k.get().unwrap_or(1.0).log10().to_string()
+                                    on:input=move |ev| {
+                                        if let Ok(v) = event_target_value(&ev).parse::<f64>() {
+                                            locus_k.set(Some(10f64.powf(v)));
+                                        }
+                                    }/>
+                            </label>
+                            <button data-testid="ana-locus-reset" on:click=move |_| locus_k.set(None)>"k = 1"</button>
+                            <span inner_html=move || locus_at.with(|d| locus_html(d.as_ref()))></span>
+                        </figcaption>
+                    </figure>
                     {p_nichols.canvas(nichols_canvas, "ana-nichols", (520, 420), "Nichols chart of the X loop with constant closed-loop gain contours", gang_draws)}
                 </div>
             </details>
@@ -829,7 +1158,7 @@ pub fn AnalysisPanel() -> impl IntoView {
                 <summary>"Uncertainty from your fit: 200 draws of the identified model"</summary>
                 <div inner_html=move || robust.with(|r| match r {
                     None => "<p>Drawing…</p>".to_string(),
-                    Some(Ok((r, ms))) => robust_html(r, *ms),
+                    Some(Ok(shown)) => robust_html(shown),
                     Some(Err(e)) => format!("<p class=\"error\" role=\"alert\" data-testid=\"ana-robust-error\">{}</p>", crate::html::esc(e)),
                 })></div>
                 <div class="plots">

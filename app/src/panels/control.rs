@@ -6,7 +6,7 @@
 use crate::format::sig;
 use crate::lab::tuner;
 use crate::plots::Canvas;
-use crate::plots::{draw_time_response, StepMarks};
+use crate::plots::{draw_time_response, draw_tradeoff, StepMarks};
 use crate::share::Edit;
 use crate::timing::now_ms;
 use crate::worker::{FromWorker, ToWorker};
@@ -154,7 +154,11 @@ fn on_worker(live: Live, msg: FromWorker) {
         | FromWorker::Bench(_)
         | FromWorker::SweepSeen(_)
         | FromWorker::Reproduced(_)
-        | FromWorker::Robustness(_) => {}
+        | FromWorker::RobustFans(..)
+        | FromWorker::RobustDrawn(_)
+        | FromWorker::Robustness(_)
+        | FromWorker::Shaped(_)
+        | FromWorker::ProfileParsed(_) => {}
     }
 }
 
@@ -330,6 +334,34 @@ pub fn ControlPanel() -> impl IntoView {
             live.error.set(Some(e));
         }
         set_draws.update(|n| *n += 1);
+    });
+
+    // The trade-off's curve, drawn when a sweep comes in.
+    let trade_canvas = NodeRef::<html::Canvas>::new();
+    let trade_pointer = readout.pointer();
+    let (trade_draws, set_trade_draws) = signal(0u32);
+    Effect::new(move |_| {
+        let Some(c) = trade_canvas.get() else { return };
+        live.tradeoff.with(|t| {
+            let Some((points, _)) = t else { return };
+            let limits: Vec<f64> = points.iter().map(|p| p.max_current_a).collect();
+            let bands: Vec<Option<f64>> = points.iter().map(|p| p.band_hz).collect();
+            let peaks: Vec<f64> = points.iter().map(|p| p.best.peak_current_a).collect();
+            let r = Canvas::new(c)
+                .ok_or_else(|| "the browser gave no 2D context".to_string())
+                .and_then(|b| {
+                    trade_pointer.keep(draw_tradeoff(
+                        &b.into_drawing_area(),
+                        &limits,
+                        &bands,
+                        &peaks,
+                    ))
+                });
+            if let Err(e) = r {
+                live.error.set(Some(e));
+            }
+            set_trade_draws.update(|n| *n += 1);
+        });
     });
 
     // Live re-tuning: each change of the plant (or of the cost or decoupler) asks the worker
@@ -721,6 +753,9 @@ pub fn ControlPanel() -> impl IntoView {
                     }
                     h
                 }).unwrap_or_default()></table>
+            <div class="plots" hidden=move || live.tradeoff.with(Option::is_none)>
+                {trade_pointer.canvas(trade_canvas, "ctl-tradeoff-plot", (520, 300), "The instrument's trade-off: band against the drivers' current limit and the peak coil current", trade_draws)}
+            </div>
             <div class="controls exports">
                 <button data-testid="ctl-export-json" on:click=move |_| {
                     let doc = ev().map(|e| serde_json::json!({

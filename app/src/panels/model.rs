@@ -25,27 +25,35 @@ fn field_inputs(
             let label = format!("{} ({})", f.label, f.unit);
             let (key, scale) = (f.key, f.scale);
             let fc: Field = f.clone();
+            let (lo, hi) = (f.min_si(), f.max_si());
+            // A checked value (SI) becomes the model's, an edit of the user's.
+            let take = move |v: f64| -> Result<(), String> {
+                let mut next = shared.loop_model.get_untracked();
+                if next.get(key) == v {
+                    return Ok(());
+                }
+                next.set(key, v);
+                next.provenance.mark_edited(key);
+                shared.apply(Edit::LoopModel(Box::new(next)))
+            };
+            // The jog slider scales the value it was grabbed at by 2^s, s from −1 to 1 (½× to
+            // 2×), so a drag sweeps a parameter live around where it was; released, it
+            // centres again on the new value.
+            let grabbed = StoredValue::new(None::<f64>);
+            let jog_label = format!("drag to scale {} from ½× to 2×", f.label);
             view! {
                 <label class="field">
                     <span>{label}</span>
                     <input
                         id=input_id.clone()
-                        data-testid=input_id
+                        data-testid=input_id.clone()
                         type="number"
                         step="any"
                         min=f.min.to_string()
                         max=f.max.to_string()
                         prop:value=move || display(shared.loop_model.with(|m| m.get(key)) / scale)
                         on:change=move |ev| {
-                            let taken = fc.parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(|v| {
-                                let mut next = shared.loop_model.get_untracked();
-                                if next.get(fc.key) == v {
-                                    return Ok(());
-                                }
-                                next.set(fc.key, v);
-                                next.provenance.mark_edited(fc.key);
-                                shared.apply(Edit::LoopModel(Box::new(next)))
-                            });
+                            let taken = fc.parse(&event_target_value(&ev)).map_err(|e| e.to_string()).and_then(take);
                             if taken.is_err() {
                                 // The box shows the kept value again; the message says why.
                                 if let Some(input) = ev.target().and_then(|t| t.dyn_into::<web_sys::HtmlInputElement>().ok()) {
@@ -53,6 +61,25 @@ fn field_inputs(
                                 }
                             }
                             on_error(taken.err());
+                        }
+                    />
+                    <input type="range" class="jog" min="-1" max="1" step="0.01" value="0"
+                        data-testid=format!("{input_id}-jog")
+                        aria-label=jog_label
+                        on:input=move |ev| {
+                            let Ok(s) = event_target_value(&ev).parse::<f64>() else { return };
+                            let base = grabbed.get_value().unwrap_or_else(|| {
+                                let v = shared.loop_model.with_untracked(|m| m.get(key));
+                                grabbed.set_value(Some(v));
+                                v
+                            });
+                            on_error(take((base * 2f64.powf(s)).clamp(lo, hi)).err());
+                        }
+                        on:change=move |ev| {
+                            grabbed.set_value(None);
+                            if let Some(input) = ev.target().and_then(|t| t.dyn_into::<web_sys::HtmlInputElement>().ok()) {
+                                input.set_value("0");
+                            }
                         }
                     />
                 </label>

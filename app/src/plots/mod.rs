@@ -29,7 +29,9 @@ pub use freq::{
 };
 pub use jig::{draw_jig_top, draw_mode_shape, JigFrame};
 pub use plane::{draw_nichols, draw_pole_zero, draw_root_locus};
-pub use time::{draw_fan, draw_phase_portrait, draw_time_response, draw_two_series, StepMarks};
+pub use time::{
+    draw_fan, draw_phase_portrait, draw_time_response, draw_tradeoff, draw_two_series, StepMarks,
+};
 
 /// A plotting failure, as text for the UI.
 pub type PlotError = String;

@@ -77,12 +77,14 @@ fn s_plane<'a, DB: DrawingBackend>(
 }
 
 /// Draws a root locus: the closed-loop poles of 1 + k·L = 0 for each gain as small dots,
-/// those of the loop as it is (k = 1) as crosses, and the imaginary axis; the window holds
-/// every point within 100× the median magnitude, as the pole-zero map's.
+/// those of the loop as it is (k = 1) as crosses, those at a gain the user dragged to
+/// (`dragged`, may be empty) as green rings, and the imaginary axis; the window holds every
+/// point within 100× the median magnitude, as the pole-zero map's.
 pub fn draw_root_locus<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     loci: &[Vec<sim_core::Complex64>],
     current: &[sim_core::Complex64],
+    dragged: &[sim_core::Complex64],
 ) -> Result<Charts, PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let finite = |z: &&sim_core::Complex64| z.re.is_finite() && z.im.is_finite();
@@ -113,6 +115,14 @@ pub fn draw_root_locus<DB: DrawingBackend>(
                 .iter()
                 .filter(inside)
                 .map(|z| Cross::new((z.re, z.im), 5, RED.stroke_width(2))),
+        )
+        .map_err(err)?;
+    chart
+        .draw_series(
+            dragged
+                .iter()
+                .filter(inside)
+                .map(|z| Circle::new((z.re, z.im), 6, RGBColor(0, 150, 60).stroke_width(2))),
         )
         .map_err(err)?;
     root.present().map_err(err)?;
@@ -189,9 +199,10 @@ mod tests {
             vec![c(-0.5, 3.0), c(f64::NAN, 0.0)],
         ];
         let (root, stats) = recorder();
-        let maps = draw_root_locus(&root, &loci, &loci[0]).unwrap();
-        // Three finite locus points as dots, two crosses (drawn as lines).
-        assert_eq!(stats.borrow().circles, 3);
+        let maps = draw_root_locus(&root, &loci, &loci[0], &loci[1]).unwrap();
+        // Three finite locus points as dots, two crosses (drawn as lines), one finite dragged
+        // pole as a ring.
+        assert_eq!(stats.borrow().circles, 4);
         assert_eq!(stats.borrow().out_of_bounds, 0);
         assert!(maps[0].x.0 <= -1.0 && maps[0].x.1 >= 0.0);
         let phase = [-90.0, -135.0, f64::NAN, -200.0];

@@ -176,10 +176,89 @@ pub fn draw_fan<DB: DrawingBackend>(
     Ok(vec![map])
 }
 
+/// The instrument's trade-off: the band found under each drivers' current limit (a line
+/// through the limits) and the peak coil current each of those designs draws (dots at the
+/// same band), the band as log₁₀ of Hz; a limit with no feasible design (`None`) is left out.
+pub fn draw_tradeoff<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    limits_a: &[f64],
+    band_hz: &[Option<f64>],
+    peak_a: &[f64],
+) -> Result<Charts, PlotError> {
+    root.fill(&WHITE).map_err(err)?;
+    let feasible: Vec<(f64, f64, f64)> = limits_a
+        .iter()
+        .zip(band_hz)
+        .zip(peak_a)
+        .filter_map(|((l, b), p)| {
+            let b = (*b)?;
+            (b > 0.0 && b.is_finite() && l.is_finite() && p.is_finite())
+                .then(|| (*l, b.log10(), *p))
+        })
+        .collect();
+    let (x0, x1) = padded_range(feasible.iter().flat_map(|f| [f.0, f.2]).chain([0.0]), 0.05);
+    let (y0, y1) = padded_range(feasible.iter().map(|f| f.1), 0.1);
+    let (mut chart, map) = plane_chart(
+        root,
+        "",
+        ("coil current (A)", "log₁₀(band / 1 Hz)"),
+        (x0, x1),
+        (y0, y1),
+    )?;
+    let orange = RGBColor(200, 80, 0);
+    chart
+        .draw_series(LineSeries::new(
+            feasible.iter().map(|f| (f.0, f.1)),
+            BLUE.stroke_width(2),
+        ))
+        .map_err(err)?;
+    chart
+        .draw_series(
+            feasible
+                .iter()
+                .map(|f| Circle::new((f.0, f.1), 4, BLUE.filled())),
+        )
+        .map_err(err)?;
+    chart
+        .draw_series(
+            feasible
+                .iter()
+                .map(|f| Circle::new((f.2, f.1), 4, orange.stroke_width(2))),
+        )
+        .map_err(err)?;
+    draw_legend(
+        &chart,
+        &[
+            ("band under the drivers' limit", BLUE, 2),
+            ("peak coil current the design draws", orange, 2),
+        ],
+    )?;
+    root.present().map_err(err)?;
+    Ok(vec![map])
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::test_support::{loop_view, overview, recorder};
     use super::*;
+
+    #[test]
+    fn the_tradeoff_draws_its_feasible_limits_only() {
+        let (root, stats) = recorder();
+        let maps = draw_tradeoff(
+            &root,
+            &[0.4, 0.7, 1.0],
+            &[Some(0.01), None, Some(7.0)],
+            &[0.39, 0.7, 0.98],
+        )
+        .unwrap();
+        let s = stats.borrow();
+        // Two limits' dots and two designs' rings, the line through the two limits.
+        assert_eq!(s.circles, 4);
+        let m = &maps[0];
+        assert!(m.x.0 <= 0.0 && m.x.1 >= 1.0, "{:?}", m.x);
+        assert!(m.y.0 < -2.0 && m.y.1 > 7f64.log10(), "{:?}", m.y);
+    }
 
     #[test]
     fn time_response_draws_curve_and_units() {

@@ -2,7 +2,8 @@
 //! bandwidth (its reading within ±3 dB) and the tuner's instrument cost are both this search.
 //!
 //! Written here rather than taken from a crate: it is a root search on |H(jω)| along a log
-//! grid, refined by bisection, over the Hessenberg form the rest of sim-core evaluates with.
+//! grid, refined by the Illinois method, over the modal form (O(n) a frequency) when its basis
+//! is well conditioned and the Hessenberg form (O(n²)) otherwise.
 
 use crate::error::{Result, SimError};
 use crate::lti::ss::StateSpace;
@@ -28,8 +29,8 @@ pub struct BandEdge {
 }
 
 /// The first exit of |H(jω)| from `[lo, hi]` for the SISO system `h` (stable, so its gain
-/// is finite on the axis): a 300-point log grid from 10⁻³ rad/s to 1 kHz, each crossing
-/// refined by 60 bisections (to the double's resolution).
+/// is finite on the axis): a 300-point log grid from 10⁻³ rad/s to 1 kHz, the crossing
+/// refined to the double's resolution (Illinois; bisection below the grid's first point).
 pub fn band_edge(h: &StateSpace, lo: f64, hi: f64) -> Result<BandEdge> {
     if h.inputs() != 1 || h.outputs() != 1 {
         return Err(SimError::Dimension(format!(
@@ -43,42 +44,40 @@ pub fn band_edge(h: &StateSpace, lo: f64, hi: f64) -> Result<BandEdge> {
             "a band needs 0 ≤ lo ≤ hi, got [{lo}, {hi}]"
         )));
     }
-    // A Hessenberg form makes each frequency an O(n²) solve, for any loop.
-    let mut form = crate::numerics::hess::HessForm::new(h.a(), h.b(), h.c());
-    let mut scratch = nalgebra::DMatrix::zeros(1, 1);
     let d = h.d()[(0, 0)];
-    let mut gain = |w: f64| -> Result<f64> {
-        if !form.eval_into(Complex64::new(0.0, w), &mut scratch) {
-            return Err(SimError::Numerical(
-                "the system has a pole on the axis".into(),
-            ));
-        }
-        Ok((scratch[(0, 0)] + d).norm())
-    };
+    let mut gain = Evaluator::of(h, d);
     let omega =
         crate::lti::freq::logspace(-3.0, (2.0 * PI * BAND_SEARCH_MAX_HZ).log10(), GRID_POINTS);
     let mut peak = 0.0f64;
     let mut prev = 0.0;
+    let mut prev_gain = 0.0;
     for &w in &omega {
-        let g = gain(w)?;
+        let g = gain.at(w)?;
         if !(lo..=hi).contains(&g) {
             // Refine the crossing between the last grid point inside and this one.
             let target = if g < lo { lo } else { hi };
-            let (mut a, mut b) = (prev, w);
-            for _ in 0..60 {
-                let mid = 0.5 * (a + b);
-                let gm = gain(mid)?;
-                if (gm - target).signum() == (g - target).signum() {
-                    b = mid;
-                } else {
-                    a = mid;
+            let edge = if prev > 0.0 {
+                illinois(&mut gain, (prev, prev_gain), (w, g), target)?
+            } else {
+                // Outside from the first point: the edge is below the grid.
+                let (mut a, mut b) = (prev, w);
+                for _ in 0..60 {
+                    let mid = 0.5 * (a + b);
+                    let gm = gain.at(mid)?;
+                    if (gm - target).signum() == (g - target).signum() {
+                        b = mid;
+                    } else {
+                        a = mid;
+                    }
                 }
-            }
+                0.5 * (a + b)
+            };
             return Ok(BandEdge {
-                edge_hz: Some(0.5 * (a + b) / (2.0 * PI)),
+                edge_hz: Some(edge / (2.0 * PI)),
                 peak_gain: peak,
             });
         }
+        prev_gain = g;
         peak = peak.max(g);
         prev = w;
     }
@@ -86,6 +85,104 @@ pub fn band_edge(h: &StateSpace, lo: f64, hi: f64) -> Result<BandEdge> {
         edge_hz: None,
         peak_gain: peak,
     })
+}
+
+/// |H(jω)| of a SISO system: through its modal form when that is well conditioned (a band
+/// edge is within ±3 dB of the DC gain, where the modal sum does not cancel), else its
+/// Hessenberg form.
+enum Evaluator {
+    Modal(
+        Box<crate::sim::modal::ModalForm>,
+        nalgebra::DMatrix<Complex64>,
+    ),
+    Hess(
+        Box<crate::numerics::hess::HessForm>,
+        nalgebra::DMatrix<Complex64>,
+        f64,
+    ),
+}
+
+/// Largest modal-basis condition number the band search evaluates through.
+const MODAL_CONDITION: f64 = 1e6;
+
+impl Evaluator {
+    fn of(h: &StateSpace, d: f64) -> Self {
+        let scratch = nalgebra::DMatrix::zeros(1, 1);
+        match crate::sim::modal::ModalForm::new(h) {
+            Ok(m) if m.condition() <= MODAL_CONDITION => Evaluator::Modal(Box::new(m), scratch),
+            _ => Evaluator::Hess(
+                Box::new(crate::numerics::hess::HessForm::new(h.a(), h.b(), h.c())),
+                scratch,
+                d,
+            ),
+        }
+    }
+
+    fn at(&mut self, w: f64) -> Result<f64> {
+        let s = Complex64::new(0.0, w);
+        let g = match self {
+            Evaluator::Modal(m, out) => {
+                m.eval_into(s, out);
+                out[(0, 0)].norm()
+            }
+            Evaluator::Hess(form, out, d) => {
+                if !form.eval_into(s, out) {
+                    return Err(SimError::Numerical(
+                        "the system has a pole on the axis".into(),
+                    ));
+                }
+                (out[(0, 0)] + *d).norm()
+            }
+        };
+        if g.is_finite() {
+            Ok(g)
+        } else {
+            Err(SimError::Numerical(format!(
+                "the system's gain at {w} rad/s is not finite"
+            )))
+        }
+    }
+}
+
+/// Where |H| crosses `target` between `inside` (ω, |H|) and `outside` (0 < ω₁ < ω₂), by the
+/// Illinois variant of regula falsi in ln ω (a bracket that always holds the crossing and
+/// converges superlinearly; about ten evaluations instead of bisection's sixty).
+fn illinois(
+    gain: &mut Evaluator,
+    inside: (f64, f64),
+    outside: (f64, f64),
+    target: f64,
+) -> Result<f64> {
+    let (mut a, mut fa) = (inside.0.ln(), inside.1 - target);
+    let (mut b, mut fb) = (outside.0.ln(), outside.1 - target);
+    let mut side = 0i8;
+    for _ in 0..100 {
+        if (b - a).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
+            break;
+        }
+        let mut x = (a * fb - b * fa) / (fb - fa);
+        if !(x > a.min(b) && x < a.max(b)) {
+            x = 0.5 * (a + b);
+        }
+        let fx = gain.at(x.exp())? - target;
+        if fx == 0.0 {
+            return Ok(x.exp());
+        }
+        if (fx > 0.0) == (fb > 0.0) {
+            (b, fb) = (x, fx);
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        } else {
+            (a, fa) = (x, fx);
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    Ok((0.5 * (a + b)).exp())
 }
 
 /// The band of an uncalibrated accelerometer reading â/a = H(jω) (eq 1.2 over eq 1.1): the

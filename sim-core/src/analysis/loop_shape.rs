@@ -281,27 +281,121 @@ pub fn ms_and_balanced(l: &StateSpace<Continuous>) -> Result<(HinfNorm, DiskMarg
     ))
 }
 
-/// The root locus of the loop gain `l` (SISO, negative feedback) against a gain multiplier:
-/// for each k of `gains` the closed-loop poles of 1 + k·L = 0, the eigenvalues of
-/// A − B·k(1 + kD)⁻¹·C (the loop u = −k·L·u closed around L's realisation). A gain where
-/// 1 + kD = 0 (an algebraic loop with no solution) is an error.
-pub fn root_locus(l: &StateSpace<Continuous>, gains: &[f64]) -> Result<Vec<Vec<Complex64>>> {
-    check_siso("the loop gain", l)?;
-    crate::error::ensure_finite("gains", gains.iter())?;
-    let (a, b, c, d) = (l.a(), l.b(), l.c(), l.d()[(0, 0)]);
-    let bc = b * c;
-    gains
-        .iter()
-        .map(|&k| {
-            let den = 1.0 + k * d;
-            if den.abs() < 1e-12 {
-                return Err(SimError::InvalidArgument(format!(
-                    "at gain {k} the loop 1 + kD is singular"
-                )));
-            }
-            crate::numerics::linalg::eigenvalues(&(a - &bc * (k / den)))
+/// What a root locus of a SISO loop gain L = (A, B, C, D) needs: A, the product BC and D
+/// (column-major), so the closed-loop poles of 1 + k·L = 0 at any k are the eigenvalues of
+/// A − BC·k/(1 + kD) (the loop u = −k·L·u closed around L's realisation). Serialisable, so
+/// the page can follow a drag with the form a worker built.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LocusForm {
+    n: usize,
+    a: Vec<f64>,
+    bc: Vec<f64>,
+    d: f64,
+}
+
+impl LocusForm {
+    /// The form of the loop gain `l` (SISO).
+    pub fn of(l: &StateSpace<Continuous>) -> Result<Self> {
+        check_siso("the loop gain", l)?;
+        let bc = l.b() * l.c();
+        Ok(Self {
+            n: l.nstates(),
+            a: l.a().as_slice().to_vec(),
+            bc: bc.as_slice().to_vec(),
+            d: l.d()[(0, 0)],
         })
-        .collect()
+    }
+
+    /// The closed-loop poles of 1 + k·L = 0; a gain where 1 + kD = 0 (an algebraic loop with
+    /// no solution) is an error.
+    pub fn poles(&self, k: f64) -> Result<Vec<Complex64>> {
+        crate::error::ensure_finite("gain", [k].iter())?;
+        let den = 1.0 + k * self.d;
+        if den.abs() < 1e-12 {
+            return Err(SimError::InvalidArgument(format!(
+                "at gain {k} the loop 1 + kD is singular"
+            )));
+        }
+        if self.a.len() != self.n * self.n || self.bc.len() != self.a.len() {
+            return Err(SimError::Dimension(
+                "a locus form of mismatched sizes".into(),
+            ));
+        }
+        let f = k / den;
+        let m = DMatrix::from_iterator(
+            self.n,
+            self.n,
+            self.a.iter().zip(&self.bc).map(|(a, bc)| a - bc * f),
+        );
+        crate::numerics::linalg::eigenvalues(&m)
+    }
+
+    /// The gain multiplier at which a closed-loop pole passes nearest `target` (a point a
+    /// person dragged to on the root locus): the nearest point of the locus `loci` drawn at
+    /// `gains` (ascending, > 0; [`root_locus`]), then a golden-section search in ln k between
+    /// that gain's neighbours. Distances weigh the real and imaginary parts by `weight` (e.g.
+    /// a plot's pixels per unit on each axis), so "nearest" is what the eye sees.
+    pub fn gain_nearest(
+        &self,
+        gains: &[f64],
+        loci: &[Vec<Complex64>],
+        target: Complex64,
+        weight: (f64, f64),
+    ) -> Result<f64> {
+        crate::error::ensure_finite("target", [target.re, target.im, weight.0, weight.1].iter())?;
+        if gains.is_empty()
+            || gains.len() != loci.len()
+            || gains.iter().any(|k| k.is_nan() || *k <= 0.0)
+        {
+            return Err(SimError::InvalidArgument(
+                "a locus needs one set of poles for each positive gain".into(),
+            ));
+        }
+        let dist = |poles: &[Complex64]| {
+            poles
+                .iter()
+                .map(|p| (weight.0 * (p.re - target.re)).hypot(weight.1 * (p.im - target.im)))
+                .filter(|d| d.is_finite())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let i = (0..gains.len())
+            .min_by(|&a, &b| dist(&loci[a]).total_cmp(&dist(&loci[b])))
+            .unwrap_or(0);
+        let (mut a, mut b) = (
+            gains[i.saturating_sub(1)].ln(),
+            gains[(i + 1).min(gains.len() - 1)].ln(),
+        );
+        let at = |x: f64| -> Result<f64> { Ok(dist(&self.poles(x.exp())?)) };
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+        let (mut fc, mut fd) = (at(c)?, at(d)?);
+        for _ in 0..40 {
+            if fc <= fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - r * (b - a);
+                fc = at(c)?;
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + r * (b - a);
+                fd = at(d)?;
+            }
+        }
+        let best = 0.5 * (a + b);
+        // The grid's own point when the search found nothing nearer (the bracket's ends).
+        Ok(if at(best)? <= dist(&loci[i]) {
+            best.exp()
+        } else {
+            gains[i]
+        })
+    }
+}
+
+/// The root locus of the loop gain `l` (SISO, negative feedback) against a gain multiplier:
+/// for each k of `gains` the closed-loop poles of 1 + k·L = 0 ([`LocusForm::poles`]).
+pub fn root_locus(l: &StateSpace<Continuous>, gains: &[f64]) -> Result<Vec<Vec<Complex64>>> {
+    crate::error::ensure_finite("gains", gains.iter())?;
+    let form = LocusForm::of(l)?;
+    gains.iter().map(|&k| form.poles(k)).collect()
 }
 
 /// Gains for a root locus: `n` logarithmically spaced from 10⁻² to 10² with 1 (the loop as it
@@ -378,6 +472,33 @@ pub fn nichols_m_contour(m: f64, phases_deg: &[f64]) -> Result<Vec<Polyline>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_dragged_point_on_the_locus_gives_its_gain() {
+        // L = 1/(s(s + 2)): s² + 2s + k = 0 puts the poles at −1 ± j√(k − 1) for k > 1.
+        let l = crate::lti::tf::TransferFunction::from_coeffs(&[1.0], &[1.0, 2.0, 0.0])
+            .unwrap()
+            .to_ss()
+            .unwrap();
+        let gains = locus_gains(41);
+        let loci = root_locus(&l, &gains).unwrap();
+        let form = LocusForm::of(&l).unwrap();
+        let k = form
+            .gain_nearest(&gains, &loci, Complex64::new(-1.0, 2.0), (1.0, 1.0))
+            .unwrap();
+        assert!((k - 5.0).abs() < 1e-6, "{k}");
+        // Off the locus: the nearest pole is the branch's point with the same imaginary part.
+        let k = form
+            .gain_nearest(&gains, &loci, Complex64::new(-0.5, -3.0), (1.0, 1.0))
+            .unwrap();
+        assert!((k - 10.0).abs() < 1e-6, "{k}");
+        assert!(form
+            .gain_nearest(&gains, &loci[..3], Complex64::new(0.0, 0.0), (1.0, 1.0))
+            .is_err());
+        // The form survives a round trip (the page gets it from a worker).
+        let back: LocusForm = serde_json::from_str(&serde_json::to_string(&form).unwrap()).unwrap();
+        assert_eq!(back.poles(5.0).unwrap(), form.poles(5.0).unwrap());
+    }
     use crate::lti::tf::TransferFunction;
 
     fn ss(num: &[f64], den: &[f64]) -> StateSpace<Continuous> {

@@ -140,6 +140,10 @@ pub struct RobustReport {
     /// The accelerometer's bandwidth, Hz (worst: the narrowest), over the draws whose
     /// response leaves the band below 1 kHz.
     pub bandwidth_hz: Option<Spread>,
+    /// True for a report of [`RobustRun::fans`] alone: the margins, Ms and bandwidth are
+    /// still being computed (their spreads are `None`).
+    #[serde(default)]
+    pub margins_pending: bool,
 }
 
 /// Linear interpolation between order statistics of sorted `v` at fraction `q` (0…1).
@@ -423,6 +427,55 @@ pub fn robust(
     controller: impl Into<Controller>,
     opts: &RobustOptions,
 ) -> Result<RobustReport> {
+    let whole = robust_part(model, decoupler, controller, opts, Part::WHOLE)?;
+    RobustReport::from_parts(opts, &[whole])
+}
+
+/// A share of the draws: those whose number i (0-based, in the seeded order) has
+/// i mod `of` = `index`, so that parts of one Monte Carlo can run side by side (two Web
+/// Workers on two cores) and merge into the report the whole run gives, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Part {
+    /// Which share, 0 ≤ index < of.
+    pub index: usize,
+    /// Into how many shares the draws are dealt (1 to 64).
+    pub of: usize,
+}
+
+impl Part {
+    /// Every draw.
+    pub const WHOLE: Part = Part { index: 0, of: 1 };
+}
+
+/// What one [`Part`] of the draws gave, before the percentiles: every stable draw's numbers
+/// and curves (unordered: a report sorts them, so the parts' order does not matter).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobustDraws {
+    /// The channels drawn.
+    pub channels: Vec<ChannelId>,
+    /// Draws this part made.
+    pub draws: usize,
+    /// Of them, those with a closed loop that is stable.
+    pub stable_draws: usize,
+    /// Of them, those that are not a string.
+    pub non_physical_draws: usize,
+    /// Each stable draw's gain margin (dB), phase margin (deg), balanced α and Ms.
+    pub margins: Vec<[f64; 4]>,
+    /// The stable draws' bandwidths, Hz (those whose response leaves its band below 1 kHz).
+    pub bandwidth_hz: Vec<f64>,
+    /// The response's times, s (empty when no draw was stable).
+    pub t_s: Vec<f64>,
+    /// Each stable draw's X deflection, m.
+    pub responses: Vec<Vec<f64>>,
+    /// Each stable draw's |L(jω)|, dB, on [`BAND_POINTS`] frequencies from 0.1 to 1000 rad/s.
+    pub loop_db: Vec<Vec<f64>>,
+    /// Each stable draw's |â/a|(jω), dB, on the same frequencies.
+    pub instrument_db: Vec<Vec<f64>>,
+    /// Whether `margins` and `bandwidth_hz` are computed ([`RobustRun::finish`]).
+    pub margins_done: bool,
+}
+
+fn check_options(opts: &RobustOptions) -> Result<()> {
     if !(1..=10_000).contains(&opts.draws) {
         return Err(SimError::InvalidArgument(format!(
             "1 to 10 000 draws, got {}",
@@ -438,72 +491,208 @@ pub fn robust(
             "the response needs a positive horizon and 2 to 100 000 samples".into(),
         ));
     }
-    let uncertain = uncertain_channels(model)?;
-    let nominal: ThesisLoop = model.thesis_loop(decoupler, controller)?;
-    let drawn_models = draw_models(model, &uncertain, opts.draws, opts.seed)?;
-    let (mut stable_draws, mut non_physical) = (0usize, 0usize);
-    let (mut gm, mut pm, mut alpha, mut ms) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut responses: Vec<Vec<f64>> = Vec::new();
-    let mut t_s = Vec::new();
-    let omega = crate::lti::freq::logspace(-1.0, 3.0, BAND_POINTS);
-    let (mut loop_db, mut inst_db, mut bandwidth) = (Vec::new(), Vec::new(), Vec::new());
-    let db = |b: crate::lti::freq::Bode| b.mag_db;
-    for drawn in drawn_models {
-        let Some(drawn) = drawn else {
-            non_physical += 1;
-            continue;
+    Ok(())
+}
+
+/// The draws of `part` of [`robust`]'s Monte Carlo (every part draws the same seeded models
+/// and evaluates its share of them).
+pub fn robust_part(
+    model: &JigModel,
+    decoupler: DecouplerChoice,
+    controller: impl Into<Controller>,
+    opts: &RobustOptions,
+    part: Part,
+) -> Result<RobustDraws> {
+    RobustRun::new(model, decoupler, controller, opts, part)?.finish()
+}
+
+/// One stable draw between the two stages of a [`RobustRun`].
+#[derive(Debug, Clone)]
+struct Closed {
+    l: crate::lti::ss::StateSpace,
+    h: crate::lti::ss::StateSpace,
+}
+
+/// A part of the Monte Carlo in two stages, so that the curves can be shown before the
+/// margins are found: [`RobustRun::fans`] closes each draw's loop, checks its poles and
+/// computes its deflection, |L| and |â/a| (about 40 % of the work), [`RobustRun::finish`]
+/// adds the classic and disk margins, Ms and the bandwidth.
+#[derive(Debug, Clone)]
+pub struct RobustRun {
+    out: RobustDraws,
+    closed: Vec<Closed>,
+}
+
+impl RobustRun {
+    /// Draws the models of `part` (nothing is closed yet).
+    pub fn new(
+        model: &JigModel,
+        decoupler: DecouplerChoice,
+        controller: impl Into<Controller>,
+        opts: &RobustOptions,
+        part: Part,
+    ) -> Result<Self> {
+        check_options(opts)?;
+        if !(1..=64).contains(&part.of) || part.index >= part.of {
+            return Err(SimError::InvalidArgument(format!(
+                "part {} of {} of the draws",
+                part.index, part.of
+            )));
+        }
+        let uncertain = uncertain_channels(model)?;
+        let nominal: ThesisLoop = model.thesis_loop(decoupler, controller)?;
+        let drawn_models = draw_models(model, &uncertain, opts.draws, opts.seed)?;
+        let mut out = RobustDraws {
+            channels: uncertain.iter().map(|u| u.channel).collect(),
+            ..RobustDraws::default()
         };
-        let mut lp = nominal.clone();
-        lp.plant = drawn.plant_channels()?;
-        let cl = lp.linear()?;
-        if !cl.is_stable()? {
-            continue;
+        let omega = crate::lti::freq::logspace(-1.0, 3.0, BAND_POINTS);
+        let db = |b: crate::lti::freq::Bode| b.mag_db;
+        let mut closed = Vec::new();
+        for (i, drawn) in drawn_models.into_iter().enumerate() {
+            if i % part.of != part.index {
+                continue;
+            }
+            out.draws += 1;
+            let Some(drawn) = drawn else {
+                out.non_physical_draws += 1;
+                continue;
+            };
+            let mut lp = nominal.clone();
+            lp.plant = drawn.plant_channels()?;
+            let cl = lp.linear()?;
+            if !cl.is_stable()? {
+                continue;
+            }
+            out.stable_draws += 1;
+            let l = lp.axis_loop_gain(0)?;
+            out.loop_db.push(db(l.freq_response(&omega)?.bode(0, 0)?));
+            // The instrument from the linear form built already.
+            let h = crate::instrument::accelerometer::instrument_of_linear(
+                &cl,
+                lp.reading.force_per_control_current_n_per_a,
+            )?;
+            out.instrument_db
+                .push(db(h.freq_response(&omega)?.bode(0, 0)?));
+            let r = crate::sim::step_response(&cl, 0, opts.horizon_s, opts.samples)?;
+            if out.t_s.is_empty() {
+                out.t_s = r.t_s.clone();
+            }
+            out.responses.push(
+                r.output(0)?
+                    .iter()
+                    .map(|x| x * opts.disturbance_n)
+                    .collect(),
+            );
+            closed.push(Closed { l, h });
         }
-        stable_draws += 1;
-        let l = lp.axis_loop_gain(0)?;
-        let m = margins_ss(&l)?;
-        gm.push(20.0 * m.gain_margin.log10());
-        pm.push(m.phase_margin_deg);
-        loop_db.push(db(l.freq_response(&omega)?.bode(0, 0)?));
-        // The instrument and the loop shape from what is built already (one linear form,
-        // two H∞ norms: Mt is not reported).
-        let h = crate::instrument::accelerometer::instrument_of_linear(
-            &cl,
-            lp.reading.force_per_control_current_n_per_a,
-        )?;
-        inst_db.push(db(h.freq_response(&omega)?.bode(0, 0)?));
-        if let Some(bw) = crate::instrument::accelerometer::instrument_figures(&h)?.bandwidth_hz {
-            bandwidth.push(bw);
-        }
-        let (s_peak, balanced) = crate::analysis::loop_shape::ms_and_balanced(&l)?;
-        alpha.push(balanced.alpha);
-        ms.push(s_peak.norm);
-        let r = crate::sim::step_response(&cl, 0, opts.horizon_s, opts.samples)?;
-        if t_s.is_empty() {
-            t_s = r.t_s.clone();
-        }
-        responses.push(
-            r.output(0)?
-                .iter()
-                .map(|x| x * opts.disturbance_n)
-                .collect(),
-        );
+        Ok(Self { out, closed })
     }
-    Ok(RobustReport {
-        draws: opts.draws,
-        channels: uncertain.iter().map(|u| u.channel).collect(),
-        stable_draws,
-        non_physical_draws: non_physical,
-        p_stable: stable_draws as f64 / opts.draws as f64,
-        gain_margin_db: spread(gm, false),
-        phase_margin_deg: spread(pm, false),
-        disk_alpha: spread(alpha, false),
-        ms: spread(ms, true),
-        fan: Band::of(t_s, &responses),
-        loop_gain_db: Band::of(omega.clone(), &loop_db),
-        instrument_db: Band::of(omega, &inst_db),
-        bandwidth_hz: spread(bandwidth, false),
-    })
+
+    /// The first stage's draws: P(stable) and the curves, no margins yet
+    /// ([`RobustDraws::margins_done`] false).
+    pub fn fans(&self) -> RobustDraws {
+        self.out.clone()
+    }
+
+    /// Every draw's numbers: the first stage's with each stable draw's margins, Ms and
+    /// bandwidth.
+    pub fn finish(mut self) -> Result<RobustDraws> {
+        for c in &self.closed {
+            let m = margins_ss(&c.l)?;
+            // Two H∞ norms: Mt is not reported; the loop is known stable.
+            let (s_peak, balanced) = crate::analysis::loop_shape::ms_and_balanced(&c.l)?;
+            self.out.margins.push([
+                20.0 * m.gain_margin.log10(),
+                m.phase_margin_deg,
+                balanced.alpha,
+                s_peak.norm,
+            ]);
+            if let Some(bw) = crate::instrument::accelerometer::relative_band(&c.h)?
+                .1
+                .edge_hz
+            {
+                self.out.bandwidth_hz.push(bw);
+            }
+        }
+        self.out.margins_done = true;
+        Ok(self.out)
+    }
+}
+
+impl RobustReport {
+    /// The report of the parts of one Monte Carlo (made with the same model, controller and
+    /// `opts`; together they hold every draw once).
+    pub fn from_parts(opts: &RobustOptions, parts: &[RobustDraws]) -> Result<Self> {
+        check_options(opts)?;
+        let made: usize = parts.iter().map(|p| p.draws).sum();
+        if made != opts.draws {
+            return Err(SimError::InvalidArgument(format!(
+                "the parts hold {made} draws of {}",
+                opts.draws
+            )));
+        }
+        let channels = parts
+            .first()
+            .map(|p| p.channels.clone())
+            .unwrap_or_default();
+        if parts.iter().any(|p| p.channels != channels) {
+            return Err(SimError::InvalidArgument(
+                "the parts drew different channels".into(),
+            ));
+        }
+        let sum = |f: fn(&RobustDraws) -> usize| parts.iter().map(f).sum::<usize>();
+        let stable_draws = sum(|p| p.stable_draws);
+        let all = |f: fn(&RobustDraws) -> &Vec<Vec<f64>>| {
+            parts.iter().flat_map(f).cloned().collect::<Vec<_>>()
+        };
+        let margin = |k: usize| {
+            parts
+                .iter()
+                .flat_map(|p| p.margins.iter().map(move |m| m[k]))
+                .collect::<Vec<f64>>()
+        };
+        let t_s = parts
+            .iter()
+            .find(|p| !p.t_s.is_empty())
+            .map(|p| p.t_s.clone())
+            .unwrap_or_default();
+        let omega = crate::lti::freq::logspace(-1.0, 3.0, BAND_POINTS);
+        let margins_done = parts.iter().all(|p| p.margins_done);
+        let margin = |k: usize| {
+            if margins_done {
+                margin(k)
+            } else {
+                Vec::new()
+            }
+        };
+        Ok(RobustReport {
+            margins_pending: !margins_done,
+            draws: opts.draws,
+            channels,
+            stable_draws,
+            non_physical_draws: sum(|p| p.non_physical_draws),
+            p_stable: stable_draws as f64 / opts.draws as f64,
+            gain_margin_db: spread(margin(0), false),
+            phase_margin_deg: spread(margin(1), false),
+            disk_alpha: spread(margin(2), false),
+            ms: spread(margin(3), true),
+            fan: Band::of(t_s, &all(|p| &p.responses)),
+            loop_gain_db: Band::of(omega.clone(), &all(|p| &p.loop_db)),
+            instrument_db: Band::of(omega, &all(|p| &p.instrument_db)),
+            bandwidth_hz: if margins_done {
+                spread(
+                    parts
+                        .iter()
+                        .flat_map(|p| p.bandwidth_hz.iter().copied())
+                        .collect(),
+                    false,
+                )
+            } else {
+                None
+            },
+        })
+    }
 }
 
 #[cfg(test)]
@@ -541,6 +730,62 @@ mod tests {
             &[ChannelId::Gxx],
         )
         .unwrap()
+    }
+
+    #[test]
+    fn parts_side_by_side_make_the_whole_report_bit_for_bit() {
+        let model = identified(5e-5);
+        let opts = RobustOptions {
+            draws: 25,
+            ..RobustOptions::default()
+        };
+        let whole = robust(&model, DecouplerChoice::Printed, C, &opts).unwrap();
+        let parts: Vec<RobustDraws> = (0..3)
+            .map(|k| {
+                robust_part(
+                    &model,
+                    DecouplerChoice::Printed,
+                    C,
+                    &opts,
+                    Part { index: k, of: 3 },
+                )
+                .unwrap()
+            })
+            .collect();
+        assert_eq!(parts.iter().map(|p| p.draws).collect::<Vec<_>>(), [9, 8, 8]);
+        // In any order.
+        let reversed: Vec<RobustDraws> = parts.iter().rev().cloned().collect();
+        assert_eq!(RobustReport::from_parts(&opts, &reversed).unwrap(), whole);
+        assert_eq!(RobustReport::from_parts(&opts, &parts).unwrap(), whole);
+        // A missing part, a part out of range, another run's part: refused.
+        assert!(RobustReport::from_parts(&opts, &parts[..2]).is_err());
+        let bad = Part { index: 3, of: 3 };
+        assert!(robust_part(&model, DecouplerChoice::Printed, C, &opts, bad).is_err());
+        let mut other = parts.clone();
+        other[0].channels.clear();
+        assert!(RobustReport::from_parts(&opts, &other).is_err());
+        // The first stage alone: the same curves and P(stable), the margins pending.
+        let fans: Vec<RobustDraws> = (0..2)
+            .map(|k| {
+                RobustRun::new(
+                    &model,
+                    DecouplerChoice::Printed,
+                    C,
+                    &opts,
+                    Part { index: k, of: 2 },
+                )
+                .unwrap()
+                .fans()
+            })
+            .collect();
+        let early = RobustReport::from_parts(&opts, &fans).unwrap();
+        assert!(early.margins_pending && !whole.margins_pending);
+        assert_eq!(
+            (early.fan.clone(), early.p_stable),
+            (whole.fan.clone(), whole.p_stable)
+        );
+        assert_eq!(early.instrument_db, whole.instrument_db);
+        assert!(early.ms.is_none() && early.bandwidth_hz.is_none() && whole.ms.is_some());
     }
 
     #[test]

@@ -882,6 +882,15 @@ impl Tuner {
         let run = NelderMeadRun::new(nm, theta0, &mut |th: &[f64]| this.cost(th))?;
         Ok(TuneRun { tuner: self, run })
     }
+
+    /// A live re-tune (the plant has just changed a little): the search from `theta`, the
+    /// last optimum, for at most `iterations` iterations, and the parameters it ends at.
+    pub fn retune(mut self, theta: &[f64], iterations: usize) -> Result<Vec<f64>> {
+        self.spec.max_iterations = iterations;
+        let mut run = self.start(theta)?;
+        while run.advance(iterations) == RunState::Running {}
+        Ok(run.run.minimum()?.theta)
+    }
 }
 
 impl TuneRun {

@@ -303,28 +303,34 @@ pub fn instrument(lp: &ThesisLoop) -> Result<Instrument> {
 
 /// [`instrument`]'s figures of the instrument `h` ([`instrument_response`]; it must be stable).
 pub fn instrument_figures(h: &StateSpace) -> Result<Instrument> {
-    let h = h.clone();
     if !h.is_stable()? {
         return Err(SimError::Unstable(
             "the loop is unstable: the instrument reads nothing".into(),
         ));
     }
-    let h0 = h.dc_gain()?[(0, 0)];
-    let (lo, hi) = (h0.abs() / 2f64.sqrt(), h0.abs() * 2f64.sqrt());
-    let relative = crate::analysis::band::band_edge(&h, lo, hi)?;
+    let (h0, relative) = relative_band(h)?;
     let peak = if h0 != 0.0 {
         (relative.peak_gain / h0.abs()).max(1.0)
     } else {
         1.0
     };
-    let bandwidth = relative.edge_hz;
-    let true_band_hz = crate::analysis::band::true_band_hz(&h)?;
+    let true_band_hz = crate::analysis::band::true_band_hz(h)?;
     Ok(Instrument {
         scale_factor: h0,
-        bandwidth_hz: bandwidth,
+        bandwidth_hz: relative.edge_hz,
         peak_ratio: peak,
         true_band_hz,
     })
+}
+
+/// The calibrated instrument's band of a stable `h` (the caller has checked its poles): its
+/// scale factor H(0) and where |H(jω)| first leaves [|H(0)|/√2, |H(0)|·√2], the
+/// [`Instrument::bandwidth_hz`] of [`instrument_figures`] without the stability check and the
+/// uncalibrated band (a Monte Carlo over a fit needs the bandwidth alone, 200 times).
+pub fn relative_band(h: &StateSpace) -> Result<(f64, crate::analysis::band::BandEdge)> {
+    let h0 = h.dc_gain()?[(0, 0)];
+    let (lo, hi) = (h0.abs() / 2f64.sqrt(), h0.abs() * 2f64.sqrt());
+    Ok((h0, crate::analysis::band::band_edge(h, lo, hi)?))
 }
 
 /// Simulates the linear loop under the frame motion for `duration_s` at `dt_s`, the tip mass
