@@ -65,6 +65,14 @@ fn benches(c: &mut Criterion) {
         )
         .expect("model")
     };
+    // The standard start holds the printed plant (the printed controllers do not under eq
+    // 5.13's decoupler: every draw would stop at its poles).
+    let start = sim_core::control::LeadLag {
+        a1: START[0],
+        a2: START[1],
+        a3: START[2],
+        a4: START[3],
+    };
     let mut group = c.benchmark_group("robust");
     group.sample_size(10);
     group.bench_function("uncertainty fan, 200 draws (16-state loop)", |b| {
@@ -73,14 +81,7 @@ fn benches(c: &mut Criterion) {
                 sim_core::control::robust::robust(
                     &model,
                     sim_core::jig::DecouplerChoice::Printed,
-                    // The standard start holds the printed plant (the printed controllers do
-                    // not under eq 5.13's decoupler: every draw would stop at its poles).
-                    sim_core::control::LeadLag {
-                        a1: START[0],
-                        a2: START[1],
-                        a3: START[2],
-                        a4: START[3],
-                    },
+                    start,
                     &sim_core::control::robust::RobustOptions::default(),
                 )
                 .expect("robust"),
@@ -94,12 +95,7 @@ fn benches(c: &mut Criterion) {
                 sim_core::control::robust::RobustRun::new(
                     &model,
                     sim_core::jig::DecouplerChoice::Printed,
-                    sim_core::control::LeadLag {
-                        a1: START[0],
-                        a2: START[1],
-                        a3: START[2],
-                        a4: START[3],
-                    },
+                    start,
                     &sim_core::control::robust::RobustOptions::default(),
                     sim_core::control::robust::Part::WHOLE,
                 )

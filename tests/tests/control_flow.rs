@@ -16,6 +16,19 @@ async fn attr_f64(c: &Client, id: &str, attr: &str) -> Option<f64> {
     testid_attr(c, id, attr).await?.parse().ok()
 }
 
+/// The control panel's four coefficients when each is within 2 % of `want` (a re-tune's
+/// answer against sim-core's same search natively).
+async fn coefficients_near(c: &Client, want: &[f64]) -> Option<[f64; 4]> {
+    let mut th = [0.0; 4];
+    for (k, v) in th.iter_mut().enumerate() {
+        *v = foa_tests::input_value(c, &format!("ctl-a{}", k + 1)).await;
+    }
+    th.iter()
+        .zip(want)
+        .all(|(a, b)| (a - b).abs() <= 0.02 * b.abs().max(1e-3))
+        .then_some(th)
+}
+
 /// Sends `moves` right-arrow keys to the slider one at a time (as a drag delivers them, a move
 /// per frame), waiting for each move's timing; returns the per-move update times (ms). `done`
 /// is the read-out's count before the first.
@@ -410,14 +423,7 @@ async fn live_retuning_follows_the_plant() {
         .expect("native re-tune");
         let got = wait_for(&format!("re-tune {step}"), T, || async {
             (testid_attr(&c, "ctl-state", "data-value").await? == "done").then_some(())?;
-            let mut th = [0.0; 4];
-            for (k, v) in th.iter_mut().enumerate() {
-                *v = foa_tests::input_value(&c, &format!("ctl-a{}", k + 1)).await;
-            }
-            th.iter()
-                .zip(&want)
-                .all(|(a, b)| (a - b).abs() <= 0.02 * b.abs().max(1e-3))
-                .then_some(th)
+            coefficients_near(&c, &want).await
         })
         .await;
         let ms = attr_f64(&c, "ctl-time-ms", "data-value")
@@ -485,15 +491,8 @@ async fn live_retuning_follows_the_plant() {
                 &from,
             )
             .unwrap_or_else(|e| panic!("native re-tune at ωn² = {w2}: {e}"));
-            let got = wait_for(&format!("drag re-tune {step}"), T, || async {
-                let mut th = [0.0; 4];
-                for (k, v) in th.iter_mut().enumerate() {
-                    *v = foa_tests::input_value(&c, &format!("ctl-a{}", k + 1)).await;
-                }
-                th.iter()
-                    .zip(&want)
-                    .all(|(a, b)| (a - b).abs() <= 0.02 * b.abs().max(1e-3))
-                    .then_some(th)
+            let got = wait_for(&format!("drag re-tune {step}"), T, || {
+                coefficients_near(&c, &want)
             })
             .await;
             times.push(
