@@ -273,7 +273,7 @@ pub fn BenchPanel() -> impl IntoView {
                     data-a=move || b().map(|b| format!("{:?}", b.report.controllers[0].a)).unwrap_or_default()>
                     {move || b().map(|b| {
                         let c = &b.report.controllers[0];
-                        let list = |v: &[f64]| v.iter().map(|x| sig(*x, 8)).collect::<Vec<_>>().join(", ");
+                        let list = |v: &[f64]| v.iter().map(|x| sig(*x, 6)).collect::<Vec<_>>().join(", ");
                         format!("u[k] = Σ bᵢ·e[k−i] − Σ aᵢ·u[k−i] (i ≥ 1) with b = [{}], a = [{}]", list(&c.b), list(&c.a))
                     }).unwrap_or_else(|| "—".into())}
                 </dd>
