@@ -6,6 +6,8 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 TOOLS="$ROOT/.tools"
 TRUNK_VERSION="0.21.14"
 BINARYEN_VERSION="132.0.0"
+# axe-core, injected into the page by the accessibility test.
+AXE_VERSION="4.10.2"
 export PATH="$HOME/.cargo/bin:$TOOLS/binaryen/node_modules/.bin:$PATH"
 export TRUNK_SKIP_VERSION_CHECK=true
 export TRUNK_CONFIG="$ROOT/trunk.toml"
@@ -60,6 +62,17 @@ ensure_wasm_opt() {
     mkdir -p "$TOOLS/binaryen"
     npm install --prefix "$TOOLS/binaryen" --no-audit --no-fund --loglevel=error \
       "binaryen@$BINARYEN_VERSION"
+  fi
+}
+
+# The accessibility test's axe-core, from npm, into .tools (the test reads it from there).
+ensure_axe() {
+  local js="$TOOLS/axe-core/node_modules/axe-core/axe.min.js"
+  if ! [ -f "$js" ] || ! grep -q "axe v$AXE_VERSION" "$js"; then
+    say "installing axe-core $AXE_VERSION from npm"
+    mkdir -p "$TOOLS/axe-core"
+    npm install --prefix "$TOOLS/axe-core" --no-audit --no-fund --loglevel=error \
+      "axe-core@$AXE_VERSION"
   fi
 }
 

@@ -13,6 +13,7 @@ export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 
 ensure_web_tools
 ensure_chromium
+ensure_axe
 
 step "cargo fmt --check"
 cargo fmt --all -- --check

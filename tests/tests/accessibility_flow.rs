@@ -1,0 +1,118 @@
+//! Real-browser accessibility check: axe-core (from npm; the test command installs it)
+//! injected into the page, run over the whole page at 1440×900 on first open, after a fit of
+//! the sample step and with the analysis panel's sections open; no violation of serious or
+//! critical impact may remain.
+
+use fantoccini::{Client, Locator};
+use foa_tests::{
+    click, control_idle, dist_dir, look_at, testid_attr, testid_text, wait_for, workspace_root,
+    Driver, StaticServer,
+};
+use std::time::Duration;
+
+const T: Duration = Duration::from_secs(60);
+
+/// axe-core's script: `AXE_CORE_JS`, else where the test command installs it.
+fn axe_source() -> String {
+    let path = std::env::var("AXE_CORE_JS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|_| {
+            workspace_root().join(".tools/axe-core/node_modules/axe-core/axe.min.js")
+        });
+    std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "axe-core is not at {} ({e}): run `bash scripts/test.sh`, which installs it",
+            path.display()
+        )
+    })
+}
+
+/// The serious and critical violations axe finds on the page: (rule, impact, help, the first
+/// few elements' selectors).
+async fn violations(c: &Client, axe: &str) -> Vec<String> {
+    c.execute(axe, vec![]).await.expect("inject axe-core");
+    let v = c
+        .execute_async(
+            "const done = arguments[arguments.length - 1];
+             axe.run(document, { resultTypes: ['violations'] }).then(r => done(
+               r.violations
+                 .filter(v => v.impact === 'serious' || v.impact === 'critical')
+                 .map(v => v.id + ' (' + v.impact + '): ' + v.help + ' — ' +
+                   v.nodes.slice(0, 4).map(n => n.target.join(' ')).join(', ') +
+                   (v.nodes.length > 4 ? ' and ' + (v.nodes.length - 4) + ' more' : ''))
+             )).catch(e => done(['axe failed: ' + e]));",
+            vec![],
+        )
+        .await
+        .expect("run axe-core");
+    v.as_array()
+        .expect("a list")
+        .iter()
+        .filter_map(|x| x.as_str().map(str::to_string))
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn no_serious_or_critical_violations() {
+    let axe = axe_source();
+    let server = StaticServer::start(dist_dir());
+    let driver = Driver::start();
+    let c = driver.browser(1440, 900).await;
+    c.goto(&server.url()).await.expect("open the app");
+    control_idle(&c).await;
+    for id in [
+        "plant-title",
+        "ident-title",
+        "ctl-title",
+        "ana-title",
+        "acc-title",
+        "repro-title",
+    ] {
+        look_at(&c, id).await;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+    }
+    let first = violations(&c, &axe).await;
+    // A fit of the sample step: its tables, intervals and plots.
+    look_at(&c, "ident-title").await;
+    c.find(Locator::Css("[data-testid='ident-sample']"))
+        .await
+        .expect("sample picker")
+        .select_by_value("x-step-0.2A.csv")
+        .await
+        .expect("pick the sample");
+    wait_for("the sample to load", T, || async {
+        testid_text(&c, "ident-loaded")
+            .await
+            .filter(|t| t.contains("6001 samples"))
+    })
+    .await;
+    click(&c, "ident-run").await;
+    wait_for("the fit", T, || {
+        testid_attr(&c, "ident-fn-hz", "data-value")
+    })
+    .await;
+    let fitted = violations(&c, &axe).await;
+    look_at(&c, "ana-title").await;
+    for section in ["ana-shaping", "ana-robust"] {
+        c.find(Locator::Css(&format!("[data-testid='{section}'] summary")))
+            .await
+            .expect("a section")
+            .click()
+            .await
+            .expect("open it");
+    }
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let open = violations(&c, &axe).await;
+    let all: Vec<String> = first
+        .iter()
+        .map(|v| format!("on first open: {v}"))
+        .chain(fitted.iter().map(|v| format!("after a fit: {v}")))
+        .chain(open.iter().map(|v| format!("sections open: {v}")))
+        .collect();
+    assert!(all.is_empty(), "axe-core found:\n{}", all.join("\n"));
+    println!(
+        "axe-core: no serious or critical violations on first open, after a fit or with the \
+         sections open"
+    );
+    c.close().await.expect("close session");
+}
