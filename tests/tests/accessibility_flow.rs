@@ -72,6 +72,17 @@ async fn no_serious_or_critical_violations() {
         tokio::time::sleep(Duration::from_millis(300)).await;
     }
     let first = violations(&c, &axe).await;
+    // The page has an icon, and it loads.
+    let icon = c
+        .execute_async(
+            "const done = arguments[arguments.length - 1];
+             const l = document.querySelector('link[rel=icon]');
+             if (!l) { done(0); } else { fetch(l.href).then(r => done(r.status)).catch(() => done(-1)); }",
+            vec![],
+        )
+        .await
+        .expect("fetch the icon");
+    assert_eq!(icon.as_i64(), Some(200), "the favicon");
     // A fit of the sample step: its tables, intervals and plots.
     look_at(&c, "ident-title").await;
     c.find(Locator::Css("[data-testid='ident-sample']"))
