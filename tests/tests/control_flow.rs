@@ -435,48 +435,20 @@ async fn live_retuning_follows_the_plant() {
     // A drag of ωn²'s jog slider, held down: each move re-tunes from the last optimum, the
     // worker's answer equal to sim-core's search natively for the value the box shows.
     {
-        use fantoccini::actions::{InputSource, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
         look_at(&c, "model-title").await;
+        // The slider as the keyboard drives it (each arrow an input event, as each move of a
+        // mouse drag is; a WebDriver mouse drag on a range input proved unreliable in
+        // headless Chromium): three moves of three steps, ωn² by about 2 % a move.
         let jog = c
             .find(Locator::Css("[data-testid='model-gxx-w2-jog']"))
             .await
             .expect("the jog slider");
-        let r: Vec<f64> = c
-            .execute(
-                "const el = document.querySelector(\"[data-testid='model-gxx-w2-jog']\");
-                 el.scrollIntoView({block: 'center'});
-                 const r = el.getBoundingClientRect();
-                 return [r.left + r.width / 2, r.top + r.height / 2, r.width];",
-                vec![],
-            )
-            .await
-            .expect("the slider's place")
-            .as_array()
-            .expect("numbers")
-            .iter()
-            .map(|v| v.as_f64().expect("a number"))
-            .collect();
-        let _ = jog;
-        let press = MouseActions::new("mouse".into())
-            .then(PointerAction::MoveTo {
-                duration: None,
-                x: r[0].round(),
-                y: r[1].round(),
-            })
-            .then(PointerAction::Down {
-                button: MOUSE_BUTTON_LEFT,
-            });
-        c.perform_actions(press).await.expect("grab the slider");
         let mut seen = model.channels[0].stiffness_per_s2;
         for step in 1..=3 {
-            // About 2 px a move: ωn² by a few per cent, as a slow drag moves it.
-            let to = (r[0] + step as f64 * r[2] / 36.0).round();
-            let mv = MouseActions::new("mouse".into()).then(PointerAction::MoveTo {
-                duration: None,
-                x: to,
-                y: r[1].round(),
-            });
-            c.perform_actions(mv).await.expect("drag the slider");
+            let right = fantoccini::key::Key::Right.to_string();
+            jog.send_keys(&right.repeat(3))
+                .await
+                .expect("move the slider");
             let w2 = wait_for("ωn² to follow the drag", T, || async {
                 let v = foa_tests::input_value(&c, "model-gxx-w2").await;
                 (v.is_finite() && v != seen).then_some(v)
@@ -502,11 +474,10 @@ async fn live_retuning_follows_the_plant() {
             );
             from = got;
         }
-        let release = MouseActions::new("mouse".into()).then(PointerAction::Up {
-            button: MOUSE_BUTTON_LEFT,
-        });
-        c.perform_actions(release).await.expect("release");
-        c.release_actions().await.expect("release");
+        // Letting go (the change event) centres the slider on the new value.
+        jog.send_keys(&fantoccini::key::Key::Tab.to_string())
+            .await
+            .expect("leave the slider");
         assert!(seen > 180.0, "the drag to the right raised ωn²: {seen}");
     }
     println!("live re-tunes (page input to the coefficients set), ms: {times:?}");
