@@ -429,3 +429,35 @@ pub async fn copy_link(c: &Client) -> String {
     })
     .await
 }
+
+/// Opens the `<details>` section with `data-testid` by clicking its summary, as a person
+/// would.
+pub async fn open_section(c: &Client, testid: &str) {
+    c.find(Locator::Css(&format!("[data-testid='{testid}'] summary")))
+        .await
+        .unwrap_or_else(|e| panic!("the section {testid}: {e}"))
+        .click()
+        .await
+        .unwrap_or_else(|e| panic!("open {testid}: {e}"));
+}
+
+/// Picks the sample step `x-step-0.2A.csv` in the identification panel, runs the fit and
+/// waits (up to a minute) for its fₙ.
+pub async fn fit_the_sample_step(c: &Client) {
+    let t = std::time::Duration::from_secs(60);
+    look_at(c, "ident-title").await;
+    c.find(Locator::Css("[data-testid='ident-sample']"))
+        .await
+        .expect("sample picker")
+        .select_by_value("x-step-0.2A.csv")
+        .await
+        .expect("pick the sample");
+    wait_for("the sample to load", t, || async {
+        testid_text(c, "ident-loaded")
+            .await
+            .filter(|t| t.contains("6001 samples"))
+    })
+    .await;
+    click(c, "ident-run").await;
+    wait_for("the fit", t, || testid_attr(c, "ident-fn-hz", "data-value")).await;
+}

@@ -3,14 +3,9 @@
 //! the sample step and with the analysis panel's sections open; no violation of serious or
 //! critical impact may remain.
 
-use fantoccini::{Client, Locator};
-use foa_tests::{
-    click, control_idle, dist_dir, look_at, testid_attr, testid_text, wait_for, workspace_root,
-    Driver, StaticServer,
-};
+use fantoccini::Client;
+use foa_tests::{control_idle, dist_dir, look_at, workspace_root, Driver, StaticServer};
 use std::time::Duration;
-
-const T: Duration = Duration::from_secs(60);
 
 /// axe-core's script: `AXE_CORE_JS`, else where the test command installs it.
 fn axe_source() -> String {
@@ -84,33 +79,11 @@ async fn no_serious_or_critical_violations() {
         .expect("fetch the icon");
     assert_eq!(icon.as_i64(), Some(200), "the favicon");
     // A fit of the sample step: its tables, intervals and plots.
-    look_at(&c, "ident-title").await;
-    c.find(Locator::Css("[data-testid='ident-sample']"))
-        .await
-        .expect("sample picker")
-        .select_by_value("x-step-0.2A.csv")
-        .await
-        .expect("pick the sample");
-    wait_for("the sample to load", T, || async {
-        testid_text(&c, "ident-loaded")
-            .await
-            .filter(|t| t.contains("6001 samples"))
-    })
-    .await;
-    click(&c, "ident-run").await;
-    wait_for("the fit", T, || {
-        testid_attr(&c, "ident-fn-hz", "data-value")
-    })
-    .await;
+    foa_tests::fit_the_sample_step(&c).await;
     let fitted = violations(&c, &axe).await;
     look_at(&c, "ana-title").await;
     for section in ["ana-shaping", "ana-robust"] {
-        c.find(Locator::Css(&format!("[data-testid='{section}'] summary")))
-            .await
-            .expect("a section")
-            .click()
-            .await
-            .expect("open it");
+        foa_tests::open_section(&c, section).await;
     }
     tokio::time::sleep(Duration::from_millis(1500)).await;
     let open = violations(&c, &axe).await;

@@ -232,12 +232,7 @@ async fn margins_follow_the_controller() {
                 row_values(&c, "ana-ms").await.is_empty(),
                 "computed while closed"
             );
-            c.find(Locator::Css("[data-testid='ana-shaping'] summary"))
-                .await
-                .expect("the section")
-                .click()
-                .await
-                .expect("open it");
+            foa_tests::open_section(&c, "ana-shaping").await;
         }
         let want_view = app::panels::analysis::loop_shaping(
             &app::LoopEval::compute(&key).expect("native loop"),

@@ -4,7 +4,7 @@
 //! exponent below 10⁻⁹ (round-off shown as a number, like a tip at 7·10⁻¹⁷ mm). Exact values
 //! are in the elements' `data-value` attributes and the exports, not in their text.
 
-use fantoccini::{Client, Locator};
+use fantoccini::Client;
 use foa_tests::{
     click, control_idle, dist_dir, look_at, testid_attr, wait_for, Driver, StaticServer,
 };
@@ -154,24 +154,7 @@ async fn every_number_on_the_page_is_readable() {
     control_idle(&c).await;
     scan(&c, "first open").await;
     // A fit of the sample step.
-    look_at(&c, "ident-title").await;
-    c.find(Locator::Css("[data-testid='ident-sample']"))
-        .await
-        .expect("sample picker")
-        .select_by_value("x-step-0.2A.csv")
-        .await
-        .expect("pick the sample");
-    wait_for("the sample to load", T, || async {
-        foa_tests::testid_text(&c, "ident-loaded")
-            .await
-            .filter(|t| t.contains("6001 samples"))
-    })
-    .await;
-    click(&c, "ident-run").await;
-    wait_for("the fit", T, || {
-        testid_attr(&c, "ident-fn-hz", "data-value")
-    })
-    .await;
+    foa_tests::fit_the_sample_step(&c).await;
     scan(&c, "after a fit").await;
     // Optimise, and the loop-shaping section.
     look_at(&c, "ctl-title").await;
@@ -181,12 +164,7 @@ async fn every_number_on_the_page_is_readable() {
     })
     .await;
     look_at(&c, "ana-title").await;
-    c.find(Locator::Css("[data-testid='ana-shaping'] summary"))
-        .await
-        .expect("the section")
-        .click()
-        .await
-        .expect("open it");
+    foa_tests::open_section(&c, "ana-shaping").await;
     wait_for("the loop-shaping table", T, || {
         testid_attr(&c, "ana-locus-stable", "data-testid")
     })
