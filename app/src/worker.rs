@@ -311,15 +311,20 @@ fn now_ms() -> f64 {
     js_sys::Date::now()
 }
 
-/// Sends a fit's progress to the page, at most every [`PROGRESS_MS`]. A worker's
-/// `postMessage` is delivered while the fit goes on, so the page sees it live (and its
-/// watchdog hears the worker is alive).
-struct FitReporter {
+/// Sends an optimiser's progress to the page at most every [`PROGRESS_MS`] (a fit, a robust
+/// search, a trade-off sweep: each runs in one go). A worker's `postMessage` is delivered
+/// while the work goes on, so the page sees it live and its watchdog hears the worker is
+/// alive. `message` makes the progress message of (iteration, cost, parameters).
+struct Reporter<F> {
     job: u64,
+    /// When the last message went (`None`: the first iteration sends one at once).
     last_ms: Option<f64>,
+    message: F,
 }
 
-impl sim_core::numerics::optimise::Observer for FitReporter {
+impl<F: FnMut(usize, f64, &[f64]) -> FromWorker> sim_core::numerics::optimise::Observer
+    for Reporter<F>
+{
     fn observe(
         &mut self,
         iteration: usize,
@@ -329,45 +334,36 @@ impl sim_core::numerics::optimise::Observer for FitReporter {
         let now = now_ms();
         if self.last_ms.is_none_or(|t| now - t >= PROGRESS_MS) {
             self.last_ms = Some(now);
-            post(
-                self.job,
-                FromWorker::FitProgress(crate::lab::FitProgress {
-                    iteration,
-                    ssr_m2: cost,
-                    theta: theta.to_vec(),
-                }),
-            );
+            post(self.job, (self.message)(iteration, cost, theta));
         }
         sim_core::numerics::optimise::Flow::Continue
     }
 }
 
-/// Sends a search's progress (a robust search, a trade-off sweep: they run in one go) to the
-/// page at most every [`PROGRESS_MS`], which keeps its watchdog fed.
-struct SearchReporter {
-    job: u64,
-    last_ms: f64,
+/// A fit's reporter: [`FromWorker::FitProgress`] from the first iteration on.
+fn fit_reporter(job: u64) -> Reporter<impl FnMut(usize, f64, &[f64]) -> FromWorker> {
+    Reporter {
+        job,
+        last_ms: None,
+        message: |iteration, cost, theta: &[f64]| {
+            FromWorker::FitProgress(crate::lab::FitProgress {
+                iteration,
+                ssr_m2: cost,
+                theta: theta.to_vec(),
+            })
+        },
+    }
 }
 
-impl sim_core::numerics::optimise::Observer for SearchReporter {
-    fn observe(
-        &mut self,
-        iteration: usize,
-        cost: f64,
-        _: &[f64],
-    ) -> sim_core::numerics::optimise::Flow {
-        let now = now_ms();
-        if now - self.last_ms >= PROGRESS_MS {
-            self.last_ms = now;
-            post(
-                self.job,
-                FromWorker::Progress {
-                    iteration,
-                    best_cost: cost,
-                },
-            );
-        }
-        sim_core::numerics::optimise::Flow::Continue
+/// A search's reporter: [`FromWorker::Progress`], the first [`PROGRESS_MS`] after `t0_ms`.
+fn search_reporter(job: u64, t0_ms: f64) -> Reporter<impl FnMut(usize, f64, &[f64]) -> FromWorker> {
+    Reporter {
+        job,
+        last_ms: Some(t0_ms),
+        message: |iteration, best_cost, _: &[f64]| FromWorker::Progress {
+            iteration,
+            best_cost,
+        },
     }
 }
 
@@ -465,7 +461,7 @@ impl TuneWorker {
                 let Some(&model) = run.models.get(k) else {
                     return;
                 };
-                let mut reporter = FitReporter { job, last_ms: None };
+                let mut reporter = fit_reporter(job);
                 let fitted =
                     crate::lab::fit_kind_watched(&run.experiment, model, run.method, &mut reporter);
                 match fitted {
@@ -564,7 +560,7 @@ impl TuneWorker {
                 theta,
             } => {
                 let t0 = now_ms();
-                let mut relay = SearchReporter { job, last_ms: t0 };
+                let mut relay = search_reporter(job, t0);
                 let out = match crate::lab::robust_tune(&model, cost, decoupler, &theta, &mut relay)
                 {
                     Ok(r) => FromWorker::Done {
@@ -582,7 +578,7 @@ impl TuneWorker {
                 theta,
             } => {
                 let t0 = now_ms();
-                let mut reporter = SearchReporter { job, last_ms: t0 };
+                let mut reporter = search_reporter(job, t0);
                 let out = match crate::lab::tradeoff(&model, decoupler, &theta, |_, p| {
                     sim_core::numerics::optimise::Observer::observe(
                         &mut reporter,
@@ -602,7 +598,7 @@ impl TuneWorker {
                 method,
             } => {
                 let t0 = now_ms();
-                let mut reporter = FitReporter { job, last_ms: None };
+                let mut reporter = fit_reporter(job);
                 let fitted =
                     if method == crate::lab::FitMethod::Sweep && model == ModelKind::SecondOrder {
                         crate::lab::fit_sweep_watched(&experiment, &mut reporter).map(|(r, s)| {

@@ -87,6 +87,15 @@ pub(crate) fn io_failure(path: &Path, e: std::io::Error) -> Failure {
 
 pub(crate) type CliResult<T> = Result<T, Failure>;
 
+/// Prints `doc` as pretty JSON on standard output (every command's `--json`).
+pub(crate) fn print_json(doc: &impl Serialize) -> CliResult<()> {
+    outln!(
+        "{}",
+        serde_json::to_string_pretty(doc).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
 /// The text of a file, read (not judged by its metadata, so a FIFO or /dev/zero is capped
 /// too) up to [`MAX_FILE_BYTES`] and checked to be UTF-8.
 pub(crate) fn read_text(path: &Path) -> CliResult<String> {

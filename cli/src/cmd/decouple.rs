@@ -119,10 +119,7 @@ pub(crate) fn run(
             })).collect::<Vec<_>>(),
             "printed_eq_5_13": {"d": printed, "dc_coupling_into_x": pdc.into_x, "dc_coupling_into_y": pdc.into_y},
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!("plant: {source}");

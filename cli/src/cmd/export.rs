@@ -135,10 +135,7 @@ pub(crate) fn run(
             "warnings": report.warnings.iter().map(|w| w.message()).collect::<Vec<_>>(),
             "q15": q15_reports,
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!("{} at {} Hz:", method.label(), rate_hz);

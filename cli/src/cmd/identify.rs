@@ -184,10 +184,7 @@ pub(crate) fn run(
             "recommended": cmp.recommended,
             "reason": cmp.reason,
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     for row in &cmp.rows {

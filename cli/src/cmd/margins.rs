@@ -55,10 +55,7 @@ pub(crate) fn run(
     if json {
         // JSON has no infinity: serde_json writes an unbounded margin as null.
         let doc = serde_json::json!({ "controller": theta, "axes": axes });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     let num = |v: f64, unit: &str| {

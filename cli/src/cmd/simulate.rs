@@ -60,10 +60,7 @@ pub(crate) fn run(
                 "final_y_m": run.y_m.last(),
             }
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!("linear loop:");

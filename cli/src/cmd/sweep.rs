@@ -208,10 +208,7 @@ pub(crate) fn run(
                 .map(|(f, i)| to_json(f, i.report.notes(), args.etfe_points))
                 .collect::<Vec<_>>(),
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!("model second-order, fitted in the frequency domain");

@@ -137,10 +137,7 @@ pub(crate) fn run(
             "iterations": result.iterations,
             "best": result.best,
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!(
@@ -194,10 +191,7 @@ fn run_tradeoff(
             "elapsed_ms": elapsed_ms,
             "points": points,
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!(
@@ -277,10 +271,7 @@ fn run_robust(
             "elapsed_ms": elapsed_ms,
             "result": r,
         });
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
-        );
+        crate::common::print_json(&doc)?;
         return Ok(());
     }
     outln!(
