@@ -137,21 +137,6 @@ pub fn ShareBar(shared: Shared, start: storage::Start) -> impl IntoView {
         let _ = w.add_event_listener_with_callback("storage", on_storage.as_ref().unchecked_ref());
         on_storage.forget();
     }
-    // An anchor in the address (`#ctl-title`): scroll there once the panels are on the page.
-    if let Some(anchor) = start.anchor.clone() {
-        let ready = crate::after_first_paint();
-        Effect::new(move |_| {
-            if ready.get() {
-                if let Some(el) = web_sys::window()
-                    .and_then(|w| w.document())
-                    .and_then(|d| d.get_element_by_id(&anchor))
-                {
-                    el.scroll_into_view();
-                }
-            }
-        });
-    }
-
     let restore = move |_| match storage::previous(&LocalStore) {
         Some(s) => match shared.apply(Edit::Whole(Box::new(s))) {
             Ok(()) => {

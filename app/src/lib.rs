@@ -7,6 +7,8 @@ pub mod format;
 pub mod header;
 pub mod html;
 pub mod lab;
+pub mod math;
+pub mod nav;
 
 pub mod panels;
 pub mod plots;
@@ -17,6 +19,7 @@ pub mod storage;
 pub mod timing;
 pub mod worker;
 pub mod worker_client;
+pub mod workflow;
 
 use leptos::prelude::*;
 use plots::FreqUnit;
@@ -292,13 +295,23 @@ impl SharedLoop {
     }
 }
 
-/// The whole page.
+/// The whole page: the header, the step navigation with the summary bar, the welcome, then
+/// the panels and the exercises. Each panel names its steps in a static `data-steps`; the
+/// stylesheet shows those of `<main data-step>` (one reactive attribute for the page, so the
+/// wasm carries no wrapper per panel). Every panel stays mounted: a hidden one is off
+/// screen, so it stops recomputing and catches up when shown.
 #[component]
 pub fn App() -> impl IntoView {
     let start = header::start_from_address();
     let shared = Shared::new(&start.state);
     provide_context(shared);
     provide_context(SharedLoop::new(shared));
+    let guide = nav::Guide {
+        step: RwSignal::new(nav::first_step(start.anchor.as_deref())),
+        welcome: RwSignal::new(start.first_open),
+    };
+    provide_context(guide);
+    nav::follow_address(guide, start.anchor.clone());
     view! {
         <header class="top">
             <h1>"FOA Lab"</h1>
@@ -306,19 +319,23 @@ pub fn App() -> impl IntoView {
                 "Model, identify and control a two-axis fibre-optic accelerometer analogue."
             </p>
             <header::ShareBar shared=shared start=start />
+            <nav::StepNav guide=guide shared=shared />
         </header>
-        <main>
+        <nav::Welcome guide=guide shared=shared />
+        <main id="steps" role="tabpanel" data-step=move || guide.step.get().id()
+            aria-labelledby=move || format!("nav-{}", guide.step.get().id())>
             <panels::plant::PlantPanel />
-            <panels::model::ModelPanel />
             <panels::beam::BeamPanel />
-            <panels::jig::JigPanel />
             <panels::identify::IdentifyPanel />
+            <panels::model::ModelPanel />
             <panels::decouple::DecouplePanel />
             <panels::control::ControlPanel />
             <panels::analysis::AnalysisPanel />
             <panels::bench::BenchPanel />
             <panels::accelerometer::AccelerometerPanel />
+            <panels::jig::JigPanel />
             <panels::reproduction::ReproductionPanel />
+            <nav::TryThis />
         </main>
         <footer>
             <p>

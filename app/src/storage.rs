@@ -81,6 +81,9 @@ pub struct Start {
     /// Save the state at once: a link opened where no work was saved (nothing is
     /// overwritten, and a reload keeps what the link showed).
     pub save_now: bool,
+    /// A first visit: no link, no saved work (readable or not) and storage that answers. The
+    /// page offers its guided starts.
+    pub first_open: bool,
 }
 
 fn dropped_note(what: &str, d: &Decoded) -> Option<(Tone, String)> {
@@ -162,6 +165,8 @@ pub fn start(hash: &str, store: &dyn Store) -> Start {
         Err(e) => (None, Some(e)),
     };
     let save_now = link_state.is_some() && saved.is_none() && storage_error.is_none();
+    let first_open =
+        !from_link && saved.is_none() && storage_error.is_none() && messages.is_empty();
     let state = match (link_state, saved) {
         (Some(link), Some(saved)) => {
             if link != saved {
@@ -201,6 +206,7 @@ pub fn start(hash: &str, store: &dyn Store) -> Start {
         from_link,
         storage_error,
         save_now,
+        first_open,
     }
 }
 
@@ -361,6 +367,20 @@ mod tests {
                     .any(|(t, m)| *t == Tone::Problem && m.contains("could not be opened")));
             }
         }
+    }
+
+    #[test]
+    fn only_a_first_visit_offers_the_guided_starts() {
+        let empty = MemoryStore::default();
+        assert!(start("", &empty).first_open);
+        // A step's deep link is still a first visit.
+        assert!(start("#control", &empty).first_open);
+        assert!(!start("", &store_with(&work())).first_open);
+        assert!(!start(&format!("#{}", encode(&work())), &empty).first_open);
+        assert!(!start("#v1.garbage", &empty).first_open);
+        let unreadable = MemoryStore::default();
+        unreadable.set(STORAGE_KEY, "not a state").unwrap();
+        assert!(!start("", &unreadable).first_open);
     }
 
     #[test]

@@ -222,6 +222,16 @@ pub enum ToWorker {
     /// An acceleration profile's CSV text for the accelerometer panel (files are read here,
     /// so the readers stay out of the page).
     ParseProfile(String),
+    /// The analysis panel's response spectra ([`crate::panels::analysis::spectra_view`]): the
+    /// X and Y deflections (mm) sampled every `dt_s`.
+    Spectra {
+        /// X deflection, mm.
+        x_mm: Vec<f64>,
+        /// Y deflection, mm.
+        y_mm: Vec<f64>,
+        /// Sample interval, s.
+        dt_s: f64,
+    },
 }
 
 /// What the worker reports.
@@ -290,6 +300,8 @@ pub enum FromWorker {
     Shaped(Result<Box<crate::panels::analysis::ShapingView>, String>),
     /// The profile read, or why it could not be.
     ProfileParsed(Result<Box<sim_core::instrument::accelerometer::Profile>, String>),
+    /// The response spectra.
+    Spectra(Box<crate::panels::analysis::SpectraView>),
 }
 
 impl FromWorker {
@@ -741,6 +753,12 @@ impl TuneWorker {
                         .map(Box::new)
                         .map_err(|e| e.to_string()),
                 ),
+            ),
+            ToWorker::Spectra { x_mm, y_mm, dt_s } => post(
+                job,
+                FromWorker::Spectra(Box::new(crate::panels::analysis::spectra_view(
+                    &x_mm, &y_mm, dt_s,
+                ))),
             ),
             ToWorker::Reproduce => post(
                 job,

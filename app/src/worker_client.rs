@@ -44,7 +44,7 @@ impl Lost {
                 "The worker script is from another build ({b}, the page is {BUILD_ID}): an old copy in the browser's cache. It was reloaded; if this repeats, reload the page."
             ),
             Lost::GaveUp(b) => format!(
-                "The worker keeps loading from another build ({b}; the page is {BUILD_ID}). Reload the page; until then searches run on the page and identification is off."
+                "The worker keeps loading from another build ({b}; the page is {BUILD_ID}). Reload the page; until then searches, fits and the other worker jobs are off (your work is kept)."
             ),
             Lost::Cancelled => "Cancelled.".into(),
         }

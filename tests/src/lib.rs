@@ -266,6 +266,7 @@ pub async fn testid_attr(c: &Client, testid: &str, attr: &str) -> Option<String>
 
 /// The text of the element with `data-testid`.
 pub async fn testid_text(c: &Client, testid: &str) -> Option<String> {
+    reveal(c, testid).await;
     let el = c
         .find(Locator::Css(&format!("[data-testid='{testid}']")))
         .await
@@ -297,22 +298,89 @@ pub async fn control_idle(c: &Client) {
     .await;
 }
 
-/// Scrolls the panel whose heading has id `title_id` into view, as a person does before
-/// reading it (panels recompute only while on screen); waits for the page to have mounted it
-/// (the wasm may still be starting when the page's load event has fired).
+/// The step to open to see the element matching `css`: its panel's home step (the last its
+/// `data-steps` names; the analysis panel is also beside the controller on the Control step,
+/// with its sections folded away) when the element is not displayed, or always when `home`;
+/// `None` when the page shows that step already or the element is on no step.
+async fn step_for(c: &Client, css: &str, home: bool) -> Option<String> {
+    let v = c
+        .execute(
+            "const el = document.querySelector(arguments[0]);
+             const p = el && el.closest('[data-steps]');
+             if (!p) return '';
+             const step = p.dataset.steps.split(' ').pop();
+             const shown = el.getClientRects().length > 0;
+             const now = document.querySelector('main').dataset.step;
+             return ((arguments[1] || !shown) && now !== step) ? step : '';",
+            vec![css.into(), home.into()],
+        )
+        .await
+        .ok()?;
+    v.as_str().filter(|s| !s.is_empty()).map(str::to_string)
+}
+
+/// Opens the step `step` (`control`, `analysis`, …) by clicking its tab, as a person does,
+/// and waits until the page shows it.
+pub async fn go_to_step(c: &Client, step: &str) {
+    c.find(Locator::Css(&format!("[data-testid='nav-{step}']")))
+        .await
+        .unwrap_or_else(|e| panic!("no tab for the step {step}: {e}"))
+        .click()
+        .await
+        .unwrap_or_else(|e| panic!("cannot click the tab of {step}: {e}"));
+    wait_for(
+        &format!("the step {step}"),
+        Duration::from_secs(10),
+        || async {
+            let v = c
+                .execute(
+                    "return document.querySelector('main').dataset.step;",
+                    vec![],
+                )
+                .await
+                .ok()?;
+            (v.as_str()? == step).then_some(())
+        },
+    )
+    .await;
+}
+
+/// Makes the element with `data-testid` visible the way a person would: if it is on another
+/// step, clicks that step's tab.
+pub async fn reveal(c: &Client, testid: &str) {
+    if let Some(step) = step_for(c, &format!("[data-testid='{testid}']"), false).await {
+        go_to_step(c, &step).await;
+    }
+}
+
+/// Opens the step of the panel whose heading has id `title_id` (clicking its tab) and
+/// scrolls the panel into view, as a person does before reading it (panels recompute only
+/// while on screen); waits for the page to have mounted it (the wasm may still be starting
+/// when the page's load event has fired).
 pub async fn look_at(c: &Client, title_id: &str) {
-    let js = format!(
-        "const s = document.querySelector(\"section[aria-labelledby='{title_id}']\");
-         if (!s) return false;
-         s.scrollIntoView();
-         return true;"
-    );
+    let css = format!("section[aria-labelledby='{title_id}']");
+    let exists = format!("return !!document.querySelector(\"{css}\");");
     wait_for(
         &format!("the panel {title_id}"),
         Duration::from_secs(60),
-        || async { c.execute(&js, vec![]).await.ok()?.as_bool()?.then_some(()) },
+        || async {
+            c.execute(&exists, vec![])
+                .await
+                .ok()?
+                .as_bool()?
+                .then_some(())
+        },
     )
     .await;
+    if let Some(step) = step_for(c, &css, true).await {
+        go_to_step(c, &step).await;
+    }
+    c.execute(
+        &format!("document.querySelector(\"{css}\").scrollIntoView();"),
+        vec![],
+    )
+    .await
+    .expect("scroll to the panel");
 }
 
 /// The numeric `data-value` of the element with `data-testid`.
@@ -381,6 +449,7 @@ pub async fn point_at(c: &Client, testid: &str, chart: usize, fx: f64, fy: f64) 
 
 /// The number in the input with `data-testid` (its `value` property; NaN when it holds none).
 pub async fn input_value(c: &Client, testid: &str) -> f64 {
+    reveal(c, testid).await;
     c.find(fantoccini::Locator::Css(&format!(
         "[data-testid='{testid}']"
     )))
@@ -396,6 +465,7 @@ pub async fn input_value(c: &Client, testid: &str) -> f64 {
 
 /// Clicks the element with `data-testid`, as a person would.
 pub async fn click(c: &Client, testid: &str) {
+    reveal(c, testid).await;
     c.find(Locator::Css(&format!("[data-testid='{testid}']")))
         .await
         .unwrap_or_else(|e| panic!("no {testid}: {e}"))
@@ -406,6 +476,7 @@ pub async fn click(c: &Client, testid: &str) {
 
 /// Picks the file at `path` in the file input with `data-testid`, as a person would.
 pub async fn pick_file(c: &Client, testid: &str, path: &Path) {
+    reveal(c, testid).await;
     c.find(Locator::Css(&format!("[data-testid='{testid}']")))
         .await
         .unwrap_or_else(|e| panic!("no {testid}: {e}"))
@@ -433,6 +504,7 @@ pub async fn copy_link(c: &Client) -> String {
 /// Opens the `<details>` section with `data-testid` by clicking its summary, as a person
 /// would.
 pub async fn open_section(c: &Client, testid: &str) {
+    reveal(c, testid).await;
     c.find(Locator::Css(&format!("[data-testid='{testid}'] summary")))
         .await
         .unwrap_or_else(|e| panic!("the section {testid}: {e}"))

@@ -1,10 +1,13 @@
 //! Real-browser accessibility check: axe-core (from npm; the test command installs it)
-//! injected into the page, run over the whole page at 1440×900 on first open, after a fit of
-//! the sample step and with the analysis panel's sections open; no violation of serious or
+//! injected into the page, run at 1440×900 on every step on first open (the welcome open),
+//! after a fit of the sample step and with the analysis panel's sections open; no violation of serious or
 //! critical impact may remain.
 
+use app::workflow::Step;
 use fantoccini::Client;
-use foa_tests::{control_idle, dist_dir, look_at, workspace_root, Driver, StaticServer};
+use foa_tests::{
+    control_idle, dist_dir, go_to_step, look_at, workspace_root, Driver, StaticServer,
+};
 use std::time::Duration;
 
 /// axe-core's script: `AXE_CORE_JS`, else where the test command installs it.
@@ -55,18 +58,18 @@ async fn no_serious_or_critical_violations() {
     let c = driver.browser(1440, 900).await;
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
-    for id in [
-        "plant-title",
-        "ident-title",
-        "ctl-title",
-        "ana-title",
-        "acc-title",
-        "repro-title",
-    ] {
-        look_at(&c, id).await;
+    // Every step (axe checks what is shown: each step in turn).
+    let mut first = Vec::new();
+    for step in Step::ALL {
+        go_to_step(&c, step.id()).await;
         tokio::time::sleep(Duration::from_millis(300)).await;
+        first.extend(
+            violations(&c, &axe)
+                .await
+                .into_iter()
+                .map(|v| format!("{}: {v}", step.label())),
+        );
     }
-    let first = violations(&c, &axe).await;
     // The page has an icon, and it loads.
     let icon = c
         .execute_async(
@@ -80,7 +83,10 @@ async fn no_serious_or_critical_violations() {
     assert_eq!(icon.as_i64(), Some(200), "the favicon");
     // A fit of the sample step: its tables, intervals and plots.
     foa_tests::fit_the_sample_step(&c).await;
-    let fitted = violations(&c, &axe).await;
+    let mut fitted = violations(&c, &axe).await;
+    go_to_step(&c, "control").await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    fitted.extend(violations(&c, &axe).await);
     look_at(&c, "ana-title").await;
     for section in ["ana-shaping", "ana-robust"] {
         foa_tests::open_section(&c, section).await;
@@ -89,7 +95,7 @@ async fn no_serious_or_critical_violations() {
     let open = violations(&c, &axe).await;
     let all: Vec<String> = first
         .iter()
-        .map(|v| format!("on first open: {v}"))
+        .map(|v| format!("on first open, {v}"))
         .chain(fitted.iter().map(|v| format!("after a fit: {v}")))
         .chain(open.iter().map(|v| format!("sections open: {v}")))
         .collect();

@@ -301,13 +301,16 @@ async fn margins_follow_the_controller() {
         );
         let rhp = testid_value(&c, "ana-rhp").await.expect("verdict");
         assert_eq!(rhp as usize, want.margins.closed_loop_rhp_poles);
-        let peak = testid_value(&c, "ana-spectrum-peak-hz")
-            .await
-            .expect("spectrum peak");
-        assert!(
-            same(peak, want.spectrum_peak_hz.expect("a peak")),
-            "{peak} Hz"
-        );
+        // The spectra come from a worker, a moment after the rest.
+        let r = &want.responses;
+        let want_peak = app::panels::analysis::spectra_view(&r[1], &r[2], r[0][1] - r[0][0])
+            .peak_hz
+            .expect("a peak");
+        wait_for("the spectrum's peak", T, || async {
+            let peak = testid_value(&c, "ana-spectrum-peak-hz").await?;
+            same(peak, want_peak).then_some(())
+        })
+        .await;
         if step == 0 {
             theta[0] = 60.0;
             set_value(&c, "ctl-a1", "60").await;

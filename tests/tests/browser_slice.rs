@@ -70,7 +70,10 @@ async fn slider_redraws_plots_with_sim_core_numbers() {
     let driver = Driver::start();
     let c = driver.browser(1280, 1100).await;
     let t_load = std::time::Instant::now();
-    c.goto(&server.url()).await.expect("open the app");
+    // The Learn step, by its deep link: the eq 5.5 plant and the string's modes.
+    c.goto(&format!("{}#learn", server.url()))
+        .await
+        .expect("open the app");
 
     // Both plots draw.
     wait_for("both canvases to draw", T, || async {
@@ -144,6 +147,7 @@ async fn slider_redraws_plots_with_sim_core_numbers() {
         .unwrap_or(0);
 
     // Move the slider with the keyboard, as a person would: focus it and press → 20 times.
+    foa_tests::reveal(&c, "damping-slider").await;
     let slider = c
         .find(Locator::Css("[data-testid='damping-slider']"))
         .await
@@ -212,6 +216,7 @@ async fn slider_redraws_plots_with_sim_core_numbers() {
     assert!(p95 < 100.0, "slider redraw p95 {p95} ms is far too slow");
 
     // A typed value outside the range gives a clear message and keeps the last good state.
+    foa_tests::reveal(&c, "damping-number").await;
     let num = c
         .find(Locator::Css("[data-testid='damping-number']"))
         .await
@@ -241,6 +246,7 @@ async fn slider_redraws_plots_with_sim_core_numbers() {
     );
     assert!(canvas_has_ink(&c, "mode-plot").await, "mode plot is blank");
     let mode_before = canvas_png(&c, "mode-plot").await;
+    foa_tests::reveal(&c, "mode-3").await;
     c.find(Locator::Css("[data-testid='mode-3']"))
         .await
         .expect("mode 3 button")
@@ -257,6 +263,7 @@ async fn slider_redraws_plots_with_sim_core_numbers() {
         mode_before,
         "mode plot unchanged"
     );
+    foa_tests::reveal(&c, "tip-mass").await;
     c.find(Locator::Css("[data-testid='tip-mass']"))
         .await
         .expect("tip-mass box")

@@ -77,6 +77,7 @@ async fn optimise_ise_then_cancel_a_search() {
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
+    foa_tests::reveal(&c, "ctl-cost").await;
     c.find(Locator::Css("[data-testid='ctl-cost']"))
         .await
         .expect("cost picker")
@@ -155,6 +156,7 @@ async fn optimise_ise_then_cancel_a_search() {
     assert!((again - cost).abs() <= 1e-9 * cost, "{again} vs {cost}");
 
     // A second search (H∞, slower), cancelled at once: it stops and keeps a stable controller.
+    foa_tests::reveal(&c, "ctl-cost").await;
     c.find(Locator::Css("[data-testid='ctl-cost']"))
         .await
         .expect("cost picker")
@@ -233,6 +235,19 @@ async fn coefficient_slider_re_evaluates_live() {
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
+    foa_tests::reveal(&c, "ctl-slider-a1").await;
+    // The Control step shows the analysis beside the controller: wait until its spectra have
+    // come back from their worker (whose start-up competes for the two cores), as a person
+    // starts dragging once the page has drawn.
+    wait_for("the spectra", T, || async {
+        (testid_attr(&c, "ana-spectrum", "data-draws")
+            .await?
+            .parse::<u32>()
+            .ok()?
+            >= 1)
+            .then_some(())
+    })
+    .await;
     let slider = c
         .find(Locator::Css("[data-testid='ctl-slider-a1']"))
         .await
@@ -242,13 +257,21 @@ async fn coefficient_slider_re_evaluates_live() {
         sorted.sort_by(f64::total_cmp);
         sorted[(0.95 * sorted.len() as f64).ceil() as usize - 1]
     };
-    // A window where the control panel's sliders are what is on screen.
-    let each = timed_moves(&c, &slider, 0, 25, fantoccini::key::Key::Right).await;
+    // The Control step as it opens at 1280×1100: the sliders and the step response beside
+    // the analysis's Bode plot, phase portrait and the rest of its plots. The first five
+    // moves of a fresh page are its warm-up (the browser tiers the wasm up as it runs hot) and
+    // are printed, not judged.
+    const WARM_UP: usize = 5;
+    let each = timed_moves(&c, &slider, 0, 30, fantoccini::key::Key::Right).await;
     let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
         .await
         .unwrap_or_default();
-    println!("control slider: each move {each:.1?} ms; the last move's parts (ms): {parts}");
-    let p95_moves = p95_of(&each[1..]);
+    println!(
+        "control slider (Control step, its plots on screen): warm-up {:.1?} ms, then each move {:.1?} ms; the last move's parts (ms): {parts}",
+        &each[..WARM_UP],
+        &each[WARM_UP..]
+    );
+    let p95_moves = p95_of(&each[WARM_UP..]);
     assert!(
         p95_moves <= 16.0,
         "slider update p95 {p95_moves:.1} ms (≤ 16 ms: one frame)"
@@ -267,7 +290,7 @@ async fn coefficient_slider_re_evaluates_live() {
     // median stays put, so a second set of 60 is measured when the first misses, and both are
     // printed: a real regression misses in both.
     let mut attempts = Vec::new();
-    let mut done = 25;
+    let mut done = 30;
     for _ in 0..2 {
         let mut each = timed_moves(&c, &slider, done, 30, fantoccini::key::Key::Right).await;
         each.extend(timed_moves(&c, &slider, done + 30, 30, fantoccini::key::Key::Left).await);
@@ -314,6 +337,7 @@ async fn coefficient_slider_re_evaluates_live() {
         .expect("p95");
     println!("control slider: re-evaluate + redraw p95 {p95:.1} ms over {count} moves");
     // The numbers shown are sim-core's for the coefficient now in the box.
+    foa_tests::reveal(&c, "ctl-a1").await;
     let a1: f64 = c
         .find(Locator::Css("[data-testid='ctl-a1']"))
         .await
@@ -361,6 +385,7 @@ async fn five_cost_comparison_table() {
     let c = driver.browser(1280, 1100).await;
     c.goto(&server.url()).await.expect("open the app");
     control_idle(&c).await;
+    foa_tests::reveal(&c, "ctl-compare").await;
     c.find(Locator::Css("[data-testid='ctl-compare']"))
         .await
         .expect("compare button")
@@ -439,6 +464,7 @@ async fn live_retuning_follows_the_plant() {
         // The slider as the keyboard drives it (each arrow an input event, as each move of a
         // mouse drag is; a WebDriver mouse drag on a range input proved unreliable in
         // headless Chromium): three moves of three steps, ωn² by about 2 % a move.
+        foa_tests::reveal(&c, "model-gxx-w2-jog").await;
         let jog = c
             .find(Locator::Css("[data-testid='model-gxx-w2-jog']"))
             .await
@@ -446,6 +472,8 @@ async fn live_retuning_follows_the_plant() {
         let mut seen = model.channels[0].stiffness_per_s2;
         for step in 1..=3 {
             let right = fantoccini::key::Key::Right.to_string();
+            // (Reading the control panel's coefficients opened the Control step.)
+            foa_tests::reveal(&c, "model-gxx-w2-jog").await;
             jog.send_keys(&right.repeat(3))
                 .await
                 .expect("move the slider");
@@ -475,6 +503,7 @@ async fn live_retuning_follows_the_plant() {
             from = got;
         }
         // Letting go (the change event) centres the slider on the new value.
+        foa_tests::reveal(&c, "model-gxx-w2-jog").await;
         jog.send_keys(&fantoccini::key::Key::Tab.to_string())
             .await
             .expect("leave the slider");

@@ -87,6 +87,7 @@ async fn compare_all_models_recommends_as_sim_core_does() {
             .filter(|t| t.contains(&exp.name))
     })
     .await;
+    foa_tests::reveal(&c, "ident-compare").await;
     c.find(fantoccini::Locator::Css("[data-testid='ident-compare']"))
         .await
         .expect("compare button")

@@ -26,6 +26,7 @@ async fn decoupler_choices_show_sim_core_numbers() {
             .find(|(_, id, _)| *id == form)
             .expect("a form the page offers");
         let want = analyse(&sim_core::jig::JigModel::thesis(), *kind).expect("native analysis");
+        foa_tests::reveal(&c, "dec-form").await;
         c.find(Locator::Css("[data-testid='dec-form']"))
             .await
             .expect("decoupler picker")

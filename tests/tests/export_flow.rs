@@ -46,6 +46,7 @@ async fn last_download(c: &Client) -> (String, String) {
 }
 
 async fn click(c: &Client, testid: &str) {
+    foa_tests::reveal(c, testid).await;
     c.find(Locator::Css(&format!("[data-testid='{testid}']")))
         .await
         .expect(testid)
@@ -67,6 +68,7 @@ async fn exports_carry_sim_core_numbers() {
     let exp = parse_experiment(&text, "x-step-0.2A.csv", &ImportOptions::default()).expect("parse");
     let native = fit_experiment(&exp, ModelKind::SecondOrder, &FitOptions::default()).expect("fit");
 
+    foa_tests::reveal(&c, "ident-sample").await;
     c.find(Locator::Css("[data-testid='ident-sample']"))
         .await
         .expect("sample picker")

@@ -47,6 +47,7 @@ async fn sample_data_identify_and_a_bad_file() {
     let exp = parse_experiment(&text, "x-step-0.2A.csv", &ImportOptions::default()).expect("parse");
     let native = fit_experiment(&exp, ModelKind::SecondOrder, &FitOptions::default()).expect("fit");
 
+    foa_tests::reveal(&c, "ident-sample").await;
     let select = c
         .find(Locator::Css("[data-testid='ident-sample']"))
         .await

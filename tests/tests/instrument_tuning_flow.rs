@@ -52,6 +52,7 @@ async fn the_bandwidth_cost_and_the_tradeoff_match_sim_core() {
     look_at(&c, "model-title").await;
     set_value(&c, "model-preset", "first-principles").await;
     look_at(&c, "ctl-title").await;
+    foa_tests::reveal(&c, "ctl-cost").await;
     c.find(Locator::Css("[data-testid='ctl-cost']"))
         .await
         .expect("cost picker")

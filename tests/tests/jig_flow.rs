@@ -28,6 +28,7 @@ async fn play_pause_and_the_tip_is_sim_core_s() {
     c.goto(&server.url()).await.expect("open the app");
     look_at(&c, "jig-title").await;
     wait_for("the first frame", T, || num(&c, "jig-t", "data-value")).await;
+    foa_tests::reveal(&c, "jig-play").await;
     let play = c
         .find(Locator::Css("[data-testid='jig-play']"))
         .await

@@ -101,6 +101,7 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     for bad in ["abc", "-5", "1e9"] {
         set_value(&c, "model-length", bad).await;
         let msg = wait_for("the error message", T, || async {
+            foa_tests::reveal(&c, "model-error").await;
             c.find(Locator::Css("[data-testid='model-error']"))
                 .await
                 .ok()?
@@ -153,6 +154,7 @@ async fn edits_reach_the_loop_and_bad_numbers_are_messages() {
     std::fs::write(&bad, "{\"plant\": \"printed\"}").expect("write");
     foa_tests::pick_file(&c, "model-import", &bad).await;
     wait_for("the file's error", T, || async {
+        foa_tests::reveal(&c, "model-error").await;
         let t = c
             .find(Locator::Css("[data-testid='model-error']"))
             .await

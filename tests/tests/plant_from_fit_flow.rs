@@ -97,6 +97,7 @@ async fn a_fit_becomes_the_plant_every_panel_uses() {
         "IAE on the identified plant: {shown} (sim-core natively {})",
         native.evaluation.cost
     );
+    foa_tests::reveal(&c, "ctl-decoupler").await;
     let decoupler = c
         .find(Locator::Css("[data-testid='ctl-decoupler']"))
         .await

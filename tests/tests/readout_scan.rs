@@ -1,5 +1,5 @@
-//! Real-browser scan of every number the page shows: each text a person reads, in every
-//! panel, on first open, after a fit of the sample step, after Optimise and with the
+//! Real-browser scan of every number the page shows: each text a person reads, on every
+//! step (each opened by its tab), on first open, after a fit of the sample step, after Optimise and with the
 //! analysis panel's loop-shaping section open, has at most six significant digits and no
 //! exponent below 10⁻⁹ (round-off shown as a number, like a tip at 7·10⁻¹⁷ mm). Exact values
 //! are in the elements' `data-value` attributes and the exports, not in their text.
@@ -11,21 +11,6 @@ use foa_tests::{
 use std::time::Duration;
 
 const T: Duration = Duration::from_secs(60);
-
-/// The panels, by the id of their heading.
-const PANELS: [&str; 11] = [
-    "plant-title",
-    "model-title",
-    "beam-title",
-    "jig-title",
-    "ident-title",
-    "dec-title",
-    "ctl-title",
-    "ana-title",
-    "bench-title",
-    "acc-title",
-    "repro-title",
-];
 
 /// Every text node with a digit, outside inputs, with the test id of its nearest element
 /// that has one (or its tag).
@@ -106,9 +91,9 @@ fn unreadable(text: &str) -> Vec<String> {
 }
 
 async fn scan(c: &Client, when: &str) -> usize {
-    for id in PANELS {
-        look_at(c, id).await;
-        // A panel computes once it is on screen; give it a moment.
+    // Every step in turn: a panel computes once it is on screen; give it a moment.
+    for step in app::workflow::Step::ALL {
+        foa_tests::go_to_step(c, step.id()).await;
         tokio::time::sleep(Duration::from_millis(300)).await;
     }
     let all = texts(c).await;

@@ -37,6 +37,7 @@ async fn work(c: &Client) -> (Vec<String>, String) {
             .unwrap_or_default();
         coeffs.push(v);
     }
+    foa_tests::reveal(&c, "ctl-cost").await;
     let cost = c
         .find(Locator::Css("[data-testid='ctl-cost']"))
         .await
@@ -405,7 +406,7 @@ fn site_with_a_stale_worker() -> tempfile::TempDir {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_worker_from_another_build_is_given_up_and_the_page_still_works() {
+async fn a_worker_from_another_build_is_given_up_and_the_page_says_so() {
     let site = site_with_a_stale_worker();
     let server = StaticServer::start(site.path().to_path_buf());
     let driver = Driver::start();
@@ -418,16 +419,21 @@ async fn a_worker_from_another_build_is_given_up_and_the_page_still_works() {
     })
     .await;
     println!("{msg}");
-    // Searches run on the page instead.
+    // A search says why it cannot run, and the work is untouched.
+    let before = foa_tests::input_value(&c, "ctl-a1").await;
     click(&c, "ctl-run").await;
-    wait_for("a search on the page", T, || async {
-        (testid_attr(&c, "ctl-state", "data-value").await? == "done").then_some(())
+    let msg = wait_for("the search's message", T, || async {
+        testid_text(&c, "ctl-error")
+            .await
+            .filter(|m| m.contains("Web Worker") || m.contains("another build"))
     })
     .await;
-    assert_eq!(
-        testid_attr(&c, "ctl-engine", "data-value").await.as_deref(),
-        Some("main-thread")
+    println!("{msg}");
+    assert_ne!(
+        testid_attr(&c, "ctl-state", "data-value").await.as_deref(),
+        Some("running")
     );
+    assert_eq!(foa_tests::input_value(&c, "ctl-a1").await, before);
     // Identification says why it is off.
     look_at(&c, "ident-title").await;
     set_value(&c, "ident-sample", "x-step-0.2A.csv").await;

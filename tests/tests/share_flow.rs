@@ -73,6 +73,7 @@ async fn work_survives_a_reload_and_a_link_reproduces_it_elsewhere() {
     );
     let msg = testid_text(&b, "link-message").await.unwrap_or_default();
     assert!(msg.contains("Opened"), "message: {msg}");
+    foa_tests::reveal(&b, "ctl-cost").await;
     let cost = b
         .find(Locator::Css("[data-testid='ctl-cost']"))
         .await

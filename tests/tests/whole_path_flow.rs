@@ -356,6 +356,7 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
     c.set_window_size(1280, 2000).await.expect("resize");
     look_at(&c, "cross-title").await;
     tokio::time::sleep(Duration::from_millis(300)).await;
+    foa_tests::reveal(&c, "cross").await;
     let section = c
         .find(Locator::Css("[data-testid='cross']"))
         .await
@@ -396,6 +397,7 @@ async fn from_two_generated_files_to_a_shared_tuned_loop() {
     // Optimise (IAE, eq 2.10 decoupler) against `foa tune --model` on the CLI's file of the
     // same plant.
     look_at(&c, "ctl-title").await;
+    foa_tests::reveal(&c, "ctl-decoupler").await;
     let decoupler = c
         .find(Locator::Css("[data-testid='ctl-decoupler']"))
         .await

@@ -269,13 +269,26 @@ pub fn AccelerometerPanel() -> impl IntoView {
         }
     };
     let ok = move || result.get().ok();
+    // Where the loop cannot read the acceleration, one sentence says so (the numbers stay).
+    let advice = Signal::derive(move || {
+        result.with(|r| match r {
+            Ok((i, _)) if (i.scale_factor - 1.0).abs() > 0.05 => Some(format!(
+                "With this model and controller the instrument reads {} % of the true acceleration: the loop's gain at low frequency is too small to hold the tip against the inertial force.",
+                sig(100.0 * i.scale_factor, 3)
+            )),
+            Err(e) if e != crate::PENDING => Some(
+                "With this model and controller the instrument cannot read at all (the message above says why).".into(),
+            ),
+            _ => None,
+        })
+    });
     let err = move || {
         input_error
             .get()
             .or(result.get().err().filter(|e| e != crate::PENDING))
     };
     view! {
-        <section class="panel" aria-labelledby="acc-title" node_ref=section>
+        <section class="panel" data-steps="instrument" aria-labelledby="acc-title" node_ref=section>
             <h2 id="acc-title">"Accelerometer"</h2>
             <p class="explain">
                 "What the device is for. When the frame accelerates by a, the tip mass M feels the "
@@ -288,6 +301,8 @@ pub fn AccelerometerPanel() -> impl IntoView {
                 "A loaded profile (a CSV of time and acceleration, e.g. public/data/accel-bump-and-step.csv) "
                 "is interpolated linearly and runs for its own length."
             </p>
+            <div class="eq" tabindex="0" inner_html=crate::math::ESTIMATE></div>
+            <crate::nav::Advice testid="acc-advice" why=advice />
             <div class="controls">
                 <label for="acc-kind">"Motion"</label>
                 {crate::html::picker(

@@ -57,11 +57,17 @@ pub struct AnalysisView {
     /// Tip X (mm) and its velocity (mm/s) after the disturbance, for the phase portrait;
     /// empty for an unstable loop.
     pub portrait: (Vec<f64>, Vec<f64>),
+}
+
+/// The responses' spectra, computed in a worker ([`spectra_view`]): the FFT stays out of the
+/// page's wasm (a 600 KB budget), and the plot follows a slider move by a worker's turn.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct SpectraView {
     /// Amplitude spectra of the X and Y responses (mean removed, Hann window) up to
     /// [`SPECTRUM_MAX_HZ`]: frequency (Hz), X and Y amplitudes (mm); empty when unstable.
     pub spectrum: [Vec<f64>; 3],
     /// Frequency of the X response's strongest spectral peak, Hz.
-    pub spectrum_peak_hz: Option<f64>,
+    pub peak_hz: Option<f64>,
 }
 
 /// The loop-shaping section's numbers (computed in a worker while the section is open).
@@ -253,14 +259,6 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
             peak_control_force_n = Some(peak);
         }
     }
-    let (spectrum, spectrum_peak_hz) = match &responses {
-        [t, x, y, ..] if t.len() > 8 => timed("spectra", || {
-            spectra(x, y, t[1] - t[0])
-                .map(|s| ([s.freq_hz, s.x, s.y], s.x_peak_hz))
-                .unwrap_or_default()
-        }),
-        _ => Default::default(),
-    };
     Ok(AnalysisView {
         open: la.open,
         closed: la.closed,
@@ -272,9 +270,21 @@ pub fn analyse_loop(le: &crate::LoopEval) -> Result<AnalysisView, String> {
         forces_n,
         nyquist: la.nyquist,
         portrait,
-        spectrum,
-        spectrum_peak_hz,
     })
+}
+
+/// The spectra of the X and Y deflections `x_mm`, `y_mm` sampled every `dt_s` (what the
+/// worker answers [`crate::worker::ToWorker::Spectra`] with); empty for fewer than 9 samples.
+pub fn spectra_view(x_mm: &[f64], y_mm: &[f64], dt_s: f64) -> SpectraView {
+    if x_mm.len() <= 8 {
+        return SpectraView::default();
+    }
+    spectra(x_mm, y_mm, dt_s)
+        .map(|s| SpectraView {
+            spectrum: [s.freq_hz, s.x, s.y],
+            peak_hz: s.x_peak_hz,
+        })
+        .unwrap_or_default()
 }
 
 /// The shaping view of `key`'s loop (what the worker computes for the section).
@@ -988,7 +998,7 @@ pub fn AnalysisPanel() -> impl IntoView {
         analysis.track();
         let unit = shared.freq_unit.get();
         let length = shared.length_unit.get();
-        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic), Some(fc), Some(sc)) = (
+        let (Some(bc), Some(pc), Some(qc), Some(nc), Some(xc), Some(ic), Some(fc)) = (
             bode_canvas.get(),
             pz_canvas.get(),
             pp_canvas.get(),
@@ -996,7 +1006,6 @@ pub fn AnalysisPanel() -> impl IntoView {
             xy_canvas.get(),
             ic_canvas.get(),
             fc_canvas.get(),
-            sp_canvas.get(),
         ) else {
             return;
         };
@@ -1073,20 +1082,81 @@ pub fn AnalysisPanel() -> impl IntoView {
                         )
                     }))
                 })
-            })
-            .and_then(|_| {
-                timed("spectrum plot", || {
-                    let [f, ax, ay] = &v.spectrum;
-                    let fx: Vec<f64> = f.iter().map(|f| unit.from_hz(*f)).collect();
-                    let (dx, dy) = amplitude_db(ax, ay, k);
-                    let desc = format!("amplitude (dB re 1 {u})");
-                    p_sp.keep(area(sc).and_then(|a| {
-                        draw_two_series(&a, &fx, &dx, &dy, (unit.label(), &desc), ("X", "Y"))
-                    }))
-                })
             });
             set_plot_error.set(r.err());
             set_draws.update(|n| *n += 1);
+        });
+    });
+    // The spectra: the responses go to a worker once the loop has rested 120 ms (a drag asks
+    // once, at its end, so its frames carry no spectrum work), and the answer is drawn here.
+    let spectra = RwSignal::new(None::<SpectraView>);
+    let spectra_worker = StoredValue::new_local(None::<WorkerClient>);
+    let spectra_pending = StoredValue::new_local(None::<gloo::timers::callback::Timeout>);
+    let (spectrum_draws, set_spectrum_draws) = signal(0u32);
+    let (rested, set_rested) = signal(0u32);
+    Effect::new(move |_| {
+        analysis.track();
+        let t = gloo::timers::callback::Timeout::new(120, move || set_rested.update(|n| *n += 1));
+        spectra_pending.set_value(Some(t));
+    });
+    Effect::new(move |_| {
+        rested.track();
+        let request = analysis.with_untracked(|a| match a {
+            Ok(v) if v.responses[0].len() > 8 => {
+                let t = &v.responses[0];
+                Some((v.responses[1].clone(), v.responses[2].clone(), t[1] - t[0]))
+            }
+            _ => None,
+        });
+        let Some((x_mm, y_mm, dt_s)) = request else {
+            spectra.set(None);
+            return;
+        };
+        if spectra_worker.with_value(Option::is_none) {
+            let client = WorkerClient::spawn(
+                move |m| {
+                    if let FromWorker::Spectra(v) = m {
+                        spectra.set(Some(*v));
+                    }
+                },
+                move |why| set_plot_error.set(Some(why.message())),
+            );
+            spectra_worker.set_value(client);
+        }
+        spectra_worker.with_value(|w| match w {
+            Some(w) if w.usable() => w.send(ToWorker::Spectra { x_mm, y_mm, dt_s }),
+            _ => set_plot_error.set(Some(
+                "the spectra are computed in a Web Worker, which this page could not start".into(),
+            )),
+        });
+    });
+    Effect::new(move |_| {
+        let unit = shared.freq_unit.get();
+        let length = shared.length_unit.get();
+        let Some(sc) = sp_canvas.get() else { return };
+        spectra.with(|v| {
+            let Some(v) = v else { return };
+            let [f, ax, ay] = &v.spectrum;
+            let fx: Vec<f64> = f.iter().map(|f| unit.from_hz(*f)).collect();
+            let (dx, dy) = amplitude_db(ax, ay, length.per_m() / 1e3);
+            let desc = format!("amplitude (dB re 1 {})", length.symbol());
+            let r = Canvas::new(sc)
+                .map(|b| b.into_drawing_area())
+                .ok_or_else(|| "the browser gave no 2D context".to_string())
+                .and_then(|a| {
+                    p_sp.keep(draw_two_series(
+                        &a,
+                        &fx,
+                        &dx,
+                        &dy,
+                        (unit.label(), &desc),
+                        ("X", "Y"),
+                    ))
+                });
+            if let Err(e) = r {
+                set_plot_error.set(Some(e));
+            }
+            set_spectrum_draws.update(|n| *n += 1);
         });
     });
     // What the read-outs show, without the curves.
@@ -1095,7 +1165,7 @@ pub fn AnalysisPanel() -> impl IntoView {
             a.as_ref().ok().map(|v| Readouts {
                 margins: v.margins.clone(),
                 peak_control_force_n: v.peak_control_force_n,
-                spectrum_peak_hz: v.spectrum_peak_hz,
+                spectrum_peak_hz: spectra.with(|s| s.as_ref().and_then(|s| s.peak_hz)),
             })
         })
     };
@@ -1106,7 +1176,7 @@ pub fn AnalysisPanel() -> impl IntoView {
             .or(plot_error.get())
     };
     view! {
-        <section class="panel" aria-labelledby="ana-title" node_ref=section>
+        <section class="panel" data-steps="control analysis" aria-labelledby="ana-title" node_ref=section>
             <h2 id="ana-title">"Analysis"</h2>
             <p class="explain">
                 "For the control panel's controller: the X axis's loop gain L = C·P (P from the "
@@ -1175,7 +1245,7 @@ pub fn AnalysisPanel() -> impl IntoView {
                 {p_fc.canvas(fc_canvas, "ana-forces", (520, 300), "Control forces of the X and Y coil pairs after the disturbance", draws)}
                 {p_ny.canvas(ny_canvas, "ana-nyquist", (420, 420), "Nyquist plot of the loop gain with the critical point −1", draws)}
                 {p_pp.canvas(pp_canvas, "ana-portrait", (420, 420), "Phase portrait of the tip", draws)}
-                {p_sp.canvas(sp_canvas, "ana-spectrum", (520, 300), "Amplitude spectra of the X and Y responses", draws)}
+                {p_sp.canvas(sp_canvas, "ana-spectrum", (520, 300), "Amplitude spectra of the X and Y responses", spectrum_draws)}
             </div>
             {readout.view("ana-pointer")}
         </section>
@@ -1196,10 +1266,12 @@ mod tests {
         .unwrap();
         assert_eq!(v.open.omega_rad_s.len(), BODE_POINTS);
         // The X response's spectral peak is a lightly damped closed-loop mode.
-        let [f, ax, ay] = &v.spectrum;
+        let tr0 = &v.responses[0];
+        let sv = spectra_view(&v.responses[1], &v.responses[2], tr0[1] - tr0[0]);
+        let [f, ax, ay] = &sv.spectrum;
         assert!(f.len() == ax.len() && f.len() == ay.len() && f.len() > 100);
         assert!(*f.last().unwrap() <= SPECTRUM_MAX_HZ);
-        let peak = v.spectrum_peak_hz.unwrap();
+        let peak = sv.peak_hz.unwrap();
         let nearest = v
             .poles
             .iter()

@@ -71,7 +71,7 @@ pub fn BeamPanel() -> impl IntoView {
     let freq = move || current().map(|m| m.freq_hz);
     let lambda = move || current().map(|m| m.lambda);
     view! {
-        <section class="panel" aria-labelledby="beam-title">
+        <section class="panel" data-steps="learn" aria-labelledby="beam-title">
             <h2 id="beam-title">"The string's modes"</h2>
             <p class="explain">
                 "The Table 5.1 steel string (0.8 mm, 120 mm) clamped at the top, as an "

@@ -213,7 +213,7 @@ pub fn BenchPanel() -> impl IntoView {
         })
     };
     view! {
-        <section class="panel" aria-labelledby="bench-title" node_ref=section>
+        <section class="panel" data-steps="analysis" aria-labelledby="bench-title" node_ref=section>
             <h2 id="bench-title">"Bench: the controller on a microcontroller"</h2>
             <p class="explain">
                 "The control panel's lead-lag (eq 4.4) as a difference equation at a sample rate — "

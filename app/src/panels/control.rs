@@ -1,10 +1,10 @@
 //! The control panel: the lead-lag of eq 4.4 on both axes of the two-axis loop (figure 5.7,
 //! the printed preset under the documented loop reading), evaluated for the coefficients
 //! typed in, or optimised by Nelder–Mead on ISE, IAE, ITSE, ITAE or H∞ with live progress and
-//! cancel. The search runs in short chunks between frames, so the page keeps responding.
+//! cancel. Searches run in a Web Worker, so the page keeps responding (and the optimiser stays
+//! out of the page's wasm).
 
 use crate::format::sig;
-use crate::lab::tuner;
 use crate::plots::Canvas;
 use crate::plots::{draw_time_response, draw_tradeoff, StepMarks};
 use crate::share::Edit;
@@ -15,18 +15,12 @@ use leptos::html;
 use leptos::prelude::LocalStorage;
 use leptos::prelude::*;
 use plotters::prelude::IntoDrawingArea;
-use sim_core::control::tune::{ComparisonRow, Evaluation, TuneRun};
+use sim_core::control::tune::{ComparisonRow, Evaluation};
 use sim_core::control::CostKind;
 use sim_core::jig::DecouplerChoice;
-use sim_core::numerics::optimise::RunState;
-
-/// Time budget of one chunk of iterations, ms.
-const CHUNK_MS: f64 = 12.0;
 
 #[derive(Clone, Copy)]
 struct Live {
-    run: StoredValue<Option<TuneRun>>,
-    cancel: RwSignal<bool>,
     state: RwSignal<SearchState>,
     iteration: RwSignal<usize>,
     best_cost: RwSignal<f64>,
@@ -34,10 +28,9 @@ struct Live {
     started_ms: RwSignal<f64>,
     total_ms: RwSignal<Option<f64>>,
     longest_chunk_ms: RwSignal<f64>,
-    per_chunk: RwSignal<usize>,
     error: RwSignal<Option<String>>,
-    /// Where searches run: "worker" (a Web Worker) or "main-thread" (chunks between frames,
-    /// when the browser has no workers).
+    /// Where searches run: "worker" (a Web Worker), or "none" when the page could not
+    /// start one.
     engine: RwSignal<&'static str>,
     /// The last five-cost comparison and its time, ms.
     comparison: RwSignal<Option<(Vec<ComparisonRow>, f64)>>,
@@ -158,7 +151,8 @@ fn on_worker(live: Live, msg: FromWorker) {
         | FromWorker::RobustDrawn(_)
         | FromWorker::Robustness(_)
         | FromWorker::Shaped(_)
-        | FromWorker::ProfileParsed(_) => {}
+        | FromWorker::ProfileParsed(_)
+        | FromWorker::Spectra(_) => {}
     }
 }
 
@@ -182,66 +176,8 @@ fn bridge(live: Live) -> bool {
     let spawned = live
         .bridge
         .with_value(|b| b.as_ref().is_some_and(WorkerClient::usable));
-    live.engine
-        .set(if spawned { "worker" } else { "main-thread" });
+    live.engine.set(if spawned { "worker" } else { "none" });
     spawned
-}
-
-/// One chunk of iterations, then the next one after the browser has had a turn.
-fn chunk(live: Live) {
-    if live.cancel.get_untracked() {
-        finish(live, true);
-        return;
-    }
-    let t0 = now_ms();
-    let n = live.per_chunk.get_untracked().max(1);
-    let state = live
-        .run
-        .try_update_value(|r| r.as_mut().map(|r| r.advance(n)))
-        .flatten();
-    let dt = now_ms() - t0;
-    live.longest_chunk_ms.update(|m| *m = m.max(dt));
-    // Aim each chunk at the budget.
-    let next = if dt > 0.0 {
-        ((n as f64) * CHUNK_MS / dt).clamp(1.0, 200.0) as usize
-    } else {
-        n * 2
-    };
-    live.per_chunk.set(next);
-    if let Some(p) = live.run.with_value(|r| r.as_ref().map(|r| r.progress())) {
-        live.iteration.set(p.iteration);
-        live.best_cost.set(p.best_cost);
-    }
-    match state {
-        Some(RunState::Running) => {
-            gloo::timers::callback::Timeout::new(0, move || chunk(live)).forget();
-        }
-        _ => finish(live, false),
-    }
-}
-
-fn finish(live: Live, cancelled: bool) {
-    let result = live
-        .run
-        .with_value(|r| r.as_ref().map(|r| r.finish(cancelled)));
-    live.total_ms
-        .set(Some(now_ms() - live.started_ms.get_untracked()));
-    match result {
-        Some(Ok(r)) => {
-            set_coeffs(live, &r.best.theta);
-            live.state.set(if cancelled {
-                SearchState::Cancelled
-            } else {
-                SearchState::Done
-            });
-        }
-        Some(Err(e)) => {
-            live.error.set(Some(e.to_string()));
-            live.state.set(SearchState::Failed);
-        }
-        None => live.state.set(SearchState::Idle),
-    }
-    live.run.set_value(None);
 }
 
 /// Evaluate or optimise the loop's controller.
@@ -250,8 +186,6 @@ pub fn ControlPanel() -> impl IntoView {
     let shared = crate::Shared::from_context();
     let (cost, decoupler) = (shared.cost, shared.decoupler);
     let live = Live {
-        run: StoredValue::new(None),
-        cancel: RwSignal::new(false),
         state: RwSignal::new(SearchState::Idle),
         iteration: RwSignal::new(0),
         best_cost: RwSignal::new(f64::NAN),
@@ -259,7 +193,6 @@ pub fn ControlPanel() -> impl IntoView {
         started_ms: RwSignal::new(0.0),
         total_ms: RwSignal::new(None),
         longest_chunk_ms: RwSignal::new(0.0),
-        per_chunk: RwSignal::new(2),
         error: RwSignal::new(None),
         engine: RwSignal::new("worker"),
         comparison: RwSignal::new(None),
@@ -401,7 +334,7 @@ pub fn ControlPanel() -> impl IntoView {
         });
     });
     let optimise = move |_| {
-        if live.run.with_value(Option::is_some) || live.state.get_untracked().busy() {
+        if live.state.get_untracked().busy() {
             return;
         }
         live.error.set(None);
@@ -438,33 +371,9 @@ pub fn ControlPanel() -> impl IntoView {
             });
             return;
         }
-        if robust {
-            live.error.set(Some(
-                "a robust search runs in a Web Worker, which this page could not start".into(),
-            ));
-            return;
-        }
-        match tuner(
-            &shared.loop_model.get_untracked(),
-            cost.get_untracked(),
-            decoupler.get_untracked(),
-        )
-        .and_then(|t| {
-            t.start(&live.coeffs.get_untracked())
-                .map_err(|e| e.to_string())
-        }) {
-            Ok(run) => {
-                live.run.set_value(Some(run));
-                live.cancel.set(false);
-                live.state.set(SearchState::Running);
-                live.longest_chunk_ms.set(0.0);
-                live.total_ms.set(None);
-                live.per_chunk.set(2);
-                live.started_ms.set(now_ms());
-                gloo::timers::callback::Timeout::new(0, move || chunk(live)).forget();
-            }
-            Err(e) => live.error.set(Some(e)),
-        }
+        live.error.set(Some(
+            "searches run in a Web Worker, which this page could not start (reloading the page starts a fresh one; your work is kept)".into(),
+        ));
     };
     // A typed value enters the state only if a link could carry it; otherwise the box shows
     // the kept value again and the message says what was refused.
@@ -494,7 +403,7 @@ pub fn ControlPanel() -> impl IntoView {
     let ev = move || evaluation.get().ok();
     let eval_error = move || evaluation.get().err();
     view! {
-        <section class="panel" aria-labelledby="ctl-title">
+        <section class="panel" data-steps="control" aria-labelledby="ctl-title">
             <h2 id="ctl-title">"Control"</h2>
             <p class="explain">
                 "The lead-lag C(s) = (s² + α₁s + α₂)/(s² + α₃s + α₄) (eq 4.4) on both axes of the "
@@ -504,7 +413,9 @@ pub fn ControlPanel() -> impl IntoView {
                 "under the current limit and the aperture; unstable candidates are rejected by their poles. The printed "
                 "Table 5.6 controllers are unstable in this loop (see the reproduction report)."
             </p>
-            <div class="controls">
+            <div class="eq" tabindex="0" inner_html=crate::math::LEAD_LAG></div>
+            <div class="eq" tabindex="0" inner_html=crate::math::COSTS></div>
+            <div class="controls ctl-main">
                 <label for="ctl-cost">"Cost"</label>
                 {crate::html::picker(
                     "ctl-cost",
@@ -518,11 +429,11 @@ pub fn ControlPanel() -> impl IntoView {
                 <label for="ctl-decoupler">"Decoupler"</label>
                 {crate::html::picker(
                     "ctl-decoupler",
-                    vec![
-                        ("printed".into(), "eq 5.13 as printed".into()),
-                        ("simple".into(), "eq 2.10 from the plant".into()),
-                        ("none".into(), "none".into()),
-                    ],
+                    crate::html::items(
+                        [DecouplerChoice::Printed, DecouplerChoice::Simple, DecouplerChoice::None],
+                        |d| d.id().into(),
+                        |d| crate::workflow::decoupler_label(d).into(),
+                    ),
                     Signal::derive(move || decoupler.get().id().to_string()),
                     Callback::new(move |v: String| {
                         let r = DecouplerChoice::parse(&v).map_err(|e| e.to_string()).and_then(|d| shared.apply(Edit::Decoupler(d)));
@@ -582,7 +493,6 @@ pub fn ControlPanel() -> impl IntoView {
                 </label>
                 <button data-testid="ctl-run" on:click=optimise disabled=move || live.state.get().busy()>"Optimise"</button>
                 <button data-testid="ctl-cancel" on:click=move |_| {
-                    live.cancel.set(true);
                     if live.state.get_untracked() == SearchState::Running {
                         live.bridge.with_value(|b| {
                             if let Some(b) = b {
@@ -608,7 +518,7 @@ pub fn ControlPanel() -> impl IntoView {
                 h += &dd("ctl-state", state.into(), format!("{state} — iteration {}, best cost {}", live.iteration.get(), sig(live.best_cost.get(), 5)));
                 h += "<dt>Runs in</dt>";
                 let engine = live.engine.get();
-                h += &dd("ctl-engine", engine.into(), if engine == "worker" { "a Web Worker (the page stays free)" } else { "the page, in chunks between frames" }.into());
+                h += &dd("ctl-engine", engine.into(), if engine == "worker" { "a Web Worker (the page stays free)" } else { "nowhere: the page could not start a Web Worker" }.into());
                 h += "<dt>Search time</dt>";
                 let total = live.total_ms.get();
                 let chunk = live.longest_chunk_ms.get();

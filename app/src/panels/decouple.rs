@@ -157,7 +157,7 @@ pub fn DecouplePanel() -> impl IntoView {
     };
     let pct = |v: f64| format!("{} %", sig(100.0 * v, 3));
     view! {
-        <section class="panel" aria-labelledby="dec-title">
+        <section class="panel" data-steps="decouple" aria-labelledby="dec-title">
             <h2 id="dec-title">"Decoupling"</h2>
             <p class="explain">
                 "The printed plant is coupled: a current on one axis moves the tip on the other "
@@ -169,6 +169,7 @@ pub fn DecouplePanel() -> impl IntoView {
                 "(colour): a static D cancels coupling at DC only. The first-principles preset has "
                 "uncoupled axes, so there is nothing to decouple there."
             </p>
+            <div class="eq" tabindex="0" inner_html=crate::math::DECOUPLER></div>
             <div class="controls">
                 <label for="dec-form">"Decoupler"</label>
                 {crate::html::picker(

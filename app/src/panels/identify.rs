@@ -506,7 +506,7 @@ pub fn IdentifyPanel() -> impl IntoView {
         h
     };
     view! {
-        <section class="panel" aria-labelledby="ident-title">
+        <section class="panel" data-steps="data" aria-labelledby="ident-title">
             <h2 id="ident-title">"Identification"</h2>
             <p class="explain">
                 "Fit a beam model to a step response by least squares (eq 4.3): Levenberg–Marquardt, "

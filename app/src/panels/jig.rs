@@ -223,8 +223,14 @@ pub fn JigPanel() -> impl IntoView {
             )
         })
     };
+    let advice = Signal::derive(move || {
+        lost().and_then(|(_, _, first)| first).map(|t| format!(
+            "With this model and controller the loop does not hold the tip: it leaves the sensor's aperture at {} s and the sensor loses it.",
+            sig(t, 3)
+        ))
+    });
     view! {
-        <section class="panel" aria-labelledby="jig-title" node_ref=section>
+        <section class="panel" data-steps="instrument" aria-labelledby="jig-title" node_ref=section>
             <h2 id="jig-title">"Jig"</h2>
             <p class="explain">
                 "The rig seen from above: the tip (with its LED) inside the position sensor's 40 mm "
@@ -261,6 +267,7 @@ pub fn JigPanel() -> impl IntoView {
                     prop:value=move || playhead.get().to_string()
                     on:input=move |ev| { stop(); playhead.set(event_target_value(&ev).parse().unwrap_or(0.0)); } />
             </div>
+            <crate::nav::Advice testid="jig-advice" why=advice />
             <Show when=move || err().is_some()>
                 <p class="error" role="alert" data-testid="jig-error">{move || err().unwrap_or_default()}</p>
             </Show>

@@ -161,7 +161,7 @@ pub fn ModelPanel() -> impl IntoView {
     let hz = |v: Option<f64>| v.map(|f| format!("{} Hz", sig(f, 4))).unwrap_or("—".into());
     let exact = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
     view! {
-        <section class="panel" aria-labelledby="model-title">
+        <section class="panel" data-steps="model" aria-labelledby="model-title">
             <h2 id="model-title">"Model"</h2>
             <p class="explain">
                 "The jig every loop panel below uses. The printed plant is four second-order "

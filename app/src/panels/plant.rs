@@ -141,16 +141,16 @@ pub fn PlantPanel() -> impl IntoView {
     let sim_error = move || overview.get().err().map(|e| e.to_string());
 
     view! {
-        <section class="panel" aria-labelledby="plant-title">
+        <section class="panel" data-steps="learn" aria-labelledby="plant-title">
             <h2 id="plant-title">"Open-loop plant"</h2>
             <p class="explain">
                 "The string's X axis as the thesis identified it from step responses: "
-                <code>"G(s) = 3197 / (s² + c·s + 171.2)"</code>
-                " (eq 5.5), a lightly damped resonance near 2 Hz. "
+                "G(s) below (eq 5.5), a lightly damped resonance near 2 Hz. "
                 "Move the damping coefficient c and watch the step response settle faster and "
                 "the resonant peak flatten. The settling time uses a 2% band around the final "
                 "value (MATLAB stepinfo definition)."
             </p>
+            <div class="eq" tabindex="0" inner_html=crate::math::PLANT></div>
             <div class="controls">
                 <label for="damping">"Damping coefficient c (s⁻¹)"</label>
                 <input

@@ -86,7 +86,7 @@ pub fn ReproductionPanel() -> impl IntoView {
     }
     };
     view! {
-        <section class="panel" aria-labelledby="repro-title">
+        <section class="panel" data-steps="thesis" aria-labelledby="repro-title">
             <h2 id="repro-title">"Reproduction: the thesis's numbers beside ours"</h2>
             <p class="explain">
                 "Every number below is recomputed from first principles (beam theory with the "
