@@ -37,7 +37,7 @@ async fn work(c: &Client) -> (Vec<String>, String) {
             .unwrap_or_default();
         coeffs.push(v);
     }
-    foa_tests::reveal(&c, "ctl-cost").await;
+    foa_tests::reveal(c, "ctl-cost").await;
     let cost = c
         .find(Locator::Css("[data-testid='ctl-cost']"))
         .await
