@@ -201,6 +201,8 @@ pub enum Change {
     AtLeastTimes(f64),
     /// At least this value.
     AtLeast(f64),
+    /// At most this value.
+    AtMost(f64),
     /// Becomes this text (a picker's value, a state's id).
     Becomes(&'static str),
     /// Shows a number (a fit's result appeared).
@@ -343,9 +345,9 @@ pub const EXERCISES: &[Exercise] = &[
     Exercise {
         id: "printed-iae",
         step: Step::Thesis,
-        task: "Type Table 5.6's IAE controller (α = 40.82, 474.6, 7.88, 14.66) into the Control step: is the loop stable, as the report says?",
-        lever: ("ctl-a1", Change::AtLeast(40.0), "α₁"),
-        watch: &[("ctl-stable", "stable", "")],
+        task: "Type Table 5.6's IAE controller (α = −534.098, 952.1692, 16.1885, 5.2866) into the Control step: is it stable in this loop? The report's Table 5.6 rows say what the thesis printed.",
+        lever: ("ctl-a1", Change::AtMost(-500.0), "α₁"),
+        watch: &[("ctl-stable", "stable", ""), ("ctl-settling-s", "settling time", "s")],
         also: None,
     },
     Exercise {
@@ -381,6 +383,7 @@ fn holds(change: Change, before: Option<&str>, now: Option<&str>) -> bool {
         Change::Becomes(want) => now == Some(want),
         Change::Shown => num(now).is_some(),
         Change::AtLeast(x) => num(now).is_some_and(|n| n >= x),
+        Change::AtMost(x) => num(now).is_some_and(|n| n <= x),
         Change::AtMostTimes(f) => match (num(before), num(now)) {
             (Some(b), Some(n)) => n <= f * b,
             _ => false,
@@ -401,6 +404,7 @@ fn want(change: Change, name: &str, before: Option<&str>) -> String {
         Change::Becomes(v) => format!("{name} is not “{v}” yet"),
         Change::Shown => format!("{name} is not there yet"),
         Change::AtLeast(x) => format!("{name} must reach {}", short(x)),
+        Change::AtMost(x) => format!("{name} must come down to {}", short(x)),
         Change::AtMostTimes(f) => format!("{name} must come down to {} × {b}", short(f)),
         Change::AtLeastTimes(f) => format!("{name} must go up to {} × {b}", short(f)),
     }
@@ -543,6 +547,21 @@ mod tests {
             itae.check(&b, &v(&["itae", "done", "4", "0.2"])),
             Verdict::Done(_)
         ));
+    }
+
+    /// The exercise that quotes Table 5.6 quotes sim-core's copy of it, and its lever takes it.
+    #[test]
+    fn the_printed_controller_exercise_quotes_table_5_6() {
+        let iae = sim_core::control::thesis_table_5_6()
+            .iter()
+            .find(|r| r.cost == CostKind::Iae)
+            .unwrap()
+            .controller;
+        let e = EXERCISES.iter().find(|e| e.id == "printed-iae").unwrap();
+        for v in [iae.a1, iae.a2, iae.a3, iae.a4] {
+            assert!(e.task.contains(&v.abs().to_string()), "{v} in {}", e.task);
+        }
+        assert!(holds(e.lever.1, None, Some(&iae.a1.to_string())));
     }
 
     /// The preset's controller is the search it names, run again here.
