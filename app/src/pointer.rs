@@ -175,14 +175,50 @@ impl Pointer {
                     self.moved(ev)
                 }
                 on:pointerleave=move |_| self.left()
-                width=width.to_string() height=height.to_string() aria-label=label></canvas>
+                width=width.to_string() height=height.to_string()
+                aria-label=move || self.charts.with(|c| alt_text(label, c))></canvas>
         }
     }
+}
+
+/// A plot's text alternative: what it shows and, once drawn, each chart's axes with the
+/// ranges drawn ("…; magnitude (dB) −160 to 20 over frequency (Hz) 0.1 to 200").
+pub fn alt_text(label: &str, charts: &[ChartMap]) -> String {
+    let mut s = label.to_string();
+    for c in charts {
+        s += &format!(
+            "; {} {} to {} over {} {} to {}",
+            c.desc.1,
+            sig(c.y.0, 3),
+            sig(c.y.1, 3),
+            c.desc.0,
+            sig(c.x.0, 3),
+            sig(c.x.1, 3)
+        );
+    }
+    s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_plot_reads_as_its_axes_and_ranges() {
+        let m = ChartMap {
+            px: (0.0, 1.0),
+            py: (1.0, 0.0),
+            x: (0.0, 10.0),
+            y: (-2.5, 23.456),
+            x_log: false,
+            desc: ("time (s)".into(), "tip X (mm)".into()),
+        };
+        assert_eq!(alt_text("Step response", &[]), "Step response");
+        assert_eq!(
+            alt_text("Step response", &[m]),
+            "Step response; tip X (mm) -2.50 to 23.5 over time (s) 0 to 10.0"
+        );
+    }
 
     #[test]
     fn a_log_axis_reads_geometrically() {
