@@ -345,7 +345,7 @@ pub const EXERCISES: &[Exercise] = &[
     Exercise {
         id: "printed-iae",
         step: Step::Thesis,
-        task: "Type Table 5.6's IAE controller (α = −534.098, 952.1692, 16.1885, 5.2866) into the Control step: is it stable in this loop? The report's Table 5.6 rows say what the thesis printed.",
+        task: "Type Table 5.6's IAE controller (α = −534.098, 952.169, 16.1885, 5.2866) into the Control step: is it stable in this loop? The report's Table 5.6 rows say what the thesis printed.",
         lever: ("ctl-a1", Change::AtMost(-500.0), "α₁"),
         watch: &[("ctl-stable", "stable", ""), ("ctl-settling-s", "settling time", "s")],
         also: None,
@@ -558,9 +558,22 @@ mod tests {
             .unwrap()
             .controller;
         let e = EXERCISES.iter().find(|e| e.id == "printed-iae").unwrap();
-        for v in [iae.a1, iae.a2, iae.a3, iae.a4] {
-            assert!(e.task.contains(&v.abs().to_string()), "{v} in {}", e.task);
+        // Quoted to six significant digits, the page's rule for every number it shows.
+        let quoted: Vec<f64> = e
+            .task
+            .split("α = ")
+            .nth(1)
+            .unwrap()
+            .split(')')
+            .next()
+            .unwrap()
+            .split(", ")
+            .map(|t| t.replace('−', "-").parse().unwrap())
+            .collect();
+        for (q, v) in quoted.iter().zip([iae.a1, iae.a2, iae.a3, iae.a4]) {
+            assert!((q - v).abs() <= 5e-6 * v.abs(), "{q} for {v} in {}", e.task);
         }
+        assert_eq!(quoted.len(), 4);
         assert!(holds(e.lever.1, None, Some(&iae.a1.to_string())));
     }
 
