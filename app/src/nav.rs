@@ -341,14 +341,15 @@ fn tries_html() -> String {
 /// change on "Check".
 #[component]
 pub fn TryThis() -> impl IntoView {
-    let before =
-        StoredValue::new(std::collections::HashMap::<&'static str, Vec<Option<String>>>::new());
-    let exercise = |id: &str| crate::workflow::EXERCISES.iter().find(|e| e.id == id);
+    use crate::workflow::EXERCISES;
+    // The read-outs when each exercise was opened, by its place in the table.
+    let before = StoredValue::new(vec![None::<Vec<Option<String>>>; EXERCISES.len()]);
+    let exercise = |id: &str| EXERCISES.iter().enumerate().find(|(_, e)| e.id == id);
     let on_click = move |ev: web_sys::MouseEvent| {
         if let Some((_, id)) = target_with(&ev, "data-check") {
-            let Some(e) = exercise(&id) else { return };
+            let Some((k, e)) = exercise(&id) else { return };
             let now = values(e);
-            let verdict = before.with_value(|b| e.check(b.get(e.id).unwrap_or(&now), &now));
+            let verdict = before.with_value(|b| e.check(b[k].as_ref().unwrap_or(&now), &now));
             if let Some(out) = by_testid(&format!("try-{}-result", e.id)) {
                 let (done, text) = match verdict {
                     Verdict::Done(m) => ("true", m),
@@ -361,10 +362,8 @@ pub fn TryThis() -> impl IntoView {
             // A click on the summary of a closed item opens it: remember where things stand.
             let opening =
                 target_with(&ev, "data-check").is_none() && d.get_attribute("open").is_none();
-            if let (true, Some(e)) = (opening, exercise(&id)) {
-                before.update_value(|b| {
-                    b.insert(e.id, values(e));
-                });
+            if let (true, Some((k, e))) = (opening, exercise(&id)) {
+                before.update_value(|b| b[k] = Some(values(e)));
             }
         }
     };

@@ -177,17 +177,18 @@ pub fn draw_db_curves<DB: DrawingBackend>(
         (flo, fhi),
         (y0.max(-200.0), y1),
     )?;
-    for (p, (_, colour, _)) in pts.into_iter().zip(series.iter()) {
+    for (p, (_, colour, _)) in pts.iter().zip(series.iter()) {
         chart
             .draw_series(LineSeries::new(
-                p.into_iter().map(|(x, y)| (x, y.max(-200.0))),
+                p.iter().map(|&(x, y)| (x, y.max(-200.0))),
                 colour.stroke_width(2),
             ))
             .map_err(err)?;
     }
     let legend: Vec<_> = series.iter().map(|(_, c, name)| (*name, *c, 2)).collect();
-    draw_legend(&chart, &legend)?;
     let map = chart_map(&chart, true, (unit.label(), y_desc));
+    let data: Vec<&[(f64, f64)]> = pts.iter().map(Vec::as_slice).collect();
+    draw_legend(&chart, &legend, &map, &data)?;
     root.present().map_err(err)?;
     Ok(vec![map])
 }

@@ -163,20 +163,54 @@ const MAX_LINE_POINTS: usize = 1200;
 /// A legend line: the label and the colour and width of its sample line.
 type LegendEntry<'a> = (&'a str, RGBColor, u32);
 
-/// Draws a legend at the middle right of a chart's plotting area, as plotters' series labels
-/// look (a translucent white box with a black border, a 16-pixel sample line and the label in
-/// 12-pixel sans-serif per entry), with the labels measured by the backend.
+/// Draws a legend where it covers the fewest of the chart's `data` points (the middle right,
+/// else a corner), as plotters' series labels look (a translucent white box with a black
+/// border, a 16-pixel sample line and the label in 12-pixel sans-serif per entry), with the
+/// labels measured by the backend. The points go to pixels through the chart's `map`, so this
+/// is one function whatever the axes.
 fn draw_legend<DB: DrawingBackend, CT: plotters::coord::CoordTranslate>(
     chart: &ChartContext<'_, DB, CT>,
     entries: &[LegendEntry<'_>],
+    map: &ChartMap,
+    data: &[&[(f64, f64)]],
 ) -> Result<(), PlotError> {
-    legend_on(&chart.plotting_area().strip_coord_spec(), entries)
+    legend_on(
+        &chart.plotting_area().strip_coord_spec(),
+        entries,
+        &map.pixels(data),
+    )
+}
+
+/// Where a `w`×`h` legend goes in an `aw`×`ah` plotting area: of the middle right and the four
+/// corners (5 px in), the first that covers the fewest of `pixels`.
+fn legend_spot(aw: i32, ah: i32, (w, h): (i32, i32), pixels: &[(i32, i32)]) -> (i32, i32) {
+    let (right, left) = (aw - w - 5, 5);
+    let (middle, top, bottom) = ((ah - h) / 2, 5, ah - h - 5);
+    let spots = [
+        (right, middle),
+        (right, top),
+        (left, top),
+        (right, bottom),
+        (left, bottom),
+    ];
+    let covered = |&(x0, y0): &(i32, i32)| {
+        pixels
+            .iter()
+            .filter(|&&(x, y)| x >= x0 && x <= x0 + w && y >= y0 && y <= y0 + h)
+            .count()
+    };
+    spots
+        .iter()
+        .copied()
+        .min_by_key(covered)
+        .unwrap_or((right, middle))
 }
 
 /// [`draw_legend`] on the plotting area in pixels (one copy per backend, whatever the axes).
 fn legend_on<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[LegendEntry<'_>],
+    pixels: &[(i32, i32)],
 ) -> Result<(), PlotError> {
     const MARGIN: i32 = 10;
     const SAMPLE_AREA: i32 = 30;
@@ -192,7 +226,7 @@ fn legend_on<DB: DrawingBackend>(
     }
     let (w, h) = (w + SAMPLE_AREA + 2 * MARGIN, h + 2 * MARGIN);
     let (aw, ah) = area.dim_in_pixel();
-    let (x0, y0) = (aw as i32 - w - 5, (ah as i32 - h) / 2);
+    let (x0, y0) = legend_spot(aw as i32, ah as i32, (w, h), pixels);
     let corners = [(x0, y0), (x0 + w, y0 + h)];
     area.draw(&Rectangle::new(corners, WHITE.mix(0.8).filled()))
         .map_err(err)?;
@@ -252,6 +286,26 @@ pub struct ChartMap {
 pub type Charts = Vec<ChartMap>;
 
 impl ChartMap {
+    /// The data points' pixels relative to the plotting area's top left (points off a log
+    /// axis left out).
+    fn pixels(&self, data: &[&[(f64, f64)]]) -> Vec<(i32, i32)> {
+        let (left, top) = (self.px.0.min(self.px.1), self.py.0.min(self.py.1));
+        let frac = |v: f64, (a, b): (f64, f64), log: bool| match log {
+            true => (v.ln() - a.ln()) / (b.ln() - a.ln()),
+            false => (v - a) / (b - a),
+        };
+        data.iter()
+            .flat_map(|d| d.iter())
+            .map(|&(x, y)| {
+                let col = self.px.0 + frac(x, self.x, self.x_log) * (self.px.1 - self.px.0);
+                let row = self.py.0 + frac(y, self.y, false) * (self.py.1 - self.py.0);
+                (col - left, row - top)
+            })
+            .filter(|(c, r)| c.is_finite() && r.is_finite())
+            .map(|(c, r)| (c.round() as i32, r.round() as i32))
+            .collect()
+    }
+
     /// The data point under canvas pixel (`px`, `py`), or `None` outside the plotting area.
     pub fn data_at(&self, px: f64, py: f64) -> Option<(f64, f64)> {
         let tx = (px - self.px.0) / (self.px.1 - self.px.0);
@@ -428,6 +482,35 @@ fn plane_chart<'a, DB: DrawingBackend>(
 mod tests {
     use super::test_support::recorder;
     use super::*;
+
+    /// The legend moves off the data: middle right when that is free, else the freest corner;
+    /// data reach pixels through the chart's map.
+    #[test]
+    fn the_legend_goes_where_the_data_is_not() {
+        let (aw, ah, size) = (400, 300, (120, 40));
+        assert_eq!(legend_spot(aw, ah, size, &[]), (275, 130));
+        // A curve through the middle right: the top right is free.
+        let through: Vec<(i32, i32)> = (0..400).map(|x| (x, 150)).collect();
+        assert_eq!(legend_spot(aw, ah, size, &through), (275, 5));
+        // Data everywhere on the right half and along the top: the bottom left.
+        let mut busy: Vec<(i32, i32)> = (200..400)
+            .flat_map(|x| (0..300).step_by(10).map(move |y| (x, y)))
+            .collect();
+        busy.extend((0..200).map(|x| (x, 20)));
+        assert_eq!(legend_spot(aw, ah, size, &busy), (5, 255));
+        let m = ChartMap {
+            px: (100.0, 500.0),
+            py: (300.0, 20.0),
+            x: (0.0, 10.0),
+            y: (0.0, 1.0),
+            x_log: false,
+            desc: (String::new(), String::new()),
+        };
+        assert_eq!(
+            m.pixels(&[&[(0.0, 0.0), (10.0, 1.0)], &[(5.0, 0.5)]]),
+            [(0, 280), (400, 0), (200, 140)]
+        );
+    }
 
     #[test]
     fn thinning_keeps_the_envelope_and_the_ends() {

@@ -127,12 +127,17 @@ pub fn draw_two_series<DB: DrawingBackend>(
     let (mut chart, map) = plane_chart(root, "", (x_desc, y_desc), (t0, t1), (y0, y1))?;
     let grey = RGBColor(140, 140, 140);
     chart
-        .draw_series(LineSeries::new(pa, grey.stroke_width(2)))
+        .draw_series(LineSeries::new(pa.iter().copied(), grey.stroke_width(2)))
         .map_err(err)?;
     chart
-        .draw_series(LineSeries::new(pb, BLUE.stroke_width(1)))
+        .draw_series(LineSeries::new(pb.iter().copied(), BLUE.stroke_width(1)))
         .map_err(err)?;
-    draw_legend(&chart, &[(labels.0, grey, 2), (labels.1, BLUE, 2)])?;
+    draw_legend(
+        &chart,
+        &[(labels.0, grey, 2), (labels.1, BLUE, 2)],
+        &map,
+        &[&pa, &pb],
+    )?;
     root.present().map_err(err)?;
     Ok(vec![map])
 }
@@ -166,11 +171,13 @@ pub fn draw_fan<DB: DrawingBackend>(
             .map_err(err)?;
     }
     chart
-        .draw_series(LineSeries::new(pm, BLUE.stroke_width(2)))
+        .draw_series(LineSeries::new(pm.iter().copied(), BLUE.stroke_width(2)))
         .map_err(err)?;
     draw_legend(
         &chart,
         &[("5–95 % of the draws", shade, 6), (label, BLUE, 2)],
+        &map,
+        &[&pl, &pm, &ph],
     )?;
     root.present().map_err(err)?;
     Ok(vec![map])
@@ -226,12 +233,18 @@ pub fn draw_tradeoff<DB: DrawingBackend>(
                 .map(|f| Circle::new((f.2, f.1), 4, orange.stroke_width(2))),
         )
         .map_err(err)?;
+    let marks: Vec<(f64, f64)> = feasible
+        .iter()
+        .flat_map(|f| [(f.0, f.1), (f.2, f.1)])
+        .collect();
     draw_legend(
         &chart,
         &[
             ("band under the drivers' limit", BLUE, 2),
             ("peak coil current the design draws", orange, 2),
         ],
+        &map,
+        &[&marks],
     )?;
     root.present().map_err(err)?;
     Ok(vec![map])
