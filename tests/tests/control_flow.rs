@@ -58,6 +58,47 @@ async fn timed_moves(
     each
 }
 
+/// The p95 of 60 slider moves (30 up, 30 back down, the first `skip` of them left out), and
+/// of a second set when the first misses: the p95 is then the 57th of 60, not the 23rd of 24
+/// (one slow move would decide it), and on this 2-core VM another tenant's load moves it by a
+/// few ms from run to run while the median stays put; a real regression misses in both sets.
+/// Both sets are printed; the analysis must have been on screen for each.
+async fn sets_of_sixty(
+    c: &Client,
+    slider: &fantoccini::elements::Element,
+    done: &mut u32,
+    what: &str,
+    skip: usize,
+) -> Vec<f64> {
+    let mut p95s = Vec::new();
+    for _ in 0..2 {
+        let mut each = timed_moves(c, slider, *done, 30, fantoccini::key::Key::Right).await;
+        each.extend(timed_moves(c, slider, *done + 30, 30, fantoccini::key::Key::Left).await);
+        *done += 60;
+        let parts = testid_attr(c, "ctl-redraw-timing", "data-breakdown")
+            .await
+            .unwrap_or_default();
+        assert!(
+            parts.contains("analysis"),
+            "the analysis panel was not on screen: {parts}"
+        );
+        let mut sorted = each[skip..].to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let p95 = sorted[(0.95 * sorted.len() as f64).ceil() as usize - 1];
+        let median = sorted[sorted.len() / 2];
+        println!(
+            "control slider, {what}: median {median:.1} ms, p95 {p95:.1} ms (input to the last plot \
+             redrawn, one task; the bench panel's worker step waits for the inputs to rest and is \
+             not in these figures); each move {each:.1?} ms; the last move's parts (ms): {parts}"
+        );
+        p95s.push(p95);
+        if p95 <= 16.0 {
+            break;
+        }
+    }
+    p95s
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn optimise_ise_then_cancel_a_search() {
     // Native reference: the same tuner and start, run to the end.
@@ -252,38 +293,22 @@ async fn coefficient_slider_re_evaluates_live() {
         .find(Locator::Css("[data-testid='ctl-slider-a1']"))
         .await
         .expect("α1 slider");
-    let p95_of = |v: &[f64]| {
-        let mut sorted = v.to_vec();
-        sorted.sort_by(f64::total_cmp);
-        sorted[(0.95 * sorted.len() as f64).ceil() as usize - 1]
-    };
     // The Control step as it opens at 1280×1100: the sliders and the step response beside
     // the analysis's Bode plot, phase portrait and the rest of its plots. The first five
     // moves of a fresh page are its warm-up (the browser tiers the wasm up as it runs hot) and
-    // are printed, not judged; then 60 moves (30 up, 30 back), and as below a second set of
-    // 60 when the first misses (this 2-core VM's neighbours move the p95 by a few ms from run
-    // to run; a real regression misses in both).
+    // are printed, not judged.
     const WARM_UP: u32 = 5;
     let warm = timed_moves(&c, &slider, 0, WARM_UP, fantoccini::key::Key::Right).await;
     println!("control slider (Control step): warm-up {warm:.1?} ms");
     let mut done = WARM_UP;
-    let mut on_step = Vec::new();
-    for _ in 0..2 {
-        let mut each = timed_moves(&c, &slider, done, 30, fantoccini::key::Key::Right).await;
-        each.extend(timed_moves(&c, &slider, done + 30, 30, fantoccini::key::Key::Left).await);
-        done += 60;
-        let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
-            .await
-            .unwrap_or_default();
-        let p95 = p95_of(&each);
-        println!(
-            "control slider (Control step, its plots on screen): p95 {p95:.1} ms, each move {each:.1?} ms; the last move's parts (ms): {parts}"
-        );
-        on_step.push(p95);
-        if p95 <= 16.0 {
-            break;
-        }
-    }
+    let on_step = sets_of_sixty(
+        &c,
+        &slider,
+        &mut done,
+        "Control step, its plots on screen",
+        0,
+    )
+    .await;
     assert!(
         on_step.iter().any(|p| *p <= 16.0),
         "slider update p95 {on_step:.1?} ms in each set of 60 moves on the Control step (≤ 16 ms: one frame)"
@@ -296,40 +321,7 @@ async fn coefficient_slider_re_evaluates_live() {
     c.set_window_size(1280, 3200).await.expect("resize");
     look_at(&c, "ctl-title").await;
     tokio::time::sleep(Duration::from_millis(500)).await;
-    // 60 moves (30 up, 30 back down) so that the p95 is the 57th of 60, not the 23rd of 24
-    // (one slow move then decides it): the same criterion, measured more steadily. On this
-    // 2-core VM another tenant's load moves the p95 by a few ms from run to run while the
-    // median stays put, so a second set of 60 is measured when the first misses, and both are
-    // printed: a real regression misses in both.
-    let mut attempts = Vec::new();
-    for _ in 0..2 {
-        let mut each = timed_moves(&c, &slider, done, 30, fantoccini::key::Key::Right).await;
-        each.extend(timed_moves(&c, &slider, done + 30, 30, fantoccini::key::Key::Left).await);
-        done += 60;
-        let parts = testid_attr(&c, "ctl-redraw-timing", "data-breakdown")
-            .await
-            .unwrap_or_default();
-        println!(
-            "control slider, tall screen: each move {each:.1?} ms; the last move's parts (ms): {parts}"
-        );
-        assert!(
-            parts.contains("analysis"),
-            "the analysis panel was not on screen: {parts}"
-        );
-        let p95_tall = p95_of(&each[1..]);
-        let mut tall = each[1..].to_vec();
-        tall.sort_by(f64::total_cmp);
-        let median_tall = tall[tall.len() / 2];
-        println!(
-            "control slider, tall screen: median {median_tall:.1} ms, p95 {p95_tall:.1} ms \
-             (input to the last plot redrawn, one task; the bench panel's worker step waits for the \
-             inputs to rest and is not in these figures)"
-        );
-        attempts.push(p95_tall);
-        if p95_tall <= 16.0 {
-            break;
-        }
-    }
+    let attempts = sets_of_sixty(&c, &slider, &mut done, "tall screen", 1).await;
     assert!(
         attempts.iter().any(|p| *p <= 16.0),
         "slider update p95 {attempts:.1?} ms in each set of 60 moves with every panel on screen \
